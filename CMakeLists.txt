@@ -1,0 +1,95 @@
+# UWB Swarmulator. Use the root Makefile (make CONTROLLER=... AGENT=... BEACON=...),
+# which configures one out-of-source build directory per flag set.
+cmake_minimum_required(VERSION 3.18)
+project(uwb_swarmulator LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+set(CMAKE_C_FLAGS_RELEASE "-O2")
+
+set(CONTROLLER "UWBSIM_controller" CACHE STRING "default controller plug-in (folder under src/controllers)")
+set(AGENT "quadrotor" CACHE STRING "default vehicle plug-in (folder under src/agents)")
+set(BEACON "cicu" CACHE STRING "default inter-agent scheme plug-in (simple|cu|cicu, folder under src/beacons)")
+option(ANIMATION "build the GLFW animation window" OFF)
+option(LOG "log every run into logs/ unless --log is given" OFF)
+set(SANITIZE "" CACHE STRING "empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
+
+foreach(kind_flag "agents;AGENT" "controllers;CONTROLLER" "beacons;BEACON")
+  list(GET kind_flag 0 kind)
+  list(GET kind_flag 1 flag)
+  if(NOT IS_DIRECTORY "${CMAKE_SOURCE_DIR}/src/${kind}/${${flag}}")
+    message(FATAL_ERROR "${flag}=${${flag}}: no folder src/${kind}/${${flag}}")
+  endif()
+endforeach()
+
+add_compile_options(-Wall -Wextra -Werror)
+if(SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+elseif(SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT SANITIZE STREQUAL "")
+  message(FATAL_ERROR "SANITIZE must be empty, address or thread")
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_library(PUGIXML_LIB pugixml REQUIRED)
+find_path(PUGIXML_INCLUDE pugixml.hpp REQUIRED)
+
+include(CTest)
+add_subdirectory(firmware)  # shared C scheme code (uwb_schemes) and the firmware's host tests
+
+# Plug-ins: every folder under src/agents, src/controllers and src/beacons is
+# compiled in and registered; the make flags choose the defaults.
+set(PLUGIN_SOURCES "")
+set(PLUGIN_DECLS "")
+set(PLUGIN_CALLS "")
+foreach(kind agents controllers beacons)
+  string(REGEX REPLACE "s$" "" kind1 ${kind})
+  file(GLOB dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${kind}/*")
+  list(SORT dirs)
+  foreach(d ${dirs})
+    if(IS_DIRECTORY ${d})
+      get_filename_component(name ${d} NAME)
+      file(GLOB srcs CONFIGURE_DEPENDS "${d}/*.cpp")
+      list(APPEND PLUGIN_SOURCES ${srcs})
+      string(APPEND PLUGIN_DECLS "void uwbsim_register_${kind1}_${name}(PluginRegistry&);\n")
+      string(APPEND PLUGIN_CALLS "    uwbsim_register_${kind1}_${name}(r);\n")
+    endif()
+  endforeach()
+endforeach()
+configure_file(src/core/plugins_generated.cpp.in ${CMAKE_BINARY_DIR}/generated/plugins_generated.cpp @ONLY)
+
+add_library(uwbsim_core STATIC
+  src/core/params.cpp
+  src/trajectory/trajectory.cpp
+  src/estimator/ekf.cpp
+  src/estimator/mm_tdoa.cpp
+  src/estimator/mm_twr.cpp
+  src/engine/world.cpp
+  src/engine/engine.cpp
+  src/engine/run.cpp
+  src/io/log_csv.cpp
+  src/io/summary.cpp
+  src/app/cli.cpp
+  ${PLUGIN_SOURCES}
+  ${CMAKE_BINARY_DIR}/generated/plugins_generated.cpp)
+target_include_directories(uwbsim_core PUBLIC include ${PUGIXML_INCLUDE} PRIVATE src)
+target_link_libraries(uwbsim_core PUBLIC Eigen3::Eigen Threads::Threads ${PUGIXML_LIB} uwb_schemes)
+target_compile_definitions(uwbsim_core PRIVATE
+  UWBSIM_DEFAULT_AGENT="${AGENT}" UWBSIM_DEFAULT_CONTROLLER="${CONTROLLER}" UWBSIM_DEFAULT_SCHEME="${BEACON}"
+  $<$<BOOL:${LOG}>:UWBSIM_LOG_ON>)
+
+add_executable(swarmulator src/app/main.cpp)
+target_link_libraries(swarmulator PRIVATE uwbsim_core)
+
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,69 @@
+# Thin wrapper over CMake, keeping the Swarmulator habit:
+#   make CONTROLLER=UWBSIM_controller AGENT=quadrotor BEACON=cicu ANIMATION=OFF LOG=ON
+# Each flag set gets its own out-of-source build directory under build/, so
+# switching flags never needs `make clean`; ninja tracks header dependencies.
+CONTROLLER ?= UWBSIM_controller
+AGENT      ?= quadrotor
+BEACON     ?= cicu
+ANIMATION  ?= OFF
+LOG        ?= OFF
+JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
+PYTHON     ?= $(shell [ -x /usr/bin/python3 ] && echo /usr/bin/python3 || echo python3)
+
+FLAGS_DIR  := $(CONTROLLER)-$(AGENT)-$(BEACON)-anim$(ANIMATION)-log$(LOG)
+BUILD_DIR  := build/$(FLAGS_DIR)
+GENERATOR  := $(shell command -v ninja >/dev/null 2>&1 && echo Ninja || echo "Unix Makefiles")
+CMAKE_FLAGS := -DCONTROLLER=$(CONTROLLER) -DAGENT=$(AGENT) -DBEACON=$(BEACON) -DANIMATION=$(ANIMATION) -DLOG=$(LOG)
+
+.PHONY: all build run test test-sanitize test-asan test-tsan firmware-check bench deps deps-test clean help
+
+all: build
+
+help:
+	@echo "make [CONTROLLER=..] [AGENT=..] [BEACON=simple|cu|cicu] [ANIMATION=ON|OFF] [LOG=ON|OFF]"
+	@echo "make run        install missing packages, build, run the default scenario"
+	@echo "make test       install missing packages, build and run every test"
+	@echo "make test-sanitize   the tests under ASan+UBSan and under TSan"
+	@echo "make firmware-check  compile the firmware for the Crazyflie's Cortex-M4F"
+	@echo "make bench      engine speed benchmark (scripts/bench.sh)"
+
+$(BUILD_DIR)/build.ninja $(BUILD_DIR)/Makefile:
+	cmake -S . -B $(BUILD_DIR) -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+
+build: $(if $(filter Ninja,$(GENERATOR)),$(BUILD_DIR)/build.ninja,$(BUILD_DIR)/Makefile)
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+	ln -sfn $(BUILD_DIR)/swarmulator swarmulator
+
+deps:
+	@scripts/install_deps.sh run
+
+deps-test:
+	@scripts/install_deps.sh test
+
+run: deps build
+	./swarmulator
+
+test: deps-test build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+# Sanitizer builds of the tests (CI runs both).
+test-asan:
+	cmake -S . -B build/asan -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Debug -DSANITIZE=address $(CMAKE_FLAGS)
+	cmake --build build/asan -j $(JOBS)
+	cd build/asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) -LE no_sanitize
+
+test-tsan:
+	cmake -S . -B build/tsan -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Debug -DSANITIZE=thread $(CMAKE_FLAGS)
+	cmake --build build/tsan -j $(JOBS)
+	cd build/tsan && TSAN_OPTIONS=halt_on_error=1 ctest --output-on-failure -j $(JOBS) -LE no_sanitize
+
+test-sanitize: deps-test test-asan test-tsan
+
+firmware-check: deps-test
+	$(MAKE) -C firmware check
+
+bench: build
+	scripts/bench.sh
+
+clean:
+	rm -rf build swarmulator

@@ -1,0 +1,135 @@
+<?xml version="1.0"?>
+<!-- UWB Swarmulator preferences. Every key the simulator reads is here, with its unit,
+     range and meaning; `./swarmulator --list-params` prints the same reference from the code.
+     Override any key with `--set key=value`. Relative paths are relative to the
+     directory you run ./swarmulator from (the repository root). -->
+<parameters>
+
+  <!-- ===== Scenario ===== -->
+  <!-- number of agents n (the positional N of ./swarmulator N sets it) (1 .. 64) -->
+  <agents>4</agents>
+  <!-- simulated time of one run [s] (0.001 .. 1e+06) -->
+  <duration_s>65</duration_s>
+  <!-- run seed; every random stream is seeded from (seed, entity, purpose) -->
+  <seed>1</seed>
+  <!-- inter-agent ranging scheme (SPEC 5); default = the BEACON build flag (default | simple | cu | cicu) -->
+  <scheme>default</scheme>
+  <!-- full: anchors heard everywhere; limited: the no-coverage zone is active (full | limited) -->
+  <coverage>limited</coverage>
+  <!-- inter-agent TWR rate f per agent, round-robin over peers; 0 = off [Hz] (0 .. 100) -->
+  <ranging_hz>10</ranging_hz>
+  <!-- threads: per-agent and beacon threads in lockstep; serial: one thread (threads | serial) -->
+  <engine>threads</engine>
+  <!-- sim seconds per wall second to pace at; 0 = as fast as possible (0 .. 1000) -->
+  <real_time_factor>0</real_time_factor>
+  <!-- vehicle plug-in; default = the AGENT build flag (default | quadrotor | pointmass) -->
+  <agent>default</agent>
+  <!-- controller plug-in; default = the CONTROLLER build flag (default | UWBSIM_controller) -->
+  <controller>default</controller>
+  <!-- shared default trajectory (t x y per line); agent k uses <stem><k><ext> beside it when that file exists -->
+  <trajectory_file>trajectories/xytrajectory.txt</trajectory_file>
+  <!-- agent k starts k*T/n into a closed trajectory of period T (true | false) -->
+  <stagger_agents>true</stagger_agents>
+
+  <!-- ===== Rates (control_hz, ekf_hz, tdoa_update_hz divide sim_hz; log_hz divides ekf_hz) ===== -->
+  <!-- simulation tick rate (dynamics and attitude loop) [Hz] (100 .. 100000) -->
+  <sim_hz>1000</sim_hz>
+  <!-- position loop and trajectory sampling rate; divides sim_hz [Hz] (1 .. 100000) -->
+  <control_hz>100</control_hz>
+  <!-- EKF prediction rate and metric sampling rate; divides sim_hz [Hz] (1 .. 100000) -->
+  <ekf_hz>250</ekf_hz>
+  <!-- maximum rate of TDOA updates in the EKF; divides sim_hz [Hz] (1 .. 100000) -->
+  <tdoa_update_hz>50</tdoa_update_hz>
+  <!-- rate of rows in the CSV log; divides ekf_hz [Hz] (1 .. 100000) -->
+  <log_hz>50</log_hz>
+
+  <!-- ===== Static anchors and coverage (SPEC 2, 3.5) ===== -->
+  <!-- static anchor positions 'x,y; x,y; ...' [m] -->
+  <anchors>-12,-1.5; 12,-1.5; -12,-3; 12,-3; -12,1.5; 12,1.5; -12,3; 12,3</anchors>
+  <!-- packets per second of each static anchor (TDMA, randomised slot order per frame) [Hz] (1 .. 1000) -->
+  <anchor_rate_hz>50</anchor_rate_hz>
+  <!-- static anchor range limit; 0 = unlimited [m] (0 .. 1e+06) -->
+  <anchor_range_m>0</anchor_range_m>
+  <!-- centre x of the no-coverage zone [m] (-1e+06 .. 1e+06) -->
+  <zone_center_x_m>0</zone_center_x_m>
+  <!-- centre y of the no-coverage zone [m] (-1e+06 .. 1e+06) -->
+  <zone_center_y_m>0</zone_center_y_m>
+  <!-- extent along x of the no-coverage zone [m] (0 .. 1e+06) -->
+  <zone_size_x_m>13</zone_size_x_m>
+  <!-- extent along y of the no-coverage zone [m] (0 .. 1e+06) -->
+  <zone_size_y_m>6.5</zone_size_y_m>
+  <!-- comma-separated indices of static anchors that never transmit (empty = none) -->
+  <disabled_anchors></disabled_anchors>
+
+  <!-- ===== Sensors (SPEC 2, 3.4, 3.5) ===== -->
+  <!-- TDOA range-difference noise of the generator [m] (0 .. 100) -->
+  <sigma_tdoa_m>0.22</sigma_tdoa_m>
+  <!-- TWR range noise of the generator [m] (0 .. 100) -->
+  <sigma_twr_m>0.16</sigma_twr_m>
+  <!-- accelerometer white noise per axis per sample [m/s^2] (0 .. 100) -->
+  <accel_noise_sigma_mps2>0.01</accel_noise_sigma_mps2>
+  <!-- per-agent constant bias per axis drawn from N(0, s^2) [m/s^2] (0 .. 100) -->
+  <accel_bias_sigma_mps2>0.01</accel_bias_sigma_mps2>
+  <!-- bias random-walk density; 0 = constant bias [m/s^2/sqrt(s)] (0 .. 100) -->
+  <accel_bias_walk_mps2_sqrt_s>0</accel_bias_walk_mps2_sqrt_s>
+
+  <!-- ===== Inter-agent ranging (SPEC 3.5, 5) ===== -->
+  <!-- delay from a TWR exchange to its EKF update; an even number of ticks [ms] (2 .. 1000) -->
+  <twr_latency_ms>10</twr_latency_ms>
+  <!-- inter-agent ranging range limit; 0 = unlimited [m] (0 .. 1e+06) -->
+  <twr_range_m>0</twr_range_m>
+  <!-- shared UWB packet budget; each dynamic anchor sends at most budget/n replies per second [packets/s] (1 .. 1e+06) -->
+  <radio_budget_pps>400</radio_budget_pps>
+
+  <!-- ===== Vehicle: Crazyflie 2.x (SPEC 3.1) ===== -->
+  <!-- vehicle mass (Crazyflie 2.1 bare: 0.027) [kg] (0.0001 .. 100) -->
+  <mass_kg>0.022</mass_kg>
+  <!-- arm length l [m] (0.0001 .. 10) -->
+  <arm_length_m>0.042</arm_length_m>
+  <!-- moment of inertia Ix [kg m^2] (1e-09 .. 10) -->
+  <inertia_xx_kgm2>9.1914e-6</inertia_xx_kgm2>
+  <!-- moment of inertia Iy [kg m^2] (1e-09 .. 10) -->
+  <inertia_yy_kgm2>9.1914e-6</inertia_yy_kgm2>
+  <!-- moment of inertia Iz [kg m^2] (1e-09 .. 10) -->
+  <inertia_zz_kgm2>2.28e-5</inertia_zz_kgm2>
+  <!-- gravitational acceleration g [m/s^2] (0.1 .. 100) -->
+  <gravity_mps2>9.81</gravity_mps2>
+  <!-- zero-mean Gaussian noise on each torque input U2..U4 per tick [N] (0 .. 10) -->
+  <torque_noise_sigma>0.005</torque_noise_sigma>
+
+  <!-- ===== Controller: cascaded PID (SPEC 3.2) ===== -->
+  <!-- position loop proportional gain [1/s^2] (0 .. 10000) -->
+  <pos_kp>2</pos_kp>
+  <!-- position loop derivative (velocity) gain [1/s] (0 .. 10000) -->
+  <pos_kd>2.5</pos_kd>
+  <!-- position loop integral gain [1/s^3] (0 .. 10000) -->
+  <pos_ki>0</pos_ki>
+  <!-- tilt limit of the desired roll and pitch [deg] (1 .. 60) -->
+  <max_tilt_deg>20</max_tilt_deg>
+  <!-- attitude loop proportional gain (angular acceleration per rad) [1/s^2] (0 .. 1e+07) -->
+  <att_kp>400</att_kp>
+  <!-- attitude loop derivative gain [1/s] (0 .. 100000) -->
+  <att_kd>40</att_kd>
+  <!-- attitude loop integral gain [1/s^3] (0 .. 1e+07) -->
+  <att_ki>0</att_ki>
+
+  <!-- ===== Estimator: EKF (SPEC 4) ===== -->
+  <!-- TDOA noise the EKF assumes [m] (1e-06 .. 100) -->
+  <ekf_sigma_tdoa_m>0.22</ekf_sigma_tdoa_m>
+  <!-- TWR noise the EKF and the schemes assume [m] (1e-06 .. 100) -->
+  <ekf_sigma_twr_m>0.16</ekf_sigma_twr_m>
+  <!-- accelerometer white noise the EKF assumes (per 1/sim_hz sample) [m/s^2] (0 .. 100) -->
+  <ekf_accel_noise_sigma_mps2>0.01</ekf_accel_noise_sigma_mps2>
+  <!-- initial standard deviation of the bias states [m/s^2] (0 .. 100) -->
+  <ekf_accel_bias_sigma_mps2>0.01</ekf_accel_bias_sigma_mps2>
+  <!-- bias random-walk density the EKF assumes [m/s^2/sqrt(s)] (0 .. 100) -->
+  <ekf_bias_walk_mps2_sqrt_s>0.0005</ekf_bias_walk_mps2_sqrt_s>
+  <!-- extra white acceleration noise for model errors (sampling of a moving vehicle) [m/s^2] (0 .. 100) -->
+  <ekf_accel_model_mps2>0.01</ekf_accel_model_mps2>
+  <!-- initial position error: drawn from and assumed as N(0, s^2) [m] (1e-06 .. 100) -->
+  <ekf_init_sigma_pos_m>0.1</ekf_init_sigma_pos_m>
+  <!-- initial velocity error: drawn from and assumed as N(0, s^2) [m/s] (1e-06 .. 100) -->
+  <ekf_init_sigma_vel_mps>0.05</ekf_init_sigma_vel_mps>
+  <!-- reject an update whose innovation exceeds this many sigmas; 0 = no gating [sigma] (0 .. 1000) -->
+  <gate_sigma>5</gate_sigma>
+</parameters>

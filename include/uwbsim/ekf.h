@@ -1,0 +1,53 @@
+// Per-agent EKF (SPEC 4): state [px, py, vx, vy, bx, by] (position, velocity,
+// accelerometer bias), accelerometer as the prediction input, scalar updates in
+// Joseph form. Measurement models live one per file (mm_tdoa.cpp, mm_twr.cpp).
+#pragma once
+#include <Eigen/Core>
+
+namespace uwbsim {
+
+struct Params;
+
+/// Noise model of the prediction step, derived from the preferences once.
+struct EkfNoise {
+  double accel_var_per_step_mps2_2;  // variance of the mean accelerometer reading over one EKF step
+  double bias_walk_var_per_s;        // bias random-walk density squared
+  static EkfNoise from(const Params& p);
+};
+
+/// Outcome of one scalar update.
+enum class UpdateOutcome { kApplied, kRejected };
+
+class Ekf {
+ public:
+  static constexpr int kN = 6;
+  using Vec = Eigen::Matrix<double, kN, 1>;
+  using Mat = Eigen::Matrix<double, kN, kN>;
+
+  /// Starts at position/velocity (x, y, vx, vy) with zero bias and diagonal covariance.
+  void init(double x_m, double y_m, double vx_mps, double vy_mps, double sigma_pos_m, double sigma_vel_mps,
+            double sigma_bias_mps2);
+  /// Propagates by dt with the mean accelerometer reading (ax, ay) over the step.
+  void predict(double ax_mps2, double ay_mps2, double dt_s, const EkfNoise& q);
+  /// Scalar update z = h(x) + v, v ~ N(0, r): `innovation` = z - h(x), `h_pos` = dh/d(px, py).
+  /// Rejected (state untouched) when gate_sigma > 0 and innovation^2 > gate^2 * S.
+  UpdateOutcome update_position_scalar(double innovation, double hx, double hy, double r_m2, double gate_sigma);
+
+  double px() const { return x_(0); }
+  double py() const { return x_(1); }
+  double vx() const { return x_(2); }
+  double vy() const { return x_(3); }
+  double bx() const { return x_(4); }
+  double by() const { return x_(5); }
+  double pxx() const { return P_(0, 0); }
+  double pxy() const { return P_(0, 1); }
+  double pyy() const { return P_(1, 1); }
+  const Vec& x() const { return x_; }
+  const Mat& P() const { return P_; }
+
+ private:
+  Vec x_ = Vec::Zero();
+  Mat P_ = Mat::Identity();
+};
+
+}  // namespace uwbsim

@@ -1,0 +1,121 @@
+// Params: every preference of conf/parameters.xml, validated once and then
+// never mutated (the MuJoCo "model"). Runs read it through const references.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace uwbsim {
+
+struct Point2 {
+  double x_m = 0.0;
+  double y_m = 0.0;
+};
+
+struct Params {
+  // --- scenario --------------------------------------------------------------
+  int agents = 4;
+  double duration_s = 65.0;
+  uint64_t seed = 1;
+  std::string scheme = "default";      // simple|cu|cicu|default (= the BEACON build flag)
+  std::string coverage = "limited";    // full|limited
+  double ranging_hz = 10.0;            // 0 turns inter-agent ranging off
+  std::string engine = "threads";      // threads|serial
+  double real_time_factor = 0.0;       // 0 = as fast as possible
+  std::string agent = "default";       // vehicle plug-in (default = AGENT build flag)
+  std::string controller = "default";  // controller plug-in (default = CONTROLLER build flag)
+  std::string trajectory_file = "trajectories/xytrajectory.txt";
+  bool stagger_agents = true;          // agent k starts k*T/n into a closed loop
+  // --- rates -----------------------------------------------------------------
+  int sim_hz = 1000;
+  int control_hz = 100;
+  int ekf_hz = 250;
+  int tdoa_update_hz = 50;
+  int log_hz = 50;
+  // --- static anchors and coverage -------------------------------------------
+  std::vector<Point2> anchors;
+  int anchor_rate_hz = 50;
+  double anchor_range_m = 0.0;  // 0 = no range limit
+  double zone_center_x_m = 0.0;
+  double zone_center_y_m = 0.0;
+  double zone_size_x_m = 13.0;
+  double zone_size_y_m = 6.5;
+  std::string disabled_anchors;  // comma-separated anchor indices that never transmit
+  // --- sensors ---------------------------------------------------------------
+  double sigma_tdoa_m = 0.22;
+  double sigma_twr_m = 0.16;
+  double accel_noise_sigma_mps2 = 0.01;
+  double accel_bias_sigma_mps2 = 0.01;
+  double accel_bias_walk_mps2_sqrt_s = 0.0;
+  // --- inter-agent ranging ---------------------------------------------------
+  double twr_latency_ms = 10.0;
+  double twr_range_m = 0.0;  // 0 = no range limit
+  double radio_budget_pps = 400.0;
+  // --- vehicle ---------------------------------------------------------------
+  double mass_kg = 0.022;
+  double arm_length_m = 0.042;
+  double inertia_xx_kgm2 = 9.1914e-6;
+  double inertia_yy_kgm2 = 9.1914e-6;
+  double inertia_zz_kgm2 = 2.28e-5;
+  double gravity_mps2 = 9.81;
+  double torque_noise_sigma = 0.005;
+  // --- controller ------------------------------------------------------------
+  double pos_kp = 2.0;
+  double pos_kd = 2.5;
+  double pos_ki = 0.0;
+  double max_tilt_deg = 20.0;
+  double att_kp = 400.0;
+  double att_kd = 40.0;
+  double att_ki = 0.0;
+  // --- estimator -------------------------------------------------------------
+  double ekf_sigma_tdoa_m = 0.22;
+  double ekf_sigma_twr_m = 0.16;
+  double ekf_accel_noise_sigma_mps2 = 0.01;
+  double ekf_accel_bias_sigma_mps2 = 0.01;
+  double ekf_bias_walk_mps2_sqrt_s = 0.0005;
+  double ekf_accel_model_mps2 = 0.01;
+  double ekf_init_sigma_pos_m = 0.1;
+  double ekf_init_sigma_vel_mps = 0.05;
+  double gate_sigma = 5.0;  // 0 = no gating
+
+  // Derived values (computed by finalize(), never set by the user).
+  int ticks_per_control = 0, ticks_per_ekf = 0, ticks_per_tdoa_update = 0, ticks_per_log = 0;
+  std::vector<bool> anchor_enabled;
+  std::string resolved_scheme, resolved_agent, resolved_controller;
+
+  bool limited() const { return coverage == "limited"; }
+  double dt_s() const { return 1.0 / sim_hz; }
+  int64_t total_ticks() const;
+};
+
+/// Build-time plug-in choices (CONTROLLER=, AGENT=, BEACON= make flags).
+struct BuildDefaults {
+  std::string agent, controller, scheme;
+};
+BuildDefaults build_defaults();
+
+/// Description of one preference, for XML/--set parsing, docs and the saved copy.
+struct ParamInfo {
+  std::string key;
+  std::string type;      // int|uint|real|bool|choice|text|points
+  std::string unit;
+  std::string help;
+  std::string choices;   // for choice: "a|b|c"
+  double min = 0, max = 0;
+  bool has_range = false;
+};
+const std::vector<ParamInfo>& param_table();
+
+/// Loads an XML preferences file over the defaults. Throws InputError.
+Params load_params_file(const std::string& path);
+/// Applies "key=value" from the command line. Throws InputError.
+void apply_override(Params& p, const std::string& assignment, const std::string& where);
+/// Checks ranges and cross-field rules and fills the derived fields. Throws InputError.
+void finalize(Params& p, const std::string& where);
+/// Text value of a preference as it would be written in the XML.
+std::string param_value_text(const Params& p, const std::string& key);
+/// Writes the fully resolved preferences as a loadable XML file.
+void write_resolved_params(const Params& p, const std::string& path);
+
+}  // namespace uwbsim

@@ -1,0 +1,81 @@
+// Crazyflie-like quadrotor in 2-D (SPEC 3.1) with its attitude loop (SPEC 3.2,
+// inner loop at the tick rate on the true attitude). psi = 0 and z is held, so
+// U1 = m g / (cos(phi) cos(theta)) and the yaw equation drops out.
+#include <algorithm>
+#include <cmath>
+
+#include "uwbsim/params.h"
+#include "uwbsim/plugins.h"
+
+namespace uwbsim {
+namespace {
+
+class Quadrotor final : public Vehicle {
+ public:
+  explicit Quadrotor(const Params& p)
+      : dt_(p.dt_s()),
+        g_(p.gravity_mps2),
+        l_over_ix_(p.arm_length_m / p.inertia_xx_kgm2),
+        l_over_iy_(p.arm_length_m / p.inertia_yy_kgm2),
+        iy_minus_iz_over_ix_((p.inertia_yy_kgm2 - p.inertia_zz_kgm2) / p.inertia_xx_kgm2),
+        iz_minus_ix_over_iy_((p.inertia_zz_kgm2 - p.inertia_xx_kgm2) / p.inertia_yy_kgm2),
+        kp_(p.att_kp),
+        kd_(p.att_kd),
+        ki_(p.att_ki),
+        max_tilt_rad_(p.max_tilt_deg * M_PI / 180.0),
+        sigma_u_(p.torque_noise_sigma) {}
+
+  void reset(double x, double y, double vx, double vy) override {
+    k_ = Kinematics{};
+    k_.x_m = x;
+    k_.y_m = y;
+    k_.vx_mps = vx;
+    k_.vy_mps = vy;
+    rate_roll_ = rate_pitch_ = int_roll_ = int_pitch_ = 0.0;
+  }
+
+  void step(double ax_cmd, double ay_cmd, Rng& noise) override {
+    // Desired attitude: exact inverse of x'' = g tan(theta), y'' = -g tan(phi)/cos(theta), tilt-limited.
+    const double pitch_d = std::clamp(std::atan(ax_cmd / g_), -max_tilt_rad_, max_tilt_rad_);
+    const double roll_d = std::clamp(std::atan(-ay_cmd * std::cos(pitch_d) / g_), -max_tilt_rad_, max_tilt_rad_);
+    // Attitude PID -> U2, U3 (N; torque = l * U), plus actuator noise.
+    const double e_roll = roll_d - k_.roll_rad, e_pitch = pitch_d - k_.pitch_rad;
+    int_roll_ += e_roll * dt_;
+    int_pitch_ += e_pitch * dt_;
+    const double u2 = (kp_ * e_roll - kd_ * rate_roll_ + ki_ * int_roll_) / l_over_ix_ + noise.normal(sigma_u_);
+    const double u3 = (kp_ * e_pitch - kd_ * rate_pitch_ + ki_ * int_pitch_) / l_over_iy_ + noise.normal(sigma_u_);
+    // Rigid body, psi = psi' = 0: the gyroscopic coupling terms carry psi' and vanish.
+    const double psi_rate = 0.0;
+    const double roll_acc = rate_pitch_ * psi_rate * iy_minus_iz_over_ix_ + l_over_ix_ * u2;
+    const double pitch_acc = rate_roll_ * psi_rate * iz_minus_ix_over_iy_ + l_over_iy_ * u3;
+    // Translational acceleration with U1/m = g / (cos(phi) cos(theta)).
+    const double cr = std::cos(k_.roll_rad), sr = std::sin(k_.roll_rad);
+    const double cp = std::cos(k_.pitch_rad), sp = std::sin(k_.pitch_rad);
+    const double u1_over_m = g_ / (cr * cp);
+    k_.ax_mps2 = cr * sp * u1_over_m;
+    k_.ay_mps2 = -sr * u1_over_m;
+    // Exact integration of a constant acceleration over the tick (velocity Verlet form).
+    const double h = 0.5 * dt_ * dt_;
+    k_.x_m += k_.vx_mps * dt_ + h * k_.ax_mps2;
+    k_.y_m += k_.vy_mps * dt_ + h * k_.ay_mps2;
+    k_.vx_mps += k_.ax_mps2 * dt_;
+    k_.vy_mps += k_.ay_mps2 * dt_;
+    k_.roll_rad += rate_roll_ * dt_ + h * roll_acc;
+    k_.pitch_rad += rate_pitch_ * dt_ + h * pitch_acc;
+    rate_roll_ += roll_acc * dt_;
+    rate_pitch_ += pitch_acc * dt_;
+  }
+
+ private:
+  double dt_, g_, l_over_ix_, l_over_iy_, iy_minus_iz_over_ix_, iz_minus_ix_over_iy_;
+  double kp_, kd_, ki_, max_tilt_rad_, sigma_u_;
+  double rate_roll_ = 0, rate_pitch_ = 0, int_roll_ = 0, int_pitch_ = 0;
+};
+
+}  // namespace
+
+void uwbsim_register_agent_quadrotor(PluginRegistry& r) {
+  r.vehicles["quadrotor"] = [](const Params& p) { return std::make_unique<Quadrotor>(p); };
+}
+
+}  // namespace uwbsim

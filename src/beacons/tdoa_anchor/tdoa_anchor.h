@@ -1,0 +1,24 @@
+// Static UWB anchors (LPS TDoA3 style, SPEC 3.5): each anchor sends
+// anchor_rate_hz packets per second in a TDMA frame whose slot order is
+// re-drawn every frame (as TDoA3 randomises its slots), from a stream keyed
+// by (seed, frame), so every anchor thread computes the same order alone.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "uwbsim/params.h"
+
+namespace uwbsim {
+
+struct AnchorPacket {
+  int64_t tick;
+  int anchor;
+};
+
+/// Appends anchor `j`'s packets with ticks in [t0, t1), in tick order.
+void tdoa_anchor_packets(const Params& p, int j, int64_t t0, int64_t t1, std::vector<AnchorPacket>& out);
+
+/// Ticks of one TDMA frame (the longest gap between packets of one anchor's pair).
+int64_t tdoa_frame_ticks(const Params& p);
+
+}  // namespace uwbsim

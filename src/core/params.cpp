@@ -1,0 +1,424 @@
+// Preference registry: one table drives XML parsing, --set, validation, the
+// saved copy beside each log and `--list-params` (the README reference).
+#include "uwbsim/params.h"
+
+#include <pugixml.hpp>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "uwbsim/error.h"
+
+#ifndef UWBSIM_DEFAULT_AGENT
+#define UWBSIM_DEFAULT_AGENT "quadrotor"
+#endif
+#ifndef UWBSIM_DEFAULT_CONTROLLER
+#define UWBSIM_DEFAULT_CONTROLLER "UWBSIM_controller"
+#endif
+#ifndef UWBSIM_DEFAULT_SCHEME
+#define UWBSIM_DEFAULT_SCHEME "cicu"
+#endif
+
+namespace uwbsim {
+
+BuildDefaults build_defaults() { return {UWBSIM_DEFAULT_AGENT, UWBSIM_DEFAULT_CONTROLLER, UWBSIM_DEFAULT_SCHEME}; }
+
+int64_t Params::total_ticks() const { return static_cast<int64_t>(std::llround(duration_s * sim_hz)); }
+
+namespace {
+
+struct Entry {
+  ParamInfo info;
+  std::function<void(Params&, const std::string&, const std::string&)> set;  // (params, text, where)
+  std::function<std::string(const Params&)> get;
+};
+
+std::string fmt_real(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  // Prefer the shortest text that reads back to the same double.
+  for (int prec = 1; prec <= 17; ++prec) {
+    char b2[64];
+    std::snprintf(b2, sizeof b2, "%.*g", prec, v);
+    if (std::strtod(b2, nullptr) == v) return b2;
+  }
+  return buf;
+}
+
+double parse_real(const std::string& key, const std::string& text, const std::string& where) {
+  const char* s = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  double v = std::strtod(s, &end);
+  while (end && *end == ' ') ++end;
+  if (text.empty() || end == s || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+    throw InputError(where, key, "'" + text + "' is not a number", "a finite real number");
+  return v;
+}
+
+long long parse_int(const std::string& key, const std::string& text, const std::string& where) {
+  const char* s = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  long long v = std::strtoll(s, &end, 10);
+  while (end && *end == ' ') ++end;
+  if (text.empty() || end == s || *end != '\0' || errno == ERANGE)
+    throw InputError(where, key, "'" + text + "' is not an integer", "a whole number");
+  return v;
+}
+
+std::string trim(const std::string& s) {
+  size_t a = s.find_first_not_of(" \t\r\n");
+  if (a == std::string::npos) return "";
+  size_t b = s.find_last_not_of(" \t\r\n");
+  return s.substr(a, b - a + 1);
+}
+
+void check_range(const ParamInfo& info, double v, const std::string& text, const std::string& where) {
+  if (info.has_range && (v < info.min || v > info.max)) {
+    throw InputError(where, info.key, "value " + text + " is out of range",
+                     "a value in [" + fmt_real(info.min) + ", " + fmt_real(info.max) + "]");
+  }
+}
+
+std::vector<Entry> make_table() {
+  std::vector<Entry> t;
+  auto real = [&t](const char* key, double Params::*m, const char* unit, double lo, double hi, const char* help) {
+    Entry e;
+    e.info = {key, "real", unit, help, "", lo, hi, true};
+    ParamInfo info = e.info;
+    e.set = [m, info](Params& p, const std::string& s, const std::string& w) {
+      double v = parse_real(info.key, s, w);
+      check_range(info, v, s, w);
+      p.*m = v;
+    };
+    e.get = [m](const Params& p) { return fmt_real(p.*m); };
+    t.push_back(std::move(e));
+  };
+  auto integer = [&t](const char* key, int Params::*m, const char* unit, double lo, double hi, const char* help) {
+    Entry e;
+    e.info = {key, "int", unit, help, "", lo, hi, true};
+    ParamInfo info = e.info;
+    e.set = [m, info](Params& p, const std::string& s, const std::string& w) {
+      long long v = parse_int(info.key, s, w);
+      check_range(info, static_cast<double>(v), s, w);
+      p.*m = static_cast<int>(v);
+    };
+    e.get = [m](const Params& p) { return std::to_string(p.*m); };
+    t.push_back(std::move(e));
+  };
+  auto boolean = [&t](const char* key, bool Params::*m, const char* help) {
+    Entry e;
+    e.info = {key, "bool", "", help, "true|false", 0, 0, false};
+    ParamInfo info = e.info;
+    e.set = [m, info](Params& p, const std::string& s, const std::string& w) {
+      if (s == "true" || s == "1" || s == "on") p.*m = true;
+      else if (s == "false" || s == "0" || s == "off") p.*m = false;
+      else throw InputError(w, info.key, "'" + s + "' is not a boolean", "true or false");
+    };
+    e.get = [m](const Params& p) { return std::string(p.*m ? "true" : "false"); };
+    t.push_back(std::move(e));
+  };
+  auto choice = [&t](const char* key, std::string Params::*m, const char* choices, const char* help) {
+    Entry e;
+    e.info = {key, "choice", "", help, choices, 0, 0, false};
+    ParamInfo info = e.info;
+    e.set = [m, info](Params& p, const std::string& s, const std::string& w) {
+      std::stringstream ss(info.choices);
+      std::string c;
+      while (std::getline(ss, c, '|'))
+        if (c == s) { p.*m = s; return; }
+      throw InputError(w, info.key, "'" + s + "' is not allowed", "one of " + info.choices);
+    };
+    e.get = [m](const Params& p) { return p.*m; };
+    t.push_back(std::move(e));
+  };
+  auto text = [&t](const char* key, std::string Params::*m, const char* help) {
+    Entry e;
+    e.info = {key, "text", "", help, "", 0, 0, false};
+    e.set = [m](Params& p, const std::string& s, const std::string&) { p.*m = s; };
+    e.get = [m](const Params& p) { return p.*m; };
+    t.push_back(std::move(e));
+  };
+
+  // Scenario
+  integer("agents", &Params::agents, "", 1, 64, "number of agents n (the positional N of ./swarmulator N sets it)");
+  real("duration_s", &Params::duration_s, "s", 0.001, 1e6, "simulated time of one run");
+  {
+    Entry e;
+    e.info = {"seed", "uint", "", "run seed; every random stream is seeded from (seed, entity, purpose)", "", 0, 0, false};
+    e.set = [](Params& p, const std::string& s, const std::string& w) {
+      if (s.empty() || s[0] == '-') throw InputError(w, "seed", "'" + s + "' is not a seed", "a non-negative integer");
+      char* end = nullptr;
+      errno = 0;
+      unsigned long long v = std::strtoull(s.c_str(), &end, 10);
+      if (*end != '\0' || errno == ERANGE) throw InputError(w, "seed", "'" + s + "' is not a seed", "a non-negative integer");
+      p.seed = v;
+    };
+    e.get = [](const Params& p) { return std::to_string(p.seed); };
+    t.push_back(std::move(e));
+  }
+  choice("scheme", &Params::scheme, "default|simple|cu|cicu",
+         "inter-agent ranging scheme (SPEC 5); default = the BEACON build flag");
+  choice("coverage", &Params::coverage, "full|limited", "full: anchors heard everywhere; limited: the no-coverage zone is active");
+  real("ranging_hz", &Params::ranging_hz, "Hz", 0, 100, "inter-agent TWR rate f per agent, round-robin over peers; 0 = off");
+  choice("engine", &Params::engine, "threads|serial", "threads: per-agent and beacon threads in lockstep; serial: one thread");
+  real("real_time_factor", &Params::real_time_factor, "", 0, 1000, "sim seconds per wall second to pace at; 0 = as fast as possible");
+  choice("agent", &Params::agent, "default|quadrotor|pointmass", "vehicle plug-in; default = the AGENT build flag");
+  choice("controller", &Params::controller, "default|UWBSIM_controller", "controller plug-in; default = the CONTROLLER build flag");
+  text("trajectory_file", &Params::trajectory_file,
+       "shared default trajectory (t x y per line); agent k uses <stem><k><ext> beside it when that file exists");
+  boolean("stagger_agents", &Params::stagger_agents, "agent k starts k*T/n into a closed trajectory of period T");
+  // Rates
+  integer("sim_hz", &Params::sim_hz, "Hz", 100, 100000, "simulation tick rate (dynamics and attitude loop)");
+  integer("control_hz", &Params::control_hz, "Hz", 1, 100000, "position loop and trajectory sampling rate; divides sim_hz");
+  integer("ekf_hz", &Params::ekf_hz, "Hz", 1, 100000, "EKF prediction rate and metric sampling rate; divides sim_hz");
+  integer("tdoa_update_hz", &Params::tdoa_update_hz, "Hz", 1, 100000, "maximum rate of TDOA updates in the EKF; divides sim_hz");
+  integer("log_hz", &Params::log_hz, "Hz", 1, 100000, "rate of rows in the CSV log; divides ekf_hz");
+  // Anchors
+  {
+    Entry e;
+    e.info = {"anchors", "points", "m", "static anchor positions 'x,y; x,y; ...'", "", 0, 0, false};
+    e.set = [](Params& p, const std::string& s, const std::string& w) {
+      std::vector<Point2> pts;
+      std::stringstream ss(s);
+      std::string item;
+      while (std::getline(ss, item, ';')) {
+        item = trim(item);
+        if (item.empty()) continue;
+        size_t c = item.find(',');
+        if (c == std::string::npos)
+          throw InputError(w, "anchors", "'" + item + "' is not a point", "'x,y' pairs separated by ';'");
+        Point2 pt;
+        pt.x_m = parse_real("anchors", trim(item.substr(0, c)), w);
+        pt.y_m = parse_real("anchors", trim(item.substr(c + 1)), w);
+        pts.push_back(pt);
+      }
+      if (pts.size() < 2 || pts.size() > 32)
+        throw InputError(w, "anchors", std::to_string(pts.size()) + " anchors given", "between 2 and 32 anchors");
+      p.anchors = pts;
+    };
+    e.get = [](const Params& p) {
+      std::string s;
+      for (size_t i = 0; i < p.anchors.size(); ++i) {
+        if (i) s += "; ";
+        s += fmt_real(p.anchors[i].x_m) + "," + fmt_real(p.anchors[i].y_m);
+      }
+      return s;
+    };
+    t.push_back(std::move(e));
+  }
+  integer("anchor_rate_hz", &Params::anchor_rate_hz, "Hz", 1, 1000, "packets per second of each static anchor (TDMA, randomised slot order per frame)");
+  real("anchor_range_m", &Params::anchor_range_m, "m", 0, 1e6, "static anchor range limit; 0 = unlimited");
+  real("zone_center_x_m", &Params::zone_center_x_m, "m", -1e6, 1e6, "centre x of the no-coverage zone");
+  real("zone_center_y_m", &Params::zone_center_y_m, "m", -1e6, 1e6, "centre y of the no-coverage zone");
+  real("zone_size_x_m", &Params::zone_size_x_m, "m", 0, 1e6, "extent along x of the no-coverage zone");
+  real("zone_size_y_m", &Params::zone_size_y_m, "m", 0, 1e6, "extent along y of the no-coverage zone");
+  text("disabled_anchors", &Params::disabled_anchors, "comma-separated indices of static anchors that never transmit (empty = none)");
+  // Sensors
+  real("sigma_tdoa_m", &Params::sigma_tdoa_m, "m", 0, 100, "TDOA range-difference noise of the generator");
+  real("sigma_twr_m", &Params::sigma_twr_m, "m", 0, 100, "TWR range noise of the generator");
+  real("accel_noise_sigma_mps2", &Params::accel_noise_sigma_mps2, "m/s^2", 0, 100, "accelerometer white noise per axis per sample");
+  real("accel_bias_sigma_mps2", &Params::accel_bias_sigma_mps2, "m/s^2", 0, 100, "per-agent constant bias per axis drawn from N(0, s^2)");
+  real("accel_bias_walk_mps2_sqrt_s", &Params::accel_bias_walk_mps2_sqrt_s, "m/s^2/sqrt(s)", 0, 100, "bias random-walk density; 0 = constant bias");
+  // Inter-agent ranging
+  real("twr_latency_ms", &Params::twr_latency_ms, "ms", 2, 1000, "delay from a TWR exchange to its EKF update; an even number of ticks");
+  real("twr_range_m", &Params::twr_range_m, "m", 0, 1e6, "inter-agent ranging range limit; 0 = unlimited");
+  real("radio_budget_pps", &Params::radio_budget_pps, "packets/s", 1, 1e6, "shared UWB packet budget; each dynamic anchor sends at most budget/n replies per second");
+  // Vehicle
+  real("mass_kg", &Params::mass_kg, "kg", 1e-4, 100, "vehicle mass (Crazyflie 2.1 bare: 0.027)");
+  real("arm_length_m", &Params::arm_length_m, "m", 1e-4, 10, "arm length l");
+  real("inertia_xx_kgm2", &Params::inertia_xx_kgm2, "kg m^2", 1e-9, 10, "moment of inertia Ix");
+  real("inertia_yy_kgm2", &Params::inertia_yy_kgm2, "kg m^2", 1e-9, 10, "moment of inertia Iy");
+  real("inertia_zz_kgm2", &Params::inertia_zz_kgm2, "kg m^2", 1e-9, 10, "moment of inertia Iz");
+  real("gravity_mps2", &Params::gravity_mps2, "m/s^2", 0.1, 100, "gravitational acceleration g");
+  real("torque_noise_sigma", &Params::torque_noise_sigma, "N", 0, 10, "zero-mean Gaussian noise on each torque input U2..U4 per tick");
+  // Controller
+  real("pos_kp", &Params::pos_kp, "1/s^2", 0, 1e4, "position loop proportional gain");
+  real("pos_kd", &Params::pos_kd, "1/s", 0, 1e4, "position loop derivative (velocity) gain");
+  real("pos_ki", &Params::pos_ki, "1/s^3", 0, 1e4, "position loop integral gain");
+  real("max_tilt_deg", &Params::max_tilt_deg, "deg", 1, 60, "tilt limit of the desired roll and pitch");
+  real("att_kp", &Params::att_kp, "1/s^2", 0, 1e7, "attitude loop proportional gain (angular acceleration per rad)");
+  real("att_kd", &Params::att_kd, "1/s", 0, 1e5, "attitude loop derivative gain");
+  real("att_ki", &Params::att_ki, "1/s^3", 0, 1e7, "attitude loop integral gain");
+  // Estimator
+  real("ekf_sigma_tdoa_m", &Params::ekf_sigma_tdoa_m, "m", 1e-6, 100, "TDOA noise the EKF assumes");
+  real("ekf_sigma_twr_m", &Params::ekf_sigma_twr_m, "m", 1e-6, 100, "TWR noise the EKF and the schemes assume");
+  real("ekf_accel_noise_sigma_mps2", &Params::ekf_accel_noise_sigma_mps2, "m/s^2", 0, 100, "accelerometer white noise the EKF assumes (per 1/sim_hz sample)");
+  real("ekf_accel_bias_sigma_mps2", &Params::ekf_accel_bias_sigma_mps2, "m/s^2", 0, 100, "initial standard deviation of the bias states");
+  real("ekf_bias_walk_mps2_sqrt_s", &Params::ekf_bias_walk_mps2_sqrt_s, "m/s^2/sqrt(s)", 0, 100, "bias random-walk density the EKF assumes");
+  real("ekf_accel_model_mps2", &Params::ekf_accel_model_mps2, "m/s^2", 0, 100, "extra white acceleration noise for model errors (sampling of a moving vehicle)");
+  real("ekf_init_sigma_pos_m", &Params::ekf_init_sigma_pos_m, "m", 1e-6, 100, "initial position error: drawn from and assumed as N(0, s^2)");
+  real("ekf_init_sigma_vel_mps", &Params::ekf_init_sigma_vel_mps, "m/s", 1e-6, 100, "initial velocity error: drawn from and assumed as N(0, s^2)");
+  real("gate_sigma", &Params::gate_sigma, "sigma", 0, 1e3, "reject an update whose innovation exceeds this many sigmas; 0 = no gating");
+  return t;
+}
+
+const std::vector<Entry>& table() {
+  static const std::vector<Entry> t = make_table();
+  return t;
+}
+
+const Entry* find(const std::string& key) {
+  for (const Entry& e : table())
+    if (e.info.key == key) return &e;
+  return nullptr;
+}
+
+std::string known_keys_hint(const std::string& key) {
+  // Suggest a key that shares a prefix, to catch typos.
+  std::string best;
+  size_t best_len = 0;
+  for (const Entry& e : table()) {
+    size_t n = 0;
+    while (n < key.size() && n < e.info.key.size() && key[n] == e.info.key[n]) ++n;
+    if (n > best_len) { best_len = n; best = e.info.key; }
+  }
+  if (best_len >= 3) return "a known preference such as '" + best + "' (see --list-params)";
+  return "a known preference (see --list-params)";
+}
+
+void set_value(Params& p, const std::string& key, const std::string& value, const std::string& where) {
+  const Entry* e = find(key);
+  if (!e) throw InputError(where, key, "unknown preference", known_keys_hint(key));
+  e->set(p, value, where);
+}
+
+Params default_params() {
+  Params p;
+  p.anchors = {{-12, -1.5}, {12, -1.5}, {-12, -3}, {12, -3}, {-12, 1.5}, {12, 1.5}, {-12, 3}, {12, 3}};
+  return p;
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else o += c;
+  }
+  return o;
+}
+
+}  // namespace
+
+const std::vector<ParamInfo>& param_table() {
+  static const std::vector<ParamInfo> infos = [] {
+    std::vector<ParamInfo> v;
+    for (const Entry& e : table()) v.push_back(e.info);
+    return v;
+  }();
+  return infos;
+}
+
+Params load_params_file(const std::string& path) {
+  Params p = default_params();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open the preferences file", "a readable XML file (see --conf)");
+  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto line_of = [&content](ptrdiff_t offset) {
+    int line = 1;
+    for (ptrdiff_t i = 0; i < offset && i < static_cast<ptrdiff_t>(content.size()); ++i)
+      if (content[static_cast<size_t>(i)] == '\n') ++line;
+    return line;
+  };
+  pugi::xml_document doc;
+  pugi::xml_parse_result r = doc.load_buffer(content.data(), content.size());
+  if (!r) {
+    throw InputError(path + ":" + std::to_string(line_of(r.offset)), "", std::string("malformed XML: ") + r.description(),
+                     "well-formed XML");
+  }
+  pugi::xml_node root = doc.document_element();
+  if (std::string(root.name()) != "parameters")
+    throw InputError(path + ":" + std::to_string(line_of(root.offset_debug())), root.name(), "wrong root element",
+                     "<parameters> as the root element");
+  std::set<std::string> seen;
+  for (pugi::xml_node n = root.first_child(); n; n = n.next_sibling()) {
+    if (n.type() != pugi::node_element) continue;
+    const std::string where = path + ":" + std::to_string(line_of(n.offset_debug()));
+    const std::string key = n.name();
+    if (!seen.insert(key).second) throw InputError(where, key, "preference given twice", "each preference once");
+    if (n.first_child() && n.first_child().type() == pugi::node_element)
+      throw InputError(where, key, "nested elements are not preferences", "<key>value</key>");
+    set_value(p, key, trim(n.text().as_string()), where);
+  }
+  return p;
+}
+
+void apply_override(Params& p, const std::string& assignment, const std::string& where) {
+  size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(where, "--set", "'" + assignment + "' is not an assignment", "key=value");
+  set_value(p, trim(assignment.substr(0, eq)), trim(assignment.substr(eq + 1)), where);
+}
+
+void finalize(Params& p, const std::string& where) {
+  if (p.anchors.empty()) p.anchors = default_params().anchors;
+  auto divides = [&](const char* key, int rate, int base, const char* base_key) {
+    if (base % rate != 0)
+      throw InputError(where, key, std::to_string(rate) + " does not divide " + base_key + "=" + std::to_string(base),
+                       std::string("a divisor of ") + base_key);
+  };
+  divides("control_hz", p.control_hz, p.sim_hz, "sim_hz");
+  divides("ekf_hz", p.ekf_hz, p.sim_hz, "sim_hz");
+  divides("tdoa_update_hz", p.tdoa_update_hz, p.sim_hz, "sim_hz");
+  divides("log_hz", p.log_hz, p.ekf_hz, "ekf_hz");
+  p.ticks_per_control = p.sim_hz / p.control_hz;
+  p.ticks_per_ekf = p.sim_hz / p.ekf_hz;
+  p.ticks_per_tdoa_update = p.sim_hz / p.tdoa_update_hz;
+  p.ticks_per_log = p.sim_hz / p.log_hz;
+  const int n_anchor = static_cast<int>(p.anchors.size());
+  if (p.anchor_rate_hz * n_anchor > p.sim_hz)
+    throw InputError(where, "anchor_rate_hz", "anchors would send more than one packet per tick",
+                     "anchor_rate_hz * number of anchors <= sim_hz");
+  const double lat_ticks = p.twr_latency_ms * 1e-3 * p.sim_hz;
+  if (std::fabs(lat_ticks - std::round(lat_ticks)) > 1e-9 || std::llround(lat_ticks) % 2 != 0 || lat_ticks < 2)
+    throw InputError(where, "twr_latency_ms", "must be an even number (>= 2) of simulation ticks",
+                     "a multiple of 2/sim_hz seconds");
+  if (p.ranging_hz * 1.0 > p.sim_hz) throw InputError(where, "ranging_hz", "faster than the tick rate", "<= sim_hz");
+  p.anchor_enabled.assign(static_cast<size_t>(n_anchor), true);
+  {
+    std::stringstream ss(p.disabled_anchors);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+      item = trim(item);
+      if (item.empty()) continue;
+      long long idx = parse_int("disabled_anchors", item, where);
+      if (idx < 0 || idx >= n_anchor)
+        throw InputError(where, "disabled_anchors", "anchor index " + item + " does not exist",
+                         "indices 0.." + std::to_string(n_anchor - 1));
+      p.anchor_enabled[static_cast<size_t>(idx)] = false;
+    }
+  }
+  const BuildDefaults d = build_defaults();
+  p.resolved_scheme = p.scheme == "default" ? d.scheme : p.scheme;
+  p.resolved_agent = p.agent == "default" ? d.agent : p.agent;
+  p.resolved_controller = p.controller == "default" ? d.controller : p.controller;
+}
+
+std::string param_value_text(const Params& p, const std::string& key) {
+  const Entry* e = find(key);
+  return e ? e->get(p) : std::string();
+}
+
+void write_resolved_params(const Params& p, const std::string& path) {
+  std::ofstream out(path);
+  out << "<?xml version=\"1.0\"?>\n<!-- fully resolved preferences of a run; load with --conf -->\n<parameters>\n";
+  for (const Entry& e : table()) {
+    std::string v = e.get(p);
+    if (e.info.key == "scheme") v = p.resolved_scheme;
+    if (e.info.key == "agent") v = p.resolved_agent;
+    if (e.info.key == "controller") v = p.resolved_controller;
+    out << "  <" << e.info.key << ">" << xml_escape(v) << "</" << e.info.key << ">\n";
+  }
+  out << "</parameters>\n";
+}
+
+}  // namespace uwbsim

@@ -1,0 +1,37 @@
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include "../io/log_csv.h"
+#include "engine.h"
+
+namespace uwbsim {
+
+RunResult run_scenario(const Params& p, const RunOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::unique_ptr<World> w = make_world(p, !opt.log_path.empty());
+  std::unique_ptr<CsvLog> log;
+  if (!opt.log_path.empty()) log = std::make_unique<CsvLog>(opt.log_path, p);
+  const int64_t flush_every = std::max<int64_t>(1, p.sim_hz / w->epoch_ticks);  // about once per simulated second
+  auto between = [&](int64_t k) {
+    if (log && ((k + 1) % flush_every == 0 || k + 1 == w->epochs())) log->write(take_log_rows(*w), p.sim_hz);
+    if (opt.observer) opt.observer((k + 1) * w->epoch_ticks, agent_views(*w));
+    if (p.real_time_factor > 0) {  // pacing for watching only: never changes a result
+      const double sim_s = static_cast<double>((k + 1) * w->epoch_ticks) / p.sim_hz;
+      std::this_thread::sleep_until(wall0 + std::chrono::duration<double>(sim_s / p.real_time_factor));
+    }
+  };
+  if (p.engine == "serial")
+    run_serial(*w, between);
+  else
+    run_threads(*w, between);
+  RunResult r = finish_results(*w);
+  if (log) {
+    log->close();
+    write_resolved_params(p, CsvLog::params_path(opt.log_path));
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return r;
+}
+
+}  // namespace uwbsim

@@ -1,0 +1,86 @@
+#include "uwbsim/ekf.h"
+
+#include <cmath>
+
+#include "uwbsim/params.h"
+
+namespace uwbsim {
+
+EkfNoise EkfNoise::from(const Params& p) {
+  // The mean of N = sim_hz/ekf_hz independent samples of sigma_a has variance sigma_a^2/N;
+  // the model term covers sampling a moving vehicle with a piecewise-constant input.
+  const double n = static_cast<double>(p.ticks_per_ekf);
+  EkfNoise q;
+  q.accel_var_per_step_mps2_2 =
+      p.ekf_accel_noise_sigma_mps2 * p.ekf_accel_noise_sigma_mps2 / n + p.ekf_accel_model_mps2 * p.ekf_accel_model_mps2;
+  q.bias_walk_var_per_s = p.ekf_bias_walk_mps2_sqrt_s * p.ekf_bias_walk_mps2_sqrt_s;
+  return q;
+}
+
+void Ekf::init(double x_m, double y_m, double vx_mps, double vy_mps, double sigma_pos_m, double sigma_vel_mps,
+               double sigma_bias_mps2) {
+  x_ << x_m, y_m, vx_mps, vy_mps, 0.0, 0.0;
+  P_.setZero();
+  P_(0, 0) = P_(1, 1) = sigma_pos_m * sigma_pos_m;
+  P_(2, 2) = P_(3, 3) = sigma_vel_mps * sigma_vel_mps;
+  P_(4, 4) = P_(5, 5) = sigma_bias_mps2 * sigma_bias_mps2;
+}
+
+void Ekf::predict(double ax_mps2, double ay_mps2, double dt_s, const EkfNoise& q) {
+  // p' = v, v' = a_meas - b + w_a, b' = w_b, discretised exactly for a constant input over dt.
+  const double dt = dt_s, c = 0.5 * dt * dt;
+  const double ux = ax_mps2 - x_(4), uy = ay_mps2 - x_(5);
+  x_(0) += x_(2) * dt + c * ux;
+  x_(1) += x_(3) * dt + c * uy;
+  x_(2) += ux * dt;
+  x_(3) += uy * dt;
+
+  // P <- F P F^T with F = [[I, dt I, -c I], [0, I, -dt I], [0, 0, I]] on 2x2 blocks
+  // (p, v, b). Written on blocks because F is sparse: ~10x cheaper than a dense 6x6 product.
+  const double f[3][3] = {{1.0, dt, -c}, {0.0, 1.0, -dt}, {0.0, 0.0, 1.0}};
+  Mat T;  // T = F P
+  for (int bi = 0; bi < 3; ++bi)
+    for (int col = 0; col < kN; ++col)
+      for (int r = 0; r < 2; ++r) {
+        double s = 0.0;
+        for (int bk = bi; bk < 3; ++bk) s += f[bi][bk] * P_(2 * bk + r, col);
+        T(2 * bi + r, col) = s;
+      }
+  for (int bj = 0; bj < 3; ++bj)
+    for (int row = 0; row < kN; ++row)
+      for (int r = 0; r < 2; ++r) {
+        double s = 0.0;
+        for (int bk = bj; bk < 3; ++bk) s += T(row, 2 * bk + r) * f[bj][bk];
+        P_(row, 2 * bj + r) = s;
+      }
+
+  // Q: white acceleration of variance sa2 held over dt; bias random walk.
+  const double sa2 = q.accel_var_per_step_mps2_2;
+  const double qpp = sa2 * c * c, qpv = sa2 * c * dt, qvv = sa2 * dt * dt, qbb = q.bias_walk_var_per_s * dt;
+  for (int a = 0; a < 2; ++a) {
+    P_(a, a) += qpp;
+    P_(a, 2 + a) += qpv;
+    P_(2 + a, a) += qpv;
+    P_(2 + a, 2 + a) += qvv;
+    P_(4 + a, 4 + a) += qbb;
+  }
+}
+
+UpdateOutcome Ekf::update_position_scalar(double innovation, double hx, double hy, double r_m2, double gate_sigma) {
+  // PH^T for H = [hx hy 0 0 0 0].
+  Vec pht = P_.col(0) * hx + P_.col(1) * hy;
+  const double s = hx * pht(0) + hy * pht(1) + r_m2;
+  if (!(s > 0.0) || !std::isfinite(innovation)) return UpdateOutcome::kRejected;
+  if (gate_sigma > 0.0 && innovation * innovation > gate_sigma * gate_sigma * s) return UpdateOutcome::kRejected;
+  const Vec k = pht / s;
+  x_ += k * innovation;
+  // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T, kept symmetric.
+  Mat a = Mat::Identity();
+  a.col(0) -= k * hx;
+  a.col(1) -= k * hy;
+  Mat pn = a * P_ * a.transpose() + (k * k.transpose()) * r_m2;
+  P_ = 0.5 * (pn + pn.transpose());
+  return UpdateOutcome::kApplied;
+}
+
+}  // namespace uwbsim

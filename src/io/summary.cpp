@@ -1,0 +1,89 @@
+#include "summary.h"
+
+#include <cerrno>
+#include <cinttypes>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "uwbsim/error.h"
+
+namespace uwbsim {
+namespace {
+std::string num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+}  // namespace
+
+std::string summary_json(const RunResult& r) {
+  std::ostringstream o;
+  int64_t tdoa_app = 0, twr_app = 0, twr_rej = 0;
+  for (const auto& a : r.per_agent) {
+    tdoa_app += a.tdoa_applied;
+    twr_app += a.twr_applied;
+    twr_rej += a.twr_rejected;
+  }
+  char hash[32];
+  std::snprintf(hash, sizeof hash, "%016" PRIx64, r.trace_hash);
+  o << "{\n";
+  o << "  \"agents\": " << r.agents << ",\n";
+  o << "  \"scheme\": \"" << r.scheme << "\",\n";
+  o << "  \"coverage\": \"" << r.coverage << "\",\n";
+  o << "  \"ranging_hz\": " << num(r.ranging_hz) << ",\n";
+  o << "  \"seed\": " << r.seed << ",\n";
+  o << "  \"engine\": \"" << r.engine << "\",\n";
+  o << "  \"sim_time_s\": " << num(r.sim_time_s) << ",\n";
+  o << "  \"rmse_m\": " << num(r.rmse_m) << ",\n";
+  o << "  \"nees\": " << num(r.nees) << ",\n";
+  o << "  \"rejected_updates\": " << r.rejected_updates << ",\n";
+  o << "  \"tdoa_applied\": " << tdoa_app << ",\n";
+  o << "  \"twr_applied\": " << twr_app << ",\n";
+  o << "  \"twr_rejected\": " << twr_rej << ",\n";
+  o << "  \"per_agent\": [\n";
+  for (size_t i = 0; i < r.per_agent.size(); ++i) {
+    const AgentResult& a = r.per_agent[i];
+    o << "    {\"id\": " << a.id << ", \"rmse_m\": " << num(a.rmse_m) << ", \"nees\": " << num(a.nees)
+      << ", \"tdoa_applied\": " << a.tdoa_applied << ", \"tdoa_rejected\": " << a.tdoa_rejected
+      << ", \"twr_applied\": " << a.twr_applied << ", \"twr_rejected\": " << a.twr_rejected
+      << ", \"twr_skipped\": " << a.twr_skipped << "}" << (i + 1 < r.per_agent.size() ? "," : "") << "\n";
+  }
+  o << "  ],\n";
+  o << "  \"trace_hash\": \"" << hash << "\",\n";
+  o << "  \"wall_s\": " << num(r.wall_s) << "\n";
+  o << "}\n";
+  return o.str();
+}
+
+void write_summary(const RunResult& r, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw InputError(path, "--summary", std::string("cannot write: ") + std::strerror(errno), "a writable path");
+    f << summary_json(r);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw InputError(path, "--summary", std::string("cannot write: ") + std::strerror(errno), "a writable path");
+}
+
+void print_table(const RunResult& r, std::FILE* out) {
+  std::fprintf(out, "\nUWB Swarmulator: %d agent(s), scheme %s, coverage %s, ranging %g Hz, seed %" PRIu64 ", %g s simulated in %.3f s (%s engine)\n",
+               r.agents, r.scheme.c_str(), r.coverage.c_str(), r.ranging_hz, r.seed, r.sim_time_s, r.wall_s, r.engine.c_str());
+  std::fprintf(out, "%-7s %10s %9s %12s %12s %12s %12s\n", "agent", "rmse_m", "nees", "tdoa_used", "tdoa_reject",
+               "twr_used", "twr_reject");
+  int64_t ta = 0, tr = 0, wa = 0, wr = 0;
+  for (const AgentResult& a : r.per_agent) {
+    std::fprintf(out, "%-7d %10.4f %9.3f %12" PRId64 " %12" PRId64 " %12" PRId64 " %12" PRId64 "\n", a.id, a.rmse_m,
+                 a.nees, a.tdoa_applied, a.tdoa_rejected, a.twr_applied, a.twr_rejected);
+    ta += a.tdoa_applied;
+    tr += a.tdoa_rejected;
+    wa += a.twr_applied;
+    wr += a.twr_rejected;
+  }
+  std::fprintf(out, "%-7s %10.4f %9.3f %12" PRId64 " %12" PRId64 " %12" PRId64 " %12" PRId64 "\n", "swarm", r.rmse_m,
+               r.nees, ta, tr, wa, wr);
+  std::fprintf(out, "trace_hash %016" PRIx64 "\n", r.trace_hash);
+}
+
+}  // namespace uwbsim

@@ -1,0 +1,193 @@
+#include "uwbsim/trajectory.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "uwbsim/error.h"
+
+namespace uwbsim {
+namespace {
+
+// Solves the tridiagonal system a_i m_{i-1} + b_i m_i + c_i m_{i+1} = d_i (Thomas algorithm).
+std::vector<double> solve_tridiagonal(std::vector<double> a, std::vector<double> b, std::vector<double> c,
+                                      std::vector<double> d) {
+  const size_t n = b.size();
+  for (size_t i = 1; i < n; ++i) {
+    double w = a[i] / b[i - 1];
+    b[i] -= w * c[i - 1];
+    d[i] -= w * d[i - 1];
+  }
+  std::vector<double> x(n);
+  x[n - 1] = d[n - 1] / b[n - 1];
+  for (size_t i = n - 1; i-- > 0;) x[i] = (d[i] - c[i] * x[i + 1]) / b[i];
+  return x;
+}
+
+// Second derivatives of a clamped (zero end slope) or periodic cubic spline.
+std::vector<double> spline_moments(const std::vector<double>& t, const std::vector<double>& y, bool periodic) {
+  const size_t N = t.size() - 1;  // intervals
+  std::vector<double> h(N);
+  for (size_t i = 0; i < N; ++i) h[i] = t[i + 1] - t[i];
+  if (!periodic) {
+    // Rows 0..N; S'(t0) = 0 and S'(tN) = 0.
+    std::vector<double> a(N + 1, 0), b(N + 1, 0), c(N + 1, 0), d(N + 1, 0);
+    b[0] = 2 * h[0];
+    c[0] = h[0];
+    d[0] = 6 * ((y[1] - y[0]) / h[0]);
+    for (size_t i = 1; i < N; ++i) {
+      a[i] = h[i - 1];
+      b[i] = 2 * (h[i - 1] + h[i]);
+      c[i] = h[i];
+      d[i] = 6 * ((y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1]);
+    }
+    a[N] = h[N - 1];
+    b[N] = 2 * h[N - 1];
+    d[N] = 6 * (0 - (y[N] - y[N - 1]) / h[N - 1]);
+    return solve_tridiagonal(a, b, c, d);
+  }
+  // Periodic: unknowns m_0..m_{N-1}, m_N = m_0. Cyclic system solved with Sherman-Morrison.
+  const size_t n = N;
+  if (n == 2) {  // two intervals: the cyclic corner terms coincide; solve the 2x2 directly.
+    double A00 = 2 * (h[1] + h[0]), A01 = h[0] + h[1];
+    double d0 = 6 * ((y[1] - y[0]) / h[0] - (y[2] - y[1]) / h[1]);
+    double d1 = 6 * ((y[2] - y[1]) / h[1] - (y[1] - y[0]) / h[0]);
+    double det = A00 * A00 - A01 * A01;
+    std::vector<double> m(3);
+    m[0] = (d0 * A00 - A01 * d1) / det;
+    m[1] = (A00 * d1 - A01 * d0) / det;
+    m[2] = m[0];
+    return m;
+  }
+  std::vector<double> a(n), b(n), c(n), d(n);
+  for (size_t i = 0; i < n; ++i) {
+    size_t im = (i + n - 1) % n;  // previous interval index
+    double hp = h[im], hn = h[i];
+    double yp = (i == 0) ? y[N - 1] : y[i - 1];
+    a[i] = hp;
+    b[i] = 2 * (hp + hn);
+    c[i] = hn;
+    d[i] = 6 * ((y[i + 1] - y[i]) / hn - (y[i] - yp) / hp);
+  }
+  // A = T + u v^T with corners a[0] (row 0, col n-1) and c[n-1] (row n-1, col 0).
+  double gamma = -b[0];
+  std::vector<double> bb = b;
+  bb[0] -= gamma;
+  bb[n - 1] -= c[n - 1] * a[0] / gamma;
+  std::vector<double> u(n, 0.0);
+  u[0] = gamma;
+  u[n - 1] = c[n - 1];
+  std::vector<double> aa = a, cc = c;
+  aa[0] = 0;
+  cc[n - 1] = 0;
+  std::vector<double> x = solve_tridiagonal(aa, bb, cc, d);
+  std::vector<double> z = solve_tridiagonal(aa, bb, cc, u);
+  double fact = (x[0] + a[0] * x[n - 1] / gamma) / (1.0 + z[0] + a[0] * z[n - 1] / gamma);
+  std::vector<double> m(N + 1);
+  for (size_t i = 0; i < n; ++i) m[i] = x[i] - fact * z[i];
+  m[N] = m[0];
+  return m;
+}
+
+}  // namespace
+
+Trajectory::Trajectory(std::vector<Waypoint> wps) : wps_(std::move(wps)) {
+  if (wps_.size() >= 3) {
+    const Waypoint& f = wps_.front();
+    const Waypoint& l = wps_.back();
+    closed_ = std::fabs(f.x_m - l.x_m) < 1e-9 && std::fabs(f.y_m - l.y_m) < 1e-9;
+  }
+  if (wps_.size() >= 2) {
+    std::vector<double> t, x, y;
+    for (const auto& w : wps_) {
+      t.push_back(w.t_s);
+      x.push_back(w.x_m);
+      y.push_back(w.y_m);
+    }
+    mx_ = spline_moments(t, x, closed_);
+    my_ = spline_moments(t, y, closed_);
+  }
+}
+
+TrajSample Trajectory::sample(double t_s) const {
+  const Waypoint& first = wps_.front();
+  const Waypoint& last = wps_.back();
+  if (wps_.size() == 1) return {first.x_m, first.y_m, 0, 0, 0, 0};
+  double t = t_s;
+  if (closed_) {
+    double T = period_s();
+    t = first.t_s + std::fmod(t_s - first.t_s, T);
+    if (t < first.t_s) t += T;
+  } else {
+    if (t <= first.t_s) return {first.x_m, first.y_m, 0, 0, 0, 0};
+    if (t >= last.t_s) return {last.x_m, last.y_m, 0, 0, 0, 0};
+  }
+  // Interval i with t_i <= t < t_{i+1}.
+  auto it = std::upper_bound(wps_.begin(), wps_.end(), t, [](double v, const Waypoint& w) { return v < w.t_s; });
+  size_t i = static_cast<size_t>(std::max<ptrdiff_t>(0, (it - wps_.begin()) - 1));
+  if (i >= wps_.size() - 1) i = wps_.size() - 2;
+  const double t0 = wps_[i].t_s, t1 = wps_[i + 1].t_s, h = t1 - t0;
+  const double A = (t1 - t), B = (t - t0);
+  auto eval = [&](const std::vector<double>& m, double y0, double y1, double& pos, double& vel, double& acc) {
+    const double m0 = m[i], m1 = m[i + 1];
+    pos = m0 * A * A * A / (6 * h) + m1 * B * B * B / (6 * h) + (y0 / h - m0 * h / 6) * A + (y1 / h - m1 * h / 6) * B;
+    vel = -m0 * A * A / (2 * h) + m1 * B * B / (2 * h) - (y0 / h - m0 * h / 6) + (y1 / h - m1 * h / 6);
+    acc = m0 * A / h + m1 * B / h;
+  };
+  TrajSample s{};
+  eval(mx_, wps_[i].x_m, wps_[i + 1].x_m, s.x_m, s.vx_mps, s.ax_mps2);
+  eval(my_, wps_[i].y_m, wps_[i + 1].y_m, s.y_m, s.vy_mps, s.ay_mps2);
+  return s;
+}
+
+std::vector<Waypoint> load_waypoints(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "trajectory_file", "cannot open the trajectory file", "a readable file of 't x y' lines");
+  std::vector<Waypoint> wps;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream ss(line);
+    std::vector<double> vals;
+    std::string tok;
+    const std::string where = path + ":" + std::to_string(lineno);
+    while (ss >> tok) {
+      char* end = nullptr;
+      errno = 0;
+      double v = std::strtod(tok.c_str(), &end);
+      if (*end != '\0' || errno == ERANGE || !std::isfinite(v))
+        throw InputError(where, "trajectory_file", "'" + tok + "' is not a number", "three numbers 't_s x_m y_m'");
+      vals.push_back(v);
+    }
+    if (vals.empty()) continue;
+    if (vals.size() != 3)
+      throw InputError(where, "trajectory_file", std::to_string(vals.size()) + " values on the line",
+                       "three numbers 't_s x_m y_m'");
+    if (!wps.empty() && !(vals[0] > wps.back().t_s))
+      throw InputError(where, "trajectory_file", "time " + std::to_string(vals[0]) + " s is not after the previous way-point's", "strictly increasing times");
+    wps.push_back({vals[0], vals[1], vals[2]});
+  }
+  if (wps.empty()) throw InputError(path, "trajectory_file", "no way-points in the file", "at least one 't x y' line");
+  return wps;
+}
+
+std::string agent_trajectory_path(const std::string& shared_path, int agent_id) {
+  size_t slash = shared_path.find_last_of('/');
+  size_t dot = shared_path.find_last_of('.');
+  std::string stem = shared_path, ext;
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) {
+    stem = shared_path.substr(0, dot);
+    ext = shared_path.substr(dot);
+  }
+  std::string candidate = stem + std::to_string(agent_id) + ext;
+  std::ifstream f(candidate);
+  return f ? candidate : shared_path;
+}
+
+}  // namespace uwbsim
