@@ -79,6 +79,7 @@ add_library(uwbsim_core STATIC
   src/io/log_csv.cpp
   src/io/summary.cpp
   src/app/cli.cpp
+  src/observers/observers.cpp
   ${PLUGIN_SOURCES}
   ${CMAKE_BINARY_DIR}/generated/plugins_generated.cpp)
 target_include_directories(uwbsim_core PUBLIC include ${PUGIXML_INCLUDE} PRIVATE src)
@@ -89,6 +90,13 @@ target_compile_definitions(uwbsim_core PRIVATE
 
 add_executable(swarmulator src/app/main.cpp)
 target_link_libraries(swarmulator PRIVATE uwbsim_core)
+
+# Optional parts, each in its own folder with its own CMakeLists.txt.
+foreach(part src/batch src/viz src/telemetry)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
 
 if(BUILD_TESTING)
   add_subdirectory(tests)

@@ -15,7 +15,9 @@ BUILD_DIR  := build/$(FLAGS_DIR)
 GENERATOR  := $(shell command -v ninja >/dev/null 2>&1 && echo Ninja || echo "Unix Makefiles")
 CMAKE_FLAGS := -DCONTROLLER=$(CONTROLLER) -DAGENT=$(AGENT) -DBEACON=$(BEACON) -DANIMATION=$(ANIMATION) -DLOG=$(LOG)
 
-.PHONY: all build run test test-sanitize test-asan test-tsan firmware-check bench deps deps-test clean help
+FULL ?=
+
+.PHONY: sweep figures all build run test test-sanitize test-asan test-tsan firmware-check bench deps deps-test clean help
 
 all: build
 
@@ -64,6 +66,13 @@ firmware-check: deps-test
 
 bench: build
 	scripts/bench.sh
+
+# Batch sweeps and figures (scripts/sweep.sh, scripts/plots/).
+sweep: deps-test build
+	scripts/sweep/make_sweep.sh $(BUILD_DIR)
+
+figures: deps-test build
+	FULL=$(FULL) scripts/plots/make_figures.sh $(BUILD_DIR)
 
 clean:
 	rm -rf build swarmulator

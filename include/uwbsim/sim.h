@@ -32,14 +32,37 @@ struct RunResult {
 struct AgentView {
   int id;
   double true_x_m, true_y_m, est_x_m, est_y_m, sp_x_m, sp_y_m, pxx, pxy, pyy;
-  int last_peer;  // peer of the latest TWR update, -1 if none this epoch
+  double true_vx_mps, true_vy_mps, est_vx_mps, est_vy_mps;
+  int last_peer;  // peer of the latest applied TWR update in the last epoch, -1 if none
 };
-/// Observers are called between epochs on one thread; they only read.
-using EpochObserver = std::function<void(int64_t tick, const std::vector<AgentView>& agents)>;
+
+/// One measurement an agent processed: a TDOA pair or a TWR range.
+struct MeasurementEvent {
+  enum Kind { kTdoa = 0, kTwr = 1 };
+  int64_t tick;   // when the EKF processed it
+  int kind;
+  int receiver;   // agent that updated its filter
+  int from, to;   // TDOA: anchors i -> j; TWR: peer (dynamic anchor) id -> receiver
+  double value_m; // measured range difference / range (the z the filter got)
+  double r_m2;    // measurement variance used
+  bool applied;   // false if gated out or skipped
+};
+
+/// Observers only read: they are called between epochs on one thread, while no
+/// step runs, and nothing they do can change a result.
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  /// After each epoch; `tick` is the first tick not yet simulated. Events are in
+  /// (tick, receiver) order. Return false to stop watching (the run goes on).
+  virtual bool on_epoch(int64_t tick, const std::vector<AgentView>& agents, const std::vector<MeasurementEvent>& events) = 0;
+  /// Once, after the last epoch.
+  virtual void on_finish(const RunResult&) {}
+};
 
 struct RunOptions {
-  std::string log_path;        // CSV log, empty = none
-  EpochObserver observer;      // optional
+  std::string log_path;               // CSV log, empty = none
+  std::vector<Observer*> observers;   // not owned
 };
 
 /// Runs one scenario with p.engine. Throws InputError for bad trajectory files.

@@ -1,6 +1,8 @@
 #include "cli.h"
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -10,6 +12,7 @@
 
 #include "../io/summary.h"
 #include "uwbsim/error.h"
+#include "uwbsim/observers.h"
 #include "uwbsim/params.h"
 #include "uwbsim/plugins.h"
 #include "uwbsim/sim.h"
@@ -27,6 +30,11 @@ const char* kUsage =
     "  --summary FILE        write the run summary as JSON\n"
     "  --log FILE            write the CSV log (and FILE's .params.xml beside it)\n"
     "  --quiet               do not print the table\n"
+    "  --no-window           ANIMATION=ON builds: run without opening the window\n"
+    "  --screenshot FILE.png write a picture of the scene at sim time --at T (headless)\n"
+    "  --at T                sim time of the screenshot in seconds\n"
+    "  --lcm URL             publish telemetry on LCM (e.g. udpm://239.255.76.67:7667?ttl=0)\n"
+    "  --lcm-hz HZ           telemetry rate (default: every epoch)\n"
     "  --list-params         print every preference with its type, unit and meaning\n"
     "  --list-plugins        print the compiled-in agents, controllers and beacons\n"
     "  --help                this text\n";
@@ -60,6 +68,15 @@ int cli_main(int argc, char** argv) {
       return argv[++i];
     };
     bool have_n = false;
+    ViewOptions view;
+    view.window = animation_available();  // Swarmulator habit: ANIMATION=ON builds open the window
+    auto parse_seconds = [&](const std::string& text, const char* opt) {
+      char* end = nullptr;
+      double v = std::strtod(text.c_str(), &end);
+      if (text.empty() || *end != '\0' || !(v >= 0) || !std::isfinite(v))
+        throw InputError(where, opt, "'" + text + "' is not a non-negative number", "a number >= 0");
+      return v;
+    };
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (a == "--help" || a == "-h") {
@@ -88,6 +105,16 @@ int cli_main(int argc, char** argv) {
         log = value(i, "--log");
       } else if (a == "--quiet") {
         quiet = true;
+      } else if (a == "--no-window") {
+        view.window = false;
+      } else if (a == "--screenshot") {
+        view.screenshot_path = value(i, "--screenshot");
+      } else if (a == "--at") {
+        view.screenshot_at_s = parse_seconds(value(i, "--at"), "--at");
+      } else if (a == "--lcm") {
+        view.lcm_url = value(i, "--lcm");
+      } else if (a == "--lcm-hz") {
+        view.lcm_hz = parse_seconds(value(i, "--lcm-hz"), "--lcm-hz");
       } else if (!a.empty() && a[0] != '-' && !have_n) {
         have_n = true;
         sets.push_back("agents=" + a);
@@ -105,8 +132,13 @@ int cli_main(int argc, char** argv) {
     Params p = load_params_file(conf);
     for (const std::string& s : sets) apply_override(p, s, where);
     finalize(p, conf + " (after command-line overrides)");
+    if (!view.screenshot_path.empty()) view.window = false;  // a screenshot run is headless
+    if (!view.screenshot_path.empty() && view.screenshot_at_s < 0)
+      throw InputError(where, "--screenshot", "no time given", "--at T with --screenshot");
+    std::vector<std::unique_ptr<Observer>> observers = make_observers(view, p);
     RunOptions opt;
     opt.log_path = log;
+    for (auto& o : observers) opt.observers.push_back(o.get());
     RunResult r = run_scenario(p, opt);
     if (!summary.empty()) write_summary(r, summary);
     if (!quiet) print_table(r, stdout);

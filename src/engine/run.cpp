@@ -10,12 +10,19 @@ namespace uwbsim {
 RunResult run_scenario(const Params& p, const RunOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
   std::unique_ptr<World> w = make_world(p, !opt.log_path.empty());
+  w->record_events = !opt.observers.empty();
+  std::vector<Observer*> watching = opt.observers;
   std::unique_ptr<CsvLog> log;
   if (!opt.log_path.empty()) log = std::make_unique<CsvLog>(opt.log_path, p);
   const int64_t flush_every = std::max<int64_t>(1, p.sim_hz / w->epoch_ticks);  // about once per simulated second
   auto between = [&](int64_t k) {
     if (log && ((k + 1) % flush_every == 0 || k + 1 == w->epochs())) log->write(take_log_rows(*w), p.sim_hz);
-    if (opt.observer) opt.observer((k + 1) * w->epoch_ticks, agent_views(*w));
+    if (!watching.empty()) {
+      const std::vector<AgentView> views = agent_views(*w);
+      const std::vector<MeasurementEvent> events = take_events(*w);
+      std::erase_if(watching, [&](Observer* o) { return !o->on_epoch(std::min((k + 1) * w->epoch_ticks, w->total_ticks), views, events); });
+      if (watching.empty()) w->record_events = false;
+    }
     if (p.real_time_factor > 0) {  // pacing for watching only: never changes a result
       const double sim_s = static_cast<double>((k + 1) * w->epoch_ticks) / p.sim_hz;
       std::this_thread::sleep_until(wall0 + std::chrono::duration<double>(sim_s / p.real_time_factor));
@@ -31,6 +38,7 @@ RunResult run_scenario(const Params& p, const RunOptions& opt) {
     write_resolved_params(p, CsvLog::params_path(opt.log_path));
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  for (Observer* o : opt.observers) o->on_finish(r);
   return r;
 }
 

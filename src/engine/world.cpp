@@ -194,21 +194,24 @@ void receive_anchor_packet(World& w, AgentSim& a, const AnchorPacket& pk, int64_
   a.last_anchor_tick = t;
 }
 
-void apply_twr(World& w, AgentSim& a, const TwrDelivery& d) {
+void apply_twr(World& w, AgentSim& a, const TwrDelivery& d, int64_t t) {
   Ekf& ekf = a.controller->estimator();
   RangeInput in{d.range_m,   w.P.ekf_sigma_twr_m, ekf.px(),   ekf.py(),   ekf.pxx(),  ekf.pxy(),
                 ekf.pyy(),   d.peer_x_m,          d.peer_y_m, d.peer_pxx, d.peer_pxy, d.peer_pyy};
   double z = 0, r = 0;
   if (!w.scheme(in, z, r)) {
     ++a.res.twr_skipped;
+    if (w.record_events) a.events.push_back({t, MeasurementEvent::kTwr, a.id, d.sender, a.id, d.range_m, 0.0, false});
     return;
   }
-  if (mm_twr_update(ekf, d.peer_x_m, d.peer_y_m, z, r, w.P.gate_sigma) == UpdateOutcome::kApplied) {
+  const bool ok = mm_twr_update(ekf, d.peer_x_m, d.peer_y_m, z, r, w.P.gate_sigma) == UpdateOutcome::kApplied;
+  if (ok) {
     ++a.res.twr_applied;
     a.last_peer = d.sender;
   } else {
     ++a.res.twr_rejected;
   }
+  if (w.record_events) a.events.push_back({t, MeasurementEvent::kTwr, a.id, d.sender, a.id, z, r, ok});
 }
 
 }  // namespace
@@ -252,14 +255,15 @@ void agent_step(World& w, int i, int64_t k) {
       if (a.tdoa_pending && t % p.ticks_per_tdoa_update == 0) {
         const Point2& ai = p.anchors[static_cast<size_t>(a.tdoa_i)];
         const Point2& aj = p.anchors[static_cast<size_t>(a.tdoa_j)];
-        if (mm_tdoa_update(ekf, ai.x_m, ai.y_m, aj.x_m, aj.y_m, a.tdoa_d, p.ekf_sigma_tdoa_m, p.gate_sigma) ==
-            UpdateOutcome::kApplied)
-          ++a.res.tdoa_applied;
-        else
-          ++a.res.tdoa_rejected;
+        const bool ok = mm_tdoa_update(ekf, ai.x_m, ai.y_m, aj.x_m, aj.y_m, a.tdoa_d, p.ekf_sigma_tdoa_m,
+                                       p.gate_sigma) == UpdateOutcome::kApplied;
+        ++(ok ? a.res.tdoa_applied : a.res.tdoa_rejected);
+        if (w.record_events)
+          a.events.push_back({t, MeasurementEvent::kTdoa, i, a.tdoa_i, a.tdoa_j, a.tdoa_d,
+                              p.ekf_sigma_tdoa_m * p.ekf_sigma_tdoa_m, ok});
         a.tdoa_pending = false;
       }
-      for (const TwrDelivery& d : a.twr_pending) apply_twr(w, a, d);
+      for (const TwrDelivery& d : a.twr_pending) apply_twr(w, a, d, t);
       a.twr_pending.clear();
       // Metrics (SPEC 6): e = p - p_hat, NEES with the 2x2 position block.
       const Kinematics& kin = a.vehicle->kin();
@@ -357,9 +361,22 @@ std::vector<AgentView> agent_views(const World& w) {
   for (const AgentSim& a : w.agents) {
     const Kinematics& k = a.vehicle->kin();
     const Ekf& e = a.controller->estimator();
-    v.push_back({a.id, k.x_m, k.y_m, e.px(), e.py(), a.setpoint.x_m, a.setpoint.y_m, e.pxx(), e.pxy(), e.pyy(), a.last_peer});
+    v.push_back({a.id, k.x_m, k.y_m, e.px(), e.py(), a.setpoint.x_m, a.setpoint.y_m, e.pxx(), e.pxy(), e.pyy(), k.vx_mps,
+                 k.vy_mps, e.vx(), e.vy(), a.last_peer});
   }
   return v;
+}
+
+std::vector<MeasurementEvent> take_events(World& w) {
+  std::vector<MeasurementEvent> ev;
+  for (AgentSim& a : w.agents) {
+    ev.insert(ev.end(), a.events.begin(), a.events.end());
+    a.events.clear();
+  }
+  std::stable_sort(ev.begin(), ev.end(), [](const MeasurementEvent& x, const MeasurementEvent& y) {
+    return x.tick != y.tick ? x.tick < y.tick : x.receiver < y.receiver;
+  });
+  return ev;
 }
 
 }  // namespace uwbsim

@@ -84,6 +84,7 @@ struct AgentSim {
   AgentResult res;
   uint64_t trace = 1469598103934665603ULL;
   std::vector<LogRow> log_rows;
+  std::vector<MeasurementEvent> events;  // only when World::record_events
 };
 
 struct DynamicAnchorSim {
@@ -101,6 +102,7 @@ struct World {
   bool ranging = false;
   bool scheme_uses_covariance = false;
   bool logging = false;
+  bool record_events = false;  // observers want the measurement events
   int64_t epoch_ticks = 0, total_ticks = 0, twr_latency_ticks = 0;
   EkfNoise q{};
   std::vector<AgentSim> agents;
@@ -129,5 +131,7 @@ RunResult finish_results(const World& w);
 std::vector<LogRow> take_log_rows(World& w);
 /// Snapshot for observers.
 std::vector<AgentView> agent_views(const World& w);
+/// Moves the recorded measurement events out, in (tick, receiver) order.
+std::vector<MeasurementEvent> take_events(World& w);
 
 }  // namespace uwbsim

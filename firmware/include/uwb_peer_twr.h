@@ -1,0 +1,145 @@
+/* Peer DS-TWR protocol engine of deck B: one instance per radio, all state in
+ * uwb_peer_twr_t (nothing file-static), so several instances can run side by
+ * side (the host tests join many in one fake air).
+ *
+ * It talks to the DW1000 only through libdw1000's API on its own dwDevice_t
+ * and to the rest of the firmware only through uwb_peer_twr_ops_t. The deck
+ * driver calls uwb_peer_twr_handle_interrupt() when the IRQ pin fires and
+ * uwb_peer_twr_on_timer() when uwb_peer_twr_next_deadline_us() passes.
+ *
+ * Exchange (see uwb_peer_msg.h): initiator sends Poll at its slot start,
+ * responder answers at once, initiator sends Final as a delayed transmission
+ * UWB_FINAL_DELAY_US after receiving the Answer. The responder computes the
+ * range and runs the scheme step. Slot phase is shared by listening: a heard
+ * Poll from agent j marks the start of slot j. */
+#ifndef UWB_PEER_TWR_H
+#define UWB_PEER_TWR_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "libdw1000.h"
+#include "stabilizer_types.h"
+#include "uwb_peer_msg.h"
+#include "uwb_range_step.h"
+#include "uwb_schedule.h"
+#include "uwb_scheme.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define UWB_FINAL_DELAY_US 1500u   /* Answer rx -> Final tx: time to build and program the Final */
+#define UWB_ANSWER_TIMEOUT_US 2500u /* Poll sent -> Answer must have arrived */
+#define UWB_FINAL_TIMEOUT_US 3500u  /* Answer sent -> Final must have arrived */
+#define UWB_POLL_LATENCY_US 300u    /* slot start -> Poll received, for phase adoption */
+#define UWB_SYNC_TOLERANCE_US 250u  /* phase errors below this are not corrected (no creep) */
+#define UWB_LOST_AFTER_MISSES 3u
+#define UWB_DISABLED_POLL_US 100000u /* while disabled, re-read the config this often */
+/* TX + RX antenna delay of the path; calibrate per deck (param antDelay). */
+#define UWB_DEFAULT_ANTENNA_DELAY_TICKS 32872u
+#define UWB_DEFAULT_SIGMA_TWR_M 0.16f
+#define UWB_DEFAULT_RATE_HZ 10.0f
+
+typedef struct {
+  /* Own 2-D estimate with covariance and height; false if there is none yet. */
+  bool (*get_estimate)(void *ctx, uwb_pos_estimate_t *est, float *z_m);
+  /* Hand one measurement to the estimator (estimatorEnqueueDistance on the Crazyflie). */
+  void (*enqueue_distance)(void *ctx, const distanceMeasurement_t *m);
+} uwb_peer_twr_ops_t;
+
+typedef struct {
+  uint8_t enabled;      /* 0: radio idle, nothing sent or fused */
+  uint8_t scheme;       /* uwb_scheme_t */
+  uint8_t agent_id;     /* 0..n_agents-1, unique in the swarm */
+  uint8_t n_agents;     /* 2..UWB_MAX_AGENTS, same on every agent */
+  float rate_hz;        /* requested ranges/s per agent, clamped by the budget */
+  float sigma_twr_m;    /* TWR noise the scheme assumes */
+  uint32_t antenna_delay_ticks;
+} uwb_peer_twr_config_t;
+
+typedef enum {
+  UWB_TWR_DISABLED = 0,
+  UWB_TWR_LISTEN,
+  UWB_TWR_WAIT_ANSWER, /* initiator: Poll out, Answer expected */
+  UWB_TWR_SEND_FINAL,  /* initiator: delayed Final programmed */
+  UWB_TWR_WAIT_FINAL   /* responder: Answer out, Final expected */
+} uwb_twr_phase_t;
+
+typedef struct {
+  float range_m;  /* last DS-TWR range */
+  float z_m;      /* last fused value (d for simple/CU, d_CI for CI-CU) */
+  float r_m2;     /* last R given to the estimator */
+  uint32_t ranges;  /* ranges measured from this peer */
+  uint32_t fused;   /* of which handed to the estimator */
+  uint8_t misses;   /* consecutive unanswered Polls */
+} uwb_peer_stats_t;
+
+typedef struct {
+  uint32_t exchanges_ok;   /* ranges completed as responder */
+  uint32_t polls_sent;
+  uint32_t frames_sent;
+  uint32_t timeouts;       /* exchanges abandoned (lost frame or silent peer) */
+  uint32_t bad_frames;     /* frames that failed decoding (length, type, CRC, fields) */
+  uint32_t rx_failed;      /* radio-level receive errors */
+  uint32_t twr_errors;     /* inconsistent timestamps */
+  uint32_t late_tx;        /* delayed Final could not be scheduled in time */
+  uint32_t slots_busy;     /* own slot skipped: still in someone else's exchange */
+  uint32_t scheme_skips;   /* ranges the scheme step did not fuse (except scheme off) */
+  uint32_t sched_mismatch; /* Polls announcing another slot length or n_agents */
+} uwb_peer_twr_counters_t;
+
+typedef struct {
+  /* wiring */
+  dwDevice_t *dev;
+  const uwb_peer_twr_ops_t *ops;
+  void *ops_ctx;
+  /* configuration in force */
+  uwb_peer_twr_config_t cfg;
+  uwb_schedule_t sched;
+  bool sched_valid;
+  /* slot clock (MCU microseconds) */
+  uint64_t now_us;
+  uint64_t round_start_us;
+  uint32_t round;
+  uint64_t next_slot_us;
+  uint64_t deadline_us; /* of the exchange in progress */
+  /* exchange in progress */
+  uwb_twr_phase_t phase;
+  uint8_t peer;   /* target (initiator) or poller (responder) */
+  uint8_t seq;
+  uint64_t t_tx_poll, t_rx_answer, t_tx_final; /* initiator's DW ticks */
+  uint64_t t_rx_poll, t_tx_answer;             /* responder's DW ticks */
+  /* results */
+  uwb_peer_stats_t peers[UWB_MAX_AGENTS];
+  uwb_peer_twr_counters_t cnt;
+} uwb_peer_twr_t;
+
+/* Bind to a configured DW1000 (libdw1000 dwInit/dwConfigure done by the
+ * driver) and start with cfg. Attaches its handlers and userdata to dev. */
+void uwb_peer_twr_init(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_ops_t *ops, void *ops_ctx,
+                       const uwb_peer_twr_config_t *cfg, uint64_t now_us);
+
+/* Apply a (possibly changed) configuration in flight: scheme changes take
+ * effect on the next range, enable/rate/ids abort the exchange in progress
+ * and restart listening. Invalid values leave ranging stopped (phase
+ * DISABLED) until corrected. Returns true if the config is usable. */
+bool uwb_peer_twr_set_config(uwb_peer_twr_t *t, const uwb_peer_twr_config_t *cfg, uint64_t now_us);
+
+/* Service the DW1000 interrupt (calls dwHandleInterrupt, which calls back). */
+void uwb_peer_twr_handle_interrupt(uwb_peer_twr_t *t, uint64_t now_us);
+
+/* Run timers: own slot start, exchange timeouts. */
+void uwb_peer_twr_on_timer(uwb_peer_twr_t *t, uint64_t now_us);
+
+/* Absolute time (MCU us) at which uwb_peer_twr_on_timer must run next. */
+uint64_t uwb_peer_twr_next_deadline_us(const uwb_peer_twr_t *t);
+
+/* Peers believed lost (bit k = agent k). */
+uint32_t uwb_peer_twr_lost_mask(const uwb_peer_twr_t *t);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* UWB_PEER_TWR_H */

@@ -1,0 +1,49 @@
+/* Poll and Answer frames of the peer DS-TWR exchange; the third frame, Final,
+ * is uwb_peer_msg_t (uwb_peer_msg.h). Little-endian, CRC-16/CCITT-FALSE last.
+ * Frames are sent raw (no IEEE 802.15.4 MAC header) on deck B's dedicated UWB
+ * channel; the DW1000 adds and checks its own FCS on top.
+ *
+ * Poll (UWB_POLL_BYTES = 13):
+ *   0 type UWB_FRAME_POLL | 1 sender | 2 dest | 3 seq | 4..5 round (u16)
+ *   6..9 slot_us (u32, sender's slot length) | 10 n_agents | 11..12 CRC
+ * Answer (UWB_ANSWER_BYTES = 6):
+ *   0 type UWB_FRAME_ANSWER | 1 sender | 2 dest | 3 seq | 4..5 CRC */
+#ifndef UWB_TWR_FRAMES_H
+#define UWB_TWR_FRAMES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define UWB_FRAME_POLL 0xA1u
+#define UWB_FRAME_ANSWER 0xA2u
+/* The Final frame's first byte is UWB_PEER_MSG_VERSION (0xC1). */
+
+#define UWB_POLL_BYTES 13u
+#define UWB_ANSWER_BYTES 6u
+
+typedef struct {
+  uint8_t sender_id, dest_id, seq;
+  uint16_t round;
+  uint32_t slot_us;
+  uint8_t n_agents;
+} uwb_poll_frame_t;
+
+typedef struct {
+  uint8_t sender_id, dest_id, seq;
+} uwb_answer_frame_t;
+
+/* Errors (< 0) reuse the meaning of UWB_PEER_MSG_ERR_* codes. */
+int uwb_poll_encode(const uwb_poll_frame_t *f, uint8_t *buf, size_t cap);
+int uwb_poll_decode(const uint8_t *buf, size_t len, uwb_poll_frame_t *out);
+int uwb_answer_encode(const uwb_answer_frame_t *f, uint8_t *buf, size_t cap);
+int uwb_answer_decode(const uint8_t *buf, size_t len, uwb_answer_frame_t *out);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* UWB_TWR_FRAMES_H */
