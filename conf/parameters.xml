@@ -123,9 +123,9 @@
   <!-- initial standard deviation of the bias states [m/s^2] (0 .. 100) -->
   <ekf_accel_bias_sigma_mps2>0.01</ekf_accel_bias_sigma_mps2>
   <!-- bias random-walk density the EKF assumes [m/s^2/sqrt(s)] (0 .. 100) -->
-  <ekf_bias_walk_mps2_sqrt_s>0.0005</ekf_bias_walk_mps2_sqrt_s>
+  <ekf_bias_walk_mps2_sqrt_s>0.0001</ekf_bias_walk_mps2_sqrt_s>
   <!-- extra white acceleration noise for model errors (sampling of a moving vehicle) [m/s^2] (0 .. 100) -->
-  <ekf_accel_model_mps2>0.01</ekf_accel_model_mps2>
+  <ekf_accel_model_mps2>0.005</ekf_accel_model_mps2>
   <!-- initial position error: drawn from and assumed as N(0, s^2) [m] (1e-06 .. 100) -->
   <ekf_init_sigma_pos_m>0.1</ekf_init_sigma_pos_m>
   <!-- initial velocity error: drawn from and assumed as N(0, s^2) [m/s] (1e-06 .. 100) -->

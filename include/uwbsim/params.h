@@ -73,8 +73,8 @@ struct Params {
   double ekf_sigma_twr_m = 0.16;
   double ekf_accel_noise_sigma_mps2 = 0.01;
   double ekf_accel_bias_sigma_mps2 = 0.01;
-  double ekf_bias_walk_mps2_sqrt_s = 0.0005;
-  double ekf_accel_model_mps2 = 0.01;
+  double ekf_bias_walk_mps2_sqrt_s = 0.0001;
+  double ekf_accel_model_mps2 = 0.005;
   double ekf_init_sigma_pos_m = 0.1;
   double ekf_init_sigma_vel_mps = 0.05;
   double gate_sigma = 5.0;  // 0 = no gating

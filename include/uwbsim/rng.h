@@ -60,30 +60,60 @@ class Rng {
   double uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
   /// Uniform integer in [0, n).
   uint32_t below(uint32_t n) { return static_cast<uint32_t>((next_u64() >> 32) * n >> 32); }
-  /// Standard normal N(0, 1).
+  /// Standard normal N(0, 1): Marsaglia-Tsang ziggurat (128 layers). The layer
+  /// index and the value come from disjoint bits of one 64-bit draw.
   double normal() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
+    const ZigguratTables& z = ziggurat();
+    for (;;) {
+      const uint64_t u = next_u64();
+      const int32_t hz = static_cast<int32_t>(u >> 32);
+      const int iz = static_cast<int>(u & 127u);
+      const int64_t ahz = hz < 0 ? -static_cast<int64_t>(hz) : hz;
+      if (ahz < z.kn[iz]) return hz * z.wn[iz];  // inside the layer's rectangle: ~99 % of draws
+      if (iz == 0) {  // base layer: sample the tail beyond r
+        double x, y;
+        do {
+          x = -std::log(1.0 - uniform()) / ZigguratTables::kR;
+          y = -std::log(1.0 - uniform());
+        } while (y + y < x * x);
+        return hz > 0 ? ZigguratTables::kR + x : -ZigguratTables::kR - x;
+      }
+      const double x = hz * z.wn[iz];
+      if (z.fn[iz] + uniform() * (z.fn[iz - 1] - z.fn[iz]) < std::exp(-0.5 * x * x)) return x;
     }
-    double u, v, s;
-    do {
-      u = 2.0 * uniform() - 1.0;
-      v = 2.0 * uniform() - 1.0;
-      s = u * u + v * v;
-    } while (s >= 1.0 || s == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(s) / s);
-    spare_ = v * f;
-    has_spare_ = true;
-    return u * f;
   }
   double normal(double sigma) { return sigma * normal(); }
 
  private:
   static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  struct ZigguratTables {
+    static constexpr double kR = 3.442619855899;  // start of the tail
+    int64_t kn[128];
+    double wn[128], fn[128];
+    ZigguratTables() {
+      const double m1 = 2147483648.0, vn = 9.91256303526217e-3;
+      double dn = kR, tn = dn;
+      const double q = vn / std::exp(-0.5 * dn * dn);
+      kn[0] = static_cast<int64_t>((dn / q) * m1);
+      kn[1] = 0;
+      wn[0] = q / m1;
+      wn[127] = dn / m1;
+      fn[0] = 1.0;
+      fn[127] = std::exp(-0.5 * dn * dn);
+      for (int i = 126; i >= 1; --i) {
+        dn = std::sqrt(-2.0 * std::log(vn / dn + std::exp(-0.5 * dn * dn)));
+        kn[i + 1] = static_cast<int64_t>((dn / tn) * m1);
+        tn = dn;
+        fn[i] = std::exp(-0.5 * dn * dn);
+        wn[i] = dn / m1;
+      }
+    }
+  };
+  static const ZigguratTables& ziggurat() {
+    static const ZigguratTables tables;
+    return tables;
+  }
   uint64_t s_[4];
-  double spare_ = 0.0;
-  bool has_spare_ = false;
 };
 
 }  // namespace uwbsim

@@ -35,24 +35,13 @@ void Ekf::predict(double ax_mps2, double ay_mps2, double dt_s, const EkfNoise& q
   x_(2) += ux * dt;
   x_(3) += uy * dt;
 
-  // P <- F P F^T with F = [[I, dt I, -c I], [0, I, -dt I], [0, 0, I]] on 2x2 blocks
-  // (p, v, b). Written on blocks because F is sparse: ~10x cheaper than a dense 6x6 product.
-  const double f[3][3] = {{1.0, dt, -c}, {0.0, 1.0, -dt}, {0.0, 0.0, 1.0}};
-  Mat T;  // T = F P
-  for (int bi = 0; bi < 3; ++bi)
-    for (int col = 0; col < kN; ++col)
-      for (int r = 0; r < 2; ++r) {
-        double s = 0.0;
-        for (int bk = bi; bk < 3; ++bk) s += f[bi][bk] * P_(2 * bk + r, col);
-        T(2 * bi + r, col) = s;
-      }
-  for (int bj = 0; bj < 3; ++bj)
-    for (int row = 0; row < kN; ++row)
-      for (int r = 0; r < 2; ++r) {
-        double s = 0.0;
-        for (int bk = bj; bk < 3; ++bk) s += T(row, 2 * bk + r) * f[bj][bk];
-        P_(row, 2 * bj + r) = s;
-      }
+  // P <- F P F^T with F = [[I, dt I, -c I], [0, I, -dt I], [0, 0, I]] on the 2x2 blocks (p, v, b):
+  // F from the left is two row operations, F^T from the right the same on columns.
+  // (~70 multiply-adds instead of ~430 for dense 6x6 products; this runs at 250 Hz per agent.)
+  P_.topRows<2>() += dt * P_.middleRows<2>(2) - c * P_.bottomRows<2>();
+  P_.middleRows<2>(2) -= dt * P_.bottomRows<2>();
+  P_.leftCols<2>() += dt * P_.middleCols<2>(2) - c * P_.rightCols<2>();
+  P_.middleCols<2>(2) -= dt * P_.rightCols<2>();
 
   // Q: white acceleration of variance sa2 held over dt; bias random walk.
   const double sa2 = q.accel_var_per_step_mps2_2;

@@ -32,12 +32,19 @@ class Quadrotor final : public Vehicle {
     k_.vx_mps = vx;
     k_.vy_mps = vy;
     rate_roll_ = rate_pitch_ = int_roll_ = int_pitch_ = 0.0;
+    ax_cmd_last_ = ay_cmd_last_ = pitch_d_ = roll_d_ = 0.0;
   }
 
   void step(double ax_cmd, double ay_cmd, Rng& noise) override {
     // Desired attitude: exact inverse of x'' = g tan(theta), y'' = -g tan(phi)/cos(theta), tilt-limited.
-    const double pitch_d = std::clamp(std::atan(ax_cmd / g_), -max_tilt_rad_, max_tilt_rad_);
-    const double roll_d = std::clamp(std::atan(-ay_cmd * std::cos(pitch_d) / g_), -max_tilt_rad_, max_tilt_rad_);
+    // The command changes only at the control rate, so the inversion is redone only then.
+    if (ax_cmd != ax_cmd_last_ || ay_cmd != ay_cmd_last_) {
+      ax_cmd_last_ = ax_cmd;
+      ay_cmd_last_ = ay_cmd;
+      pitch_d_ = std::clamp(std::atan(ax_cmd / g_), -max_tilt_rad_, max_tilt_rad_);
+      roll_d_ = std::clamp(std::atan(-ay_cmd * std::cos(pitch_d_) / g_), -max_tilt_rad_, max_tilt_rad_);
+    }
+    const double pitch_d = pitch_d_, roll_d = roll_d_;
     // Attitude PID -> U2, U3 (N; torque = l * U), plus actuator noise.
     const double e_roll = roll_d - k_.roll_rad, e_pitch = pitch_d - k_.pitch_rad;
     int_roll_ += e_roll * dt_;
@@ -52,7 +59,7 @@ class Quadrotor final : public Vehicle {
     const double cr = std::cos(k_.roll_rad), sr = std::sin(k_.roll_rad);
     const double cp = std::cos(k_.pitch_rad), sp = std::sin(k_.pitch_rad);
     const double u1_over_m = g_ / (cr * cp);
-    k_.ax_mps2 = cr * sp * u1_over_m;
+    k_.ax_mps2 = cr * sp * u1_over_m;  // = g tan(theta)
     k_.ay_mps2 = -sr * u1_over_m;
     // Exact integration of a constant acceleration over the tick (velocity Verlet form).
     const double h = 0.5 * dt_ * dt_;
@@ -70,6 +77,7 @@ class Quadrotor final : public Vehicle {
   double dt_, g_, l_over_ix_, l_over_iy_, iy_minus_iz_over_ix_, iz_minus_ix_over_iy_;
   double kp_, kd_, ki_, max_tilt_rad_, sigma_u_;
   double rate_roll_ = 0, rate_pitch_ = 0, int_roll_ = 0, int_pitch_ = 0;
+  double ax_cmd_last_ = 0, ay_cmd_last_ = 0, pitch_d_ = 0, roll_d_ = 0;
 };
 
 }  // namespace
