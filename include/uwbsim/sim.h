@@ -48,6 +48,16 @@ struct MeasurementEvent {
   bool applied;   // false if gated out or skipped
 };
 
+/// One row of the --log CSV: agent `id` at an EKF sample with tick % ticks_per_log == 0,
+/// for observers that re-publish the log (LCM telemetry).
+struct SampleView {
+  int64_t tick;
+  int id;
+  double true_x_m, true_y_m, est_x_m, est_y_m, sp_x_m, sp_y_m, pxx, pxy, pyy, est_vx_mps, est_vy_mps, bias_x_mps2,
+      bias_y_mps2;
+  int in_zone;
+};
+
 /// Observers only read: they are called between epochs on one thread, while no
 /// step runs, and nothing they do can change a result.
 class Observer {
@@ -58,6 +68,13 @@ class Observer {
   virtual bool on_epoch(int64_t tick, const std::vector<AgentView>& agents, const std::vector<MeasurementEvent>& events) = 0;
   /// Once, after the last epoch.
   virtual void on_finish(const RunResult&) {}
+  /// True if on_samples() is wanted: the log rows of each epoch, with or without --log.
+  virtual bool wants_samples() const { return false; }
+  /// Before on_epoch, the log rows of that epoch in (tick, id) order.
+  virtual void on_samples(const std::vector<SampleView>&) {}
+  /// True if the observer paces the run itself (the animation window, whose `m` key changes the
+  /// real-time factor): run_scenario then leaves real_time_factor to it.
+  virtual bool paces() const { return false; }
 };
 
 struct RunOptions {
