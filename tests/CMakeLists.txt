@@ -1,8 +1,26 @@
-# Tests mirror the source tree: tests/<folder>/test_<module>.cpp.
+# Tests mirror the source tree: tests/<folder>/test_<module>.cpp tests src/<folder>/.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Each test folder with a CMakeLists.txt is its own part (batch/, viz/, telemetry/ ...).
+file(GLOB core_tests CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/agents/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/controllers/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/engine/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/estimator/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/trajectory/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/beacons/test_*.cpp)
+add_executable(uwbsim_tests ${core_tests})
+target_include_directories(uwbsim_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(uwbsim_tests PRIVATE uwbsim_core GTest::gtest_main)
+target_compile_definitions(uwbsim_tests PRIVATE
+  UWBSIM_BINARY="$<TARGET_FILE:swarmulator>" UWBSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(uwbsim_tests swarmulator)
+# Tests run from the repository root, where conf/ and trajectories/ are.
+gtest_discover_tests(uwbsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+
+# Each other test folder with a CMakeLists.txt is its own part (batch/, viz/, telemetry/ ...).
 file(GLOB test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(d ${test_dirs})
   if(IS_DIRECTORY ${d} AND EXISTS ${d}/CMakeLists.txt AND NOT d MATCHES "/firmware$")

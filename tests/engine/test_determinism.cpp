@@ -1,0 +1,52 @@
+// Determinism (SPEC 7): same preferences and seed => same trace_hash, whichever engine.
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+#include "uwbsim/sim.h"
+
+namespace uwbsim {
+namespace {
+
+RunResult run(std::initializer_list<std::string> sets) { return run_scenario(test::params(sets)); }
+
+TEST(Determinism, SerialAndThreadedEnginesAgreeBitForBit) {
+  for (const char* ranging : {"ranging_hz=0", "ranging_hz=20"}) {
+    RunResult s = run({"agents=4", "duration_s=8", "engine=serial", ranging});
+    RunResult t = run({"agents=4", "duration_s=8", "engine=threads", ranging});
+    EXPECT_EQ(s.trace_hash, t.trace_hash) << ranging;
+    EXPECT_EQ(s.rmse_m, t.rmse_m) << ranging;
+    EXPECT_EQ(s.nees, t.nees) << ranging;
+  }
+}
+
+TEST(Determinism, RunToRunAndThreadScheduleDoNotMatter) {
+  RunResult a = run({"agents=3", "duration_s=5", "engine=threads"});
+  for (int k = 0; k < 3; ++k) {
+    RunResult b = run({"agents=3", "duration_s=5", "engine=threads"});
+    EXPECT_EQ(a.trace_hash, b.trace_hash);
+  }
+}
+
+TEST(Determinism, AnotherSeedGivesAnotherTrace) {
+  RunResult a = run({"agents=2", "duration_s=3", "seed=1"});
+  RunResult b = run({"agents=2", "duration_s=3", "seed=2"});
+  EXPECT_NE(a.trace_hash, b.trace_hash);
+}
+
+TEST(Determinism, LoggingDoesNotChangeTheResult) {
+  const std::string d = test::temp_dir("detlog");
+  Params p = test::params({"agents=2", "duration_s=3"});
+  RunOptions opt;
+  opt.log_path = d + "/run.csv";
+  EXPECT_EQ(run_scenario(p).trace_hash, run_scenario(p, opt).trace_hash);
+}
+
+TEST(Determinism, RealTimeFactorOnlyPaces) {
+  RunResult a = run({"agents=2", "duration_s=0.5"});
+  RunResult b = run({"agents=2", "duration_s=0.5", "real_time_factor=5"});
+  EXPECT_EQ(a.trace_hash, b.trace_hash);
+  EXPECT_GE(b.wall_s, 0.09);  // 0.5 s at 5x takes at least 0.1 s of wall time
+}
+
+}  // namespace
+}  // namespace uwbsim

@@ -1,0 +1,94 @@
+// EKF (SPEC 4): prediction, TDOA and TWR measurement models, Joseph-form updates.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "test_util.h"
+#include "uwbsim/ekf.h"
+#include "uwbsim/measurement.h"
+#include "uwbsim/rng.h"
+
+namespace uwbsim {
+namespace {
+
+void expect_spd(const Ekf::Mat& P) {
+  EXPECT_LT((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-15);
+  Eigen::SelfAdjointEigenSolver<Ekf::Mat> es(P);
+  EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
+}
+
+TEST(Ekf, StaticTdoaConvergesToTheTruthAndStaysSymmetricPositiveDefinite) {
+  Params p = test::params();
+  const double tx = 3.0, ty = -1.0;
+  Ekf ekf;
+  ekf.init(tx + 0.8, ty - 0.6, 0, 0, 1.0, 0.1, 0.01);
+  EkfNoise q = EkfNoise::from(p);
+  Rng noise(5, 0, Purpose::kTdoaNoise);
+  const auto& a = p.anchors;
+  const int n = static_cast<int>(a.size());
+  for (int k = 0; k < 20 * 250; ++k) {  // 20 s at 250 Hz, a TDOA every 5th step (50 Hz)
+    ekf.predict(0.0, 0.0, 0.004, q);
+    if (k % 5 == 0) {
+      const int i = (k / 5) % n, j = (i + 1) % n;
+      const double d = std::hypot(tx - a[j].x_m, ty - a[j].y_m) - std::hypot(tx - a[i].x_m, ty - a[i].y_m);
+      mm_tdoa_update(ekf, a[i].x_m, a[i].y_m, a[j].x_m, a[j].y_m, d + noise.normal(0.22), 0.22, 0.0);
+      expect_spd(ekf.P());
+    }
+  }
+  // Converged: the error is small and within 3 sigma of what the filter claims.
+  EXPECT_NEAR(ekf.px(), tx, 3 * std::sqrt(ekf.pxx()));
+  EXPECT_NEAR(ekf.py(), ty, 3 * std::sqrt(ekf.pyy()));
+  EXPECT_LT(std::hypot(ekf.px() - tx, ekf.py() - ty), 0.25) << "from an initial error of 1 m";
+  EXPECT_LT(ekf.pxx() + ekf.pyy(), 0.05) << "pxx " << ekf.pxx() << " pyy " << ekf.pyy();
+}
+
+TEST(Ekf, PredictionIntegratesTheAccelerometerExactlyForAConstantInput) {
+  Params p = test::params();
+  Ekf ekf;
+  ekf.init(0, 0, 1.0, 0, 0.1, 0.1, 0.01);
+  EkfNoise q = EkfNoise::from(p);
+  for (int k = 0; k < 250; ++k) ekf.predict(0.0, 0.5, 0.004, q);
+  EXPECT_NEAR(ekf.px(), 1.0, 1e-12);
+  EXPECT_NEAR(ekf.py(), 0.25, 1e-12);
+  EXPECT_NEAR(ekf.vy(), 0.5, 1e-12);
+  expect_spd(ekf.P());
+  // The bias is unobserved while predicting: position variance grows like (t^2/2)^2 sigma_b^2.
+  EXPECT_GT(ekf.pxx(), 0.1 * 0.1 + 0.1 * 0.1 + 0.25 * 0.25 * 1e-4 * 0.99);
+}
+
+TEST(Ekf, GatingRejectsAnOutlierAndLeavesTheStateUntouched) {
+  Ekf ekf;
+  ekf.init(0, 0, 0, 0, 0.1, 0.1, 0.01);
+  const Ekf::Vec x0 = ekf.x();
+  EXPECT_EQ(mm_twr_update(ekf, 5.0, 0.0, 10.0, 0.16 * 0.16, 5.0), UpdateOutcome::kRejected);
+  EXPECT_EQ(ekf.x(), x0);
+  EXPECT_EQ(mm_twr_update(ekf, 5.0, 0.0, 5.1, 0.16 * 0.16, 5.0), UpdateOutcome::kApplied);
+  EXPECT_LT(ekf.px(), 0.0);  // range longer than predicted pushes away from the peer at +x
+  expect_spd(ekf.P());
+}
+
+TEST(Ekf, TwrOnTopOfThePeerIsRejected) {
+  Ekf ekf;
+  ekf.init(1, 1, 0, 0, 0.1, 0.1, 0.01);
+  EXPECT_EQ(mm_twr_update(ekf, 1.0, 1.0, 0.5, 0.1, 0.0), UpdateOutcome::kRejected);
+}
+
+TEST(Ekf, TdoaJacobianMatchesFiniteDifferences) {
+  // The update moves the estimate along K = P H^T / S; check H numerically via a tiny innovation.
+  const double ax = -12, ay = -1.5, bx = 12, by = 3, px = 1.3, py = 0.4;
+  auto h = [&](double x, double y) { return std::hypot(x - bx, y - by) - std::hypot(x - ax, y - ay); };
+  Ekf ekf;
+  ekf.init(px, py, 0, 0, 1.0, 1.0, 1.0);
+  const double eps = 1e-6;
+  const double hx = (h(px + eps, py) - h(px - eps, py)) / (2 * eps);
+  const double hy = (h(px, py + eps) - h(px, py - eps)) / (2 * eps);
+  mm_tdoa_update(ekf, ax, ay, bx, by, h(px, py) + 1e-3, 1.0, 0.0);
+  // With P = I on the position block and R = 1: dx = H^T * 1e-3 / (|H|^2 + 1).
+  const double s = hx * hx + hy * hy + 1.0;
+  EXPECT_NEAR(ekf.px() - px, hx * 1e-3 / s, 1e-9);
+  EXPECT_NEAR(ekf.py() - py, hy * 1e-3 / s, 1e-9);
+}
+
+}  // namespace
+}  // namespace uwbsim

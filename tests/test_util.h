@@ -1,0 +1,49 @@
+// Helpers shared by the tests: default preferences and running the binary.
+#pragma once
+#include <array>
+#include <cstdio>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <cstdlib>
+
+#include "uwbsim/params.h"
+
+namespace uwbsim::test {
+
+/// The shipped preferences with overrides, finalized.
+inline Params params(std::initializer_list<std::string> sets = {}) {
+  Params p = load_params_file("conf/parameters.xml");
+  for (const std::string& s : sets) apply_override(p, s, "test");
+  finalize(p, "test");
+  return p;
+}
+
+struct Proc {
+  int status;
+  std::string out;  // stdout and stderr together
+};
+
+/// Runs the swarmulator binary with `args` (shell words) from the repository root.
+inline Proc run_binary(const std::string& args) {
+  const std::string cmd = std::string("cd '") + UWBSIM_SOURCE_DIR + "' && '" + UWBSIM_BINARY + "' " + args + " 2>&1";
+  Proc r{-1, ""};
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) r.out.append(buf.data(), n);
+  int st = pclose(f);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+/// A fresh temporary directory for one test.
+inline std::string temp_dir(const std::string& name) {
+  std::string d = "/tmp/uwbsim_test_" + name + "_" + std::to_string(::getpid());
+  std::string cmd = "rm -rf '" + d + "' && mkdir -p '" + d + "'";
+  if (std::system(cmd.c_str()) != 0) return "/tmp";
+  return d;
+}
+
+}  // namespace uwbsim::test
