@@ -22,8 +22,8 @@ int uwb_dstwr_tof_ticks(const uwb_dstwr_timestamps_t *ts, float *tof_ticks) {
   if (!interval_ok(ra) || !interval_ok(da) || !interval_ok(rb) || !interval_ok(db)) {
     return UWB_DSTWR_ERR_INTERVAL;
   }
-  /* A round trip contains the other side's reply: Ra > Db and Rb > Da. */
-  if (ra <= db || rb <= da) return UWB_DSTWR_ERR_ORDER;
+  /* A round trip contains the other side's reply: Ra >= Db and Rb >= Da. */
+  if (ra < db || rb < da) return UWB_DSTWR_ERR_ORDER;
   /* Each factor < 2^31, so each product < 2^62: exact in int64. */
   const int64_t num = (int64_t)(ra * rb) - (int64_t)(da * db);
   const int64_t den = (int64_t)(ra + rb + da + db);

@@ -1,0 +1,292 @@
+// Platform fakes with upstream crazyflie-firmware names and signatures.
+#include "fake_platform.hpp"
+
+#include <cstdarg>
+#include <cstdio>
+#include <cstring>
+
+#include "fake_air.hpp"
+
+extern "C" {
+#include "stm32fxxx.h"
+#include "system.h"
+#include "usec_time.h"
+}
+
+namespace fake {
+
+Platform &Platform::Get() {
+  static Platform p;
+  return p;
+}
+
+void Platform::Reset() {
+  tasks.clear();
+  notify_count = 0;
+  block = nullptr;
+  for (int i = 0; i < FAKE_DECK_PIN_COUNT; i++) {
+    mode[i] = INPUT;
+    level[i] = HIGH;
+  }
+  read_input = nullptr;
+  touched_pins.clear();
+  spi_depth = 0;
+  spi_errors = 0;
+  spi_log.clear();
+  dw1000_cs_pins.clear();
+  exti_sources.clear();
+  exti_lines.clear();
+  measurements.clear();
+  debug_lines.clear();
+}
+
+namespace {
+std::vector<const struct param_s *> &ParamGroups() {
+  static std::vector<const struct param_s *> g;
+  return g;
+}
+std::vector<const struct log_s *> &LogGroups() {
+  static std::vector<const struct log_s *> g;
+  return g;
+}
+std::vector<const DeckDriver *> &Drivers() {
+  static std::vector<const DeckDriver *> d;
+  return d;
+}
+
+const struct param_s *FindParam(const std::string &group, const std::string &name) {
+  for (const struct param_s *g : ParamGroups()) {
+    if (group != g[0].name) continue;
+    for (const struct param_s *p = g + 1; !((p->type & PARAM_GROUP) && !(p->type & PARAM_START)); p++) {
+      if (name == p->name) return p;
+    }
+  }
+  return nullptr;
+}
+
+const struct log_s *FindLog(const std::string &group, const std::string &name, uint16_t *id) {
+  uint16_t n = 0;
+  for (const struct log_s *g : LogGroups()) {
+    for (const struct log_s *v = g + 1; !((v->type & LOG_GROUP) && !(v->type & LOG_START)); v++, n++) {
+      if (group == g[0].name && name == v->name) {
+        if (id) *id = n;
+        return v;
+      }
+    }
+  }
+  return nullptr;
+}
+
+const struct log_s *LogById(uint16_t id) {
+  uint16_t n = 0;
+  for (const struct log_s *g : LogGroups()) {
+    for (const struct log_s *v = g + 1; !((v->type & LOG_GROUP) && !(v->type & LOG_START)); v++, n++) {
+      if (n == id) return v;
+    }
+  }
+  return nullptr;
+}
+
+double LogValue(const struct log_s *v) {
+  switch (v->type & 0x0F) {
+    case LOG_UINT8: return *static_cast<uint8_t *>(v->address);
+    case LOG_UINT16: return *static_cast<uint16_t *>(v->address);
+    case LOG_UINT32: return *static_cast<uint32_t *>(v->address);
+    case LOG_INT8: return *static_cast<int8_t *>(v->address);
+    case LOG_INT16: return *static_cast<int16_t *>(v->address);
+    case LOG_INT32: return *static_cast<int32_t *>(v->address);
+    case LOG_FLOAT: return *static_cast<float *>(v->address);
+    default: return 0;
+  }
+}
+}  // namespace
+
+int SetParam(const std::string &group, const std::string &name, double value) {
+  const struct param_s *p = FindParam(group, name);
+  if (p == nullptr || (p->type & PARAM_RONLY)) return -1;
+  switch (p->type & 0x0F) {
+    case PARAM_UINT8: *static_cast<uint8_t *>(p->address) = static_cast<uint8_t>(value); break;
+    case PARAM_INT8: *static_cast<int8_t *>(p->address) = static_cast<int8_t>(value); break;
+    case PARAM_UINT16: *static_cast<uint16_t *>(p->address) = static_cast<uint16_t>(value); break;
+    case PARAM_INT16: *static_cast<int16_t *>(p->address) = static_cast<int16_t>(value); break;
+    case PARAM_UINT32: *static_cast<uint32_t *>(p->address) = static_cast<uint32_t>(value); break;
+    case PARAM_INT32: *static_cast<int32_t *>(p->address) = static_cast<int32_t>(value); break;
+    case PARAM_FLOAT: *static_cast<float *>(p->address) = static_cast<float>(value); break;
+    default: return -1;
+  }
+  if (p->callback) p->callback();
+  return 0;
+}
+
+bool ReadLog(const std::string &group, const std::string &name, double *value) {
+  const struct log_s *v = FindLog(group, name, nullptr);
+  if (v == nullptr) return false;
+  *value = LogValue(v);
+  return true;
+}
+
+std::vector<std::string> LogNames(const std::string &group) {
+  std::vector<std::string> out;
+  for (const struct log_s *g : LogGroups()) {
+    if (group != g[0].name) continue;
+    for (const struct log_s *v = g + 1; !((v->type & LOG_GROUP) && !(v->type & LOG_START)); v++) out.push_back(v->name);
+  }
+  return out;
+}
+
+std::vector<std::string> ParamNames(const std::string &group) {
+  std::vector<std::string> out;
+  for (const struct param_s *g : ParamGroups()) {
+    if (group != g[0].name) continue;
+    for (const struct param_s *p = g + 1; !((p->type & PARAM_GROUP) && !(p->type & PARAM_START)); p++) {
+      out.push_back(p->name);
+    }
+  }
+  return out;
+}
+
+const DeckDriver *FindDriver(const std::string &name) {
+  for (const DeckDriver *d : Drivers()) {
+    if (name == d->name) return d;
+  }
+  return nullptr;
+}
+
+}  // namespace fake
+
+using fake::Platform;
+
+extern "C" {
+
+// ---- registries ----
+void fakeParamRegisterGroup(const struct param_s *group) { fake::ParamGroups().push_back(group); }
+void fakeLogRegisterGroup(const struct log_s *group) { fake::LogGroups().push_back(group); }
+void fakeDeckRegisterDriver(const DeckDriver *d) { fake::Drivers().push_back(d); }
+const DeckDriver *deckFindDriverByName(char *name) { return fake::FindDriver(name); }
+
+logVarId_t logGetVarId(const char *group, const char *name) {
+  uint16_t id = 0xffffu;
+  return fake::FindLog(group, name, &id) ? id : static_cast<logVarId_t>(0xffffu);
+}
+float logGetFloat(logVarId_t id) {
+  const struct log_s *v = fake::LogById(id);
+  return v ? static_cast<float>(fake::LogValue(v)) : 0.0f;
+}
+unsigned int logGetUint(logVarId_t id) {
+  const struct log_s *v = fake::LogById(id);
+  return v ? static_cast<unsigned>(fake::LogValue(v)) : 0u;
+}
+
+// ---- estimator queue ----
+void estimatorEnqueue(const measurement_t *m) { Platform::Get().measurements.push_back(*m); }
+
+// ---- time and FreeRTOS ----
+uint64_t usecTimestamp(void) { return fake::Air::Get().NowUs(); }
+TickType_t xTaskGetTickCount(void) { return static_cast<TickType_t>(usecTimestamp() / 1000u); }
+void systemWaitStart(void) {}
+
+BaseType_t xTaskCreate(TaskFunction_t fn, const char *name, uint16_t stackDepth, void *, UBaseType_t prio,
+                       TaskHandle_t *handle) {
+  auto &p = Platform::Get();
+  p.tasks.push_back({name, fn, prio, stackDepth});
+  if (handle) *handle = reinterpret_cast<TaskHandle_t>(static_cast<uintptr_t>(p.tasks.size()));
+  return pdPASS;
+}
+
+void vTaskDelay(const TickType_t ticks) {
+  auto &air = fake::Air::Get();
+  air.RunUntil(air.NowTicks() + fake::UsToTicks(uint64_t(ticks) * 1000u));
+}
+
+uint32_t ulTaskNotifyTake(BaseType_t clearOnExit, TickType_t ticksToWait) {
+  auto &p = Platform::Get();
+  if (p.notify_count == 0 && ticksToWait > 0) {
+    if (p.block) {
+      p.block(ticksToWait);
+    } else {
+      auto &air = fake::Air::Get();
+      air.RunUntil(air.NowTicks() + fake::UsToTicks(uint64_t(ticksToWait) * 1000u),
+                   [&p] { return p.notify_count > 0; });
+    }
+  }
+  const uint32_t n = p.notify_count;
+  if (clearOnExit) p.notify_count = 0;
+  else if (n > 0) p.notify_count--;
+  return n;
+}
+
+void vTaskNotifyGiveFromISR(TaskHandle_t, BaseType_t *woken) {
+  Platform::Get().notify_count++;
+  if (woken) *woken = pdTRUE;
+}
+
+// ---- deck GPIO ----
+const deckPin_t DECK_GPIO_RX1 = {0}, DECK_GPIO_TX1 = {1}, DECK_GPIO_SDA = {2}, DECK_GPIO_SCL = {3},
+                DECK_GPIO_IO1 = {4}, DECK_GPIO_IO2 = {5}, DECK_GPIO_IO3 = {6}, DECK_GPIO_IO4 = {7},
+                DECK_GPIO_TX2 = {8}, DECK_GPIO_RX2 = {9}, DECK_GPIO_SCK = {10}, DECK_GPIO_MISO = {11},
+                DECK_GPIO_MOSI = {12};
+
+void pinMode(const deckPin_t pin, const uint32_t mode) {
+  Platform::Get().mode[pin.id] = static_cast<int>(mode);
+  Platform::Get().touched_pins.insert(pin.id);
+}
+void digitalWrite(const deckPin_t pin, const uint32_t val) {
+  Platform::Get().level[pin.id] = val ? HIGH : LOW;
+  Platform::Get().touched_pins.insert(pin.id);
+}
+int digitalRead(const deckPin_t pin) {
+  auto &p = Platform::Get();
+  if (p.mode[pin.id] != OUTPUT && p.read_input) return p.read_input(pin.id);
+  return p.level[pin.id];
+}
+
+// ---- deck SPI: a DW1000 answers its device id behind each registered CS ----
+void spiBegin(void) {}
+void spiBeginTransaction(uint16_t) { Platform::Get().spi_depth++; }
+void spiEndTransaction(void) {
+  auto &p = Platform::Get();
+  if (p.spi_depth <= 0) p.spi_errors++;
+  else p.spi_depth--;
+}
+bool spiExchange(size_t length, const uint8_t *tx, uint8_t *rx) {
+  auto &p = Platform::Get();
+  if (p.spi_depth != 1) p.spi_errors++;
+  int low = -1, n_low = 0;
+  for (int i = 0; i < FAKE_DECK_PIN_COUNT; i++) {
+    if (p.mode[i] == OUTPUT && p.level[i] == LOW) {
+      low = i;
+      n_low++;
+    }
+  }
+  const int cs = n_low == 1 ? low : -1;
+  p.spi_log.push_back({cs, length});
+  bool dw_selected = false;
+  for (int pin : p.dw1000_cs_pins) dw_selected |= pin == cs;
+  std::memset(rx, 0xFF, length);  // nothing selected: the bus floats high
+  if (dw_selected) {
+    std::memset(rx, 0, length);
+    if (length >= 5 && tx[0] == 0x00) {  // read of register 0x00, DEV_ID
+      const uint8_t id[4] = {0x30, 0x01, 0xCA, 0xDE};
+      std::memcpy(rx + 1, id, 4);
+    }
+  }
+  return true;
+}
+
+// ---- EXTI ----
+void EXTI_Init(EXTI_InitTypeDef *init) { Platform::Get().exti_lines.push_back(init->EXTI_Line); }
+void SYSCFG_EXTILineConfig(uint8_t portSource, uint8_t pinSource) {
+  Platform::Get().exti_sources.push_back({portSource, pinSource});
+}
+
+// ---- debug ----
+void fakeDebugPrint(const char *fmt, ...) {
+  char buf[256];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  Platform::Get().debug_lines.push_back(buf);
+}
+
+}  // extern "C"

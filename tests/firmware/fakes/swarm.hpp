@@ -1,0 +1,118 @@
+// Test harness: several uwb_peer_twr_t instances, each on its own fake
+// DW1000, joined in the fake air. Each agent runs its interrupt handler a
+// fixed latency after its IRQ line rises and its timer at the engine's
+// deadline, like the deck task does on the Crazyflie.
+#pragma once
+
+#include <climits>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "fake_air.hpp"
+
+extern "C" {
+#include "uwb_peer_twr.h"
+}
+
+namespace fake {
+
+constexpr uint64_t kIrqLatencyUs = 150;  // EXTI -> task -> SPI read on the real deck
+
+struct SimAgent : Actor {
+  dwDevice_t dev{};
+  uwb_peer_twr_t twr{};
+  uwb_peer_twr_config_t cfg{};
+  uwb_pos_estimate_t est{};
+  float z_m = 0.5f;
+  bool has_estimate = true;
+  std::vector<distanceMeasurement_t> fused;
+  int64_t irq_due = INT64_MAX;
+  bool started = false;
+
+  static bool GetEstimate(void *ctx, uwb_pos_estimate_t *e, float *z) {
+    auto *a = static_cast<SimAgent *>(ctx);
+    *e = a->est;
+    *z = a->z_m;
+    return a->has_estimate;
+  }
+  static void Enqueue(void *ctx, const distanceMeasurement_t *m) { static_cast<SimAgent *>(ctx)->fused.push_back(*m); }
+  static const uwb_peer_twr_ops_t *Ops() {
+    static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue};
+    return &ops;
+  }
+
+  void Start() {
+    uwb_peer_twr_init(&twr, &dev, Ops(), this, &cfg, Air::Get().NowUs());
+    started = true;
+  }
+  void SetConfig() { uwb_peer_twr_set_config(&twr, &cfg, Air::Get().NowUs()); }
+
+  int64_t NextTicks() const override {
+    if (!started) return INT64_MAX;
+    const int64_t t = UsToTicks(uwb_peer_twr_next_deadline_us(&twr));
+    return irq_due < t ? irq_due : t;
+  }
+  void Run(int64_t now) override {
+    const uint64_t now_us = TicksToUs(now);
+    if (irq_due <= now) {
+      irq_due = INT64_MAX;
+      uwb_peer_twr_handle_interrupt(&twr, now_us);
+      if (Air::Get().IrqPending(&dev)) irq_due = now + UsToTicks(kIrqLatencyUs);
+    } else {
+      uwb_peer_twr_on_timer(&twr, now_us);
+    }
+  }
+};
+
+class Swarm {
+ public:
+  // n agents on a circle of radius_m around the origin, all on channel 5.
+  Swarm(int n, uwb_scheme_t scheme, float rate_hz, double radius_m = 3.0, uint64_t seed = 1) {
+    Air &air = Air::Get();
+    air.Reset(seed);
+    for (int i = 0; i < n; i++) {
+      auto a = std::make_unique<SimAgent>();
+      dwInit(&a->dev, nullptr);
+      dwSetChannel(&a->dev, CHANNEL_5);
+      RadioConfig &rc = air.Config(&a->dev);
+      const double th = 2.0 * 3.14159265358979 * i / n;
+      rc.x_m = radius_m * std::cos(th);
+      rc.y_m = radius_m * std::sin(th);
+      a->est = uwb_pos_estimate_t{static_cast<float>(rc.x_m), static_cast<float>(rc.y_m), 0.01f, 0.0f, 0.01f};
+      a->cfg = uwb_peer_twr_config_t{1, static_cast<uint8_t>(scheme), static_cast<uint8_t>(i),
+                                     static_cast<uint8_t>(n), rate_hz, 0.16f, kDefaultAntennaDelayTicks};
+      air.AddActor(a.get());
+      agents_.push_back(std::move(a));
+    }
+    air.on_irq = [this](dwDevice_t *dev) { OnIrq(dev); };
+  }
+  ~Swarm() {
+    Air::Get().ClearActors();
+    Air::Get().on_irq = nullptr;
+  }
+  SimAgent &operator[](int i) { return *agents_[static_cast<size_t>(i)]; }
+  int size() const { return static_cast<int>(agents_.size()); }
+  void StartAll() {
+    for (auto &a : agents_) a->Start();
+  }
+  void RunForMs(double ms) { Air::Get().RunUntil(Air::Get().NowTicks() + UsToTicks(static_cast<uint64_t>(ms * 1000))); }
+  // Devices not in the swarm (the deck-B driver) get their IRQ here.
+  std::function<void(dwDevice_t *)> foreign_irq;
+
+ private:
+  void OnIrq(dwDevice_t *dev) {
+    for (auto &a : agents_) {
+      if (&a->dev == dev) {
+        const int64_t due = Air::Get().NowTicks() + UsToTicks(kIrqLatencyUs);
+        if (due < a->irq_due) a->irq_due = due;
+        return;
+      }
+    }
+    if (foreign_irq) foreign_irq(dev);
+  }
+  std::vector<std::unique_ptr<SimAgent>> agents_;
+};
+
+}  // namespace fake

@@ -1,0 +1,51 @@
+// Deck B on a crazyflie-firmware tree without firmware/patches applied: the
+// weak estimatorKalmanGetPositionCovXY is absent, so the driver falls back to
+// kalman.varX / kalman.varY from the log table with no cross-term.
+#include <gtest/gtest.h>
+
+#include "fake_platform.hpp"
+#include "swarm.hpp"
+
+extern "C" {
+#include "fake_kalman.h"
+#include "uwb_deck_b.h"
+void EXTI12_Callback(void);
+}
+
+namespace {
+
+using fake::Air;
+using fake::Platform;
+
+TEST(DeckBUnpatched, FallsBackToDiagonalVariances) {
+  fake::Swarm swarm(1, UWB_SCHEME_CU, 10.0f, 3.0, 2);
+  Platform::Get().Reset();
+  Platform::Get().dw1000_cs_pins = {DECK_GPIO_IO2.id};
+  ASSERT_EQ(fake::SetParam("uwbB", "agentId", 1), 0);
+  ASSERT_EQ(fake::SetParam("uwbB", "nAgents", 2), 0);
+  const DeckDriver *d = fake::FindDriver(UWB_DECK_B_NAME);
+  ASSERT_NE(d, nullptr);
+  DeckInfo info{};
+  d->init(&info);
+  ASSERT_TRUE(uwbDeckBIsInit());
+  Platform::Get().read_input = [](int pin) {
+    return pin == DECK_GPIO_IO4.id && Air::Get().IrqPending(uwbDeckBDevice()) ? 1 : 0;
+  };
+  swarm.foreign_irq = [](dwDevice_t *) { EXTI12_Callback(); };
+  swarm[0].cfg.n_agents = 2;
+  swarm[0].Start();
+  fakeKalman.x = 0;
+  fakeKalman.y = 0;
+  fakeKalman.pxx = 0.25f;
+  fakeKalman.pxy = 0.2f;  // invisible without the patch
+  while (Air::Get().NowUs() < 2000000u) uwbDeckBTaskStep();
+  double cov_src = -1;
+  ASSERT_TRUE(fake::ReadLog("uwbB", "covSrc", &cov_src));
+  EXPECT_EQ(cov_src, UWB_COV_SRC_DIAG_ONLY);
+  // the peer (agent 0) received deck B's Finals: pxx from varX, pxy = 0
+  const auto &peer = swarm[0];
+  ASSERT_GT(peer.twr.peers[1].ranges, 0u);
+  ASSERT_FALSE(peer.fused.empty());
+}
+
+}  // namespace

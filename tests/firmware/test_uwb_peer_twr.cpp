@@ -1,0 +1,269 @@
+// The peer DS-TWR engine on several fake DW1000s in one fake air: every pair
+// ranged for N = 2..8, 400 frames/s budget kept, lost frames, corrupt frames,
+// silent agents, clock drift and 40-bit wrap, scheme switch and disable in
+// flight, determinism.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "swarm.hpp"
+
+namespace {
+
+using fake::Air;
+using fake::Swarm;
+
+double TrueDistance(Swarm &s, int i, int j) {
+  auto &a = Air::Get().Config(&s[i].dev), &b = Air::Get().Config(&s[j].dev);
+  return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m);
+}
+
+// Ranges responder i measured from initiator j so far.
+uint32_t Ranges(Swarm &s, int i, int j) { return s[i].twr.peers[j].ranges; }
+
+TEST(UwbPeerTwr, EveryPairRangedAndBudgetKeptForNTwoToEight) {
+  for (int n = 2; n <= 8; n++) {
+    Swarm s(n, UWB_SCHEME_CU, 20.0f);
+    s.StartAll();
+    const double run_ms = 3000;
+    s.RunForMs(run_ms);
+    const float rate = s[0].twr.sched.rate_hz;
+    EXPECT_LE(3.0f * n * rate, 400.0f + 1e-3f);
+    const double frames_per_s = Air::Get().TotalFrames() / (run_ms / 1000.0);
+    EXPECT_LE(frames_per_s, 400.0) << "n=" << n;
+    for (int i = 0; i < n; i++) {
+      const double tx_per_s = Air::Get().Stats(&s[i].dev).tx_frames / (run_ms / 1000.0);
+      EXPECT_LE(tx_per_s, 400.0 / n + 1.0) << "agent " << i << " n=" << n;
+      uint32_t got = 0;
+      for (int j = 0; j < n; j++) {
+        if (i == j) continue;
+        EXPECT_GT(Ranges(s, i, j), 0u) << "pair " << j << "->" << i << " n=" << n;
+        EXPECT_NEAR(s[i].twr.peers[j].range_m, TrueDistance(s, i, j), 0.05) << j << "->" << i;
+        got += Ranges(s, i, j);
+      }
+      // one range per round, minus the first listening round
+      const double expected = rate * (run_ms / 1000.0 - 1.0 / rate);
+      EXPECT_GT(got, 0.9 * expected) << "agent " << i << " n=" << n;
+      EXPECT_EQ(s[i].twr.cnt.timeouts, 0u) << "clean air: no lost exchanges, n=" << n;
+      EXPECT_EQ(s[i].fused.size(), got);
+    }
+  }
+}
+
+TEST(UwbPeerTwr, LostFramesDoNotStallTheSchedule) {
+  Swarm s(4, UWB_SCHEME_SIMPLE, 10.0f, 3.0, 7);
+  for (int i = 0; i < 4; i++) Air::Get().Config(&s[i].dev).rx_drop_prob = 0.2;
+  s.StartAll();
+  s.RunForMs(2000);
+  std::map<std::pair<int, int>, uint32_t> mid;
+  uint32_t timeouts = 0;
+  for (int i = 0; i < 4; i++)
+    for (int j = 0; j < 4; j++)
+      if (i != j) mid[{i, j}] = Ranges(s, i, j);
+  s.RunForMs(3000);
+  for (int i = 0; i < 4; i++) {
+    timeouts += s[i].twr.cnt.timeouts;
+    for (int j = 0; j < 4; j++) {
+      if (i == j) continue;
+      EXPECT_GT(Ranges(s, i, j), (mid[{i, j}])) << "pair " << j << "->" << i << " stalled";
+      EXPECT_NEAR(s[i].twr.peers[j].range_m, TrueDistance(s, i, j), 0.05);
+    }
+  }
+  EXPECT_GT(timeouts, 0u);  // the losses were real and recovered from
+}
+
+TEST(UwbPeerTwr, CorruptFramesAreRejectedNeverRanged) {
+  Swarm s(3, UWB_SCHEME_CU, 10.0f, 4.0, 11);
+  for (int i = 0; i < 3; i++) Air::Get().Config(&s[i].dev).rx_corrupt_prob = 0.15;
+  s.StartAll();
+  s.RunForMs(4000);
+  uint32_t bad = 0;
+  for (int i = 0; i < 3; i++) {
+    bad += s[i].twr.cnt.bad_frames;
+    for (const auto &m : s[i].fused) {
+      const int j = m.anchorId;
+      ASSERT_LT(j, 3);
+      EXPECT_NEAR(m.distance, TrueDistance(s, i, j), 0.05);
+    }
+    for (int j = 0; j < 3; j++)
+      if (i != j) {
+        EXPECT_GT(Ranges(s, i, j), 0u);
+      }
+  }
+  EXPECT_GT(bad, 0u);
+}
+
+TEST(UwbPeerTwr, SilentAgentIsSkippedAndRecoveredWhenBack) {
+  const int n = 4;
+  Swarm s(n, UWB_SCHEME_CU, 12.0f);
+  s.StartAll();
+  s.RunForMs(1000);
+  Air::Get().Config(&s[2].dev).powered = false;  // agent 2 drops out
+  s.RunForMs(1500);
+  std::map<std::pair<int, int>, uint32_t> before;
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < n; j++)
+      if (i != j) before[{i, j}] = Ranges(s, i, j);
+  const uint32_t polls_before = s[0].twr.cnt.polls_sent;
+  s.RunForMs(2000);
+  for (int i : {0, 1, 3}) {
+    EXPECT_TRUE(uwb_peer_twr_lost_mask(&s[i].twr) & (1u << 2)) << "agent " << i << " should mark 2 lost";
+    for (int j : {0, 1, 3}) {
+      if (i != j) {
+        EXPECT_GT(Ranges(s, i, j), (before[{i, j}] + 5u)) << j << "->" << i << " stalled";
+      }
+    }
+  }
+  // the survivors keep their slots busy: about one Poll per round
+  const double rounds = 2.0 * s[0].twr.sched.rate_hz;
+  EXPECT_GT(s[0].twr.cnt.polls_sent - polls_before, 0.9 * rounds);
+
+  Air::Get().Config(&s[2].dev).powered = true;  // back: resynchronises by listening
+  const uint32_t back_before = Ranges(s, 0, 2) + Ranges(s, 2, 0);
+  s.RunForMs(3000);
+  EXPECT_GT(Ranges(s, 0, 2) + Ranges(s, 2, 0), back_before);
+  EXPECT_FALSE(uwb_peer_twr_lost_mask(&s[0].twr) & (1u << 2));
+}
+
+TEST(UwbPeerTwr, StaggeredStartsConvergeToOneSlotPhase) {
+  const int n = 5;
+  Swarm s(n, UWB_SCHEME_SIMPLE, 10.0f, 3.0, 3);
+  for (int i = 0; i < n; i++) {
+    s[i].Start();
+    s.RunForMs(37.0 + 11.0 * i);  // unrelated phases
+  }
+  s.RunForMs(2000);
+  std::map<int, uint32_t> got_before;
+  uint32_t rx_failed_before = 0;
+  for (int i = 0; i < n; i++) {
+    for (int j = 0; j < n; j++) got_before[i] += Ranges(s, i, j);
+    rx_failed_before += Air::Get().Stats(&s[i].dev).collisions;
+  }
+  s.RunForMs(2000);
+  uint32_t collisions_after = 0;
+  for (int i = 0; i < n; i++) {
+    uint32_t got = 0;
+    for (int j = 0; j < n; j++) got += Ranges(s, i, j);
+    EXPECT_GT(got - got_before[i], 0.9 * 2.0 * s[i].twr.sched.rate_hz) << "agent " << i;
+    collisions_after += Air::Get().Stats(&s[i].dev).collisions;
+  }
+  EXPECT_EQ(collisions_after, rx_failed_before) << "no collisions once synchronised";
+}
+
+TEST(UwbPeerTwr, ClockDriftAndFortyBitWrap) {
+  Swarm s(3, UWB_SCHEME_SIMPLE, 10.0f, 5.0);
+  const double ppm[3] = {-20, 0, 18};
+  for (int i = 0; i < 3; i++) {
+    auto &rc = Air::Get().Config(&s[i].dev);
+    rc.clock_ppm = ppm[i];
+    // every clock wraps within the first 1.5 s
+    rc.clock_offset_ticks = fake::kMask40 - static_cast<uint64_t>((0.3 + 0.5 * i) * 63897.6e6);
+  }
+  s.StartAll();
+  s.RunForMs(3000);
+  for (int i = 0; i < 3; i++) {
+    EXPECT_EQ(s[i].twr.cnt.twr_errors, 0u);
+    for (int j = 0; j < 3; j++) {
+      if (i == j) continue;
+      EXPECT_GT(Ranges(s, i, j), 5u);
+      EXPECT_NEAR(s[i].twr.peers[j].range_m, TrueDistance(s, i, j), 0.05);
+    }
+  }
+}
+
+TEST(UwbPeerTwr, FusedMeasurementFollowsSchemeAndCanBeSwitchedInFlight) {
+  Swarm s(2, UWB_SCHEME_CU, 10.0f, 2.0);
+  s[1].est.pxx_m2 = 0.09f;  // peer 1 sits at (-2, 0): u = (1, 0) from agent 1 to agent 0
+  s.StartAll();
+  s.RunForMs(1500);
+  ASSERT_FALSE(s[0].fused.empty());
+  const auto &cu = s[0].fused.back();
+  EXPECT_EQ(cu.anchorId, 1);
+  EXPECT_NEAR(cu.stdDev, std::sqrt(0.16f * 0.16f + 0.09f), 1e-4);
+  EXPECT_FLOAT_EQ(cu.x, -2.0f);
+
+  s[0].cfg.scheme = UWB_SCHEME_SIMPLE;
+  s[0].SetConfig();
+  s.RunForMs(500);
+  EXPECT_NEAR(s[0].fused.back().stdDev, 0.16f, 1e-6);
+
+  s[0].cfg.scheme = UWB_SCHEME_OFF;  // still ranging, nothing fused
+  s[0].SetConfig();
+  const size_t fused_before = s[0].fused.size();
+  const uint32_t ranges_before = Ranges(s, 0, 1);
+  s.RunForMs(800);
+  EXPECT_EQ(s[0].fused.size(), fused_before);
+  EXPECT_GT(Ranges(s, 0, 1), ranges_before);
+
+  s[0].cfg.scheme = UWB_SCHEME_CICU;
+  s[0].SetConfig();
+  s.RunForMs(500);
+  EXPECT_GT(s[0].fused.size(), fused_before);
+}
+
+TEST(UwbPeerTwr, DisableInFlightSilencesTheRadioAndReenableResumes) {
+  Swarm s(3, UWB_SCHEME_CU, 10.0f);
+  s.StartAll();
+  s.RunForMs(1000);
+  s[1].cfg.enabled = 0;
+  s[1].SetConfig();
+  const uint32_t tx_before = Air::Get().Stats(&s[1].dev).tx_frames;
+  const size_t fused_before = s[1].fused.size();
+  s.RunForMs(1500);
+  EXPECT_EQ(Air::Get().Stats(&s[1].dev).tx_frames, tx_before);
+  EXPECT_EQ(s[1].fused.size(), fused_before);
+  EXPECT_EQ(s[1].twr.phase, UWB_TWR_DISABLED);
+  const uint32_t r02 = Ranges(s, 0, 2);
+  s.RunForMs(1000);
+  EXPECT_GT(Ranges(s, 0, 2), r02) << "the others carry on";
+
+  s[1].cfg.enabled = 1;
+  s[1].SetConfig();
+  s.RunForMs(1500);
+  EXPECT_GT(s[1].fused.size(), fused_before);
+}
+
+TEST(UwbPeerTwr, InvalidConfigStopsRangingWithoutCrashing) {
+  Swarm s(2, UWB_SCHEME_CU, 10.0f);
+  s.StartAll();
+  s[0].cfg.agent_id = 5;  // >= n_agents
+  EXPECT_FALSE(uwb_peer_twr_set_config(&s[0].twr, &s[0].cfg, Air::Get().NowUs()));
+  s.RunForMs(500);
+  EXPECT_EQ(s[0].twr.phase, UWB_TWR_DISABLED);
+  s[0].cfg.agent_id = 0;
+  EXPECT_TRUE(uwb_peer_twr_set_config(&s[0].twr, &s[0].cfg, Air::Get().NowUs()));
+  s.RunForMs(1000);
+  EXPECT_GT(Ranges(s, 1, 0) + Ranges(s, 0, 1), 0u);
+}
+
+TEST(UwbPeerTwr, NoEstimateStillRangesButDoesNotFuse) {
+  Swarm s(2, UWB_SCHEME_CU, 10.0f);
+  s[1].has_estimate = false;  // Finals from 1 carry no position
+  s.StartAll();
+  s.RunForMs(1500);
+  EXPECT_GT(Ranges(s, 0, 1), 0u);
+  for (const auto &m : s[0].fused) EXPECT_NE(m.anchorId, 1);
+  EXPECT_GT(s[0].twr.cnt.scheme_skips, 0u);
+  EXPECT_TRUE(s[1].fused.empty()) << "1 has no estimate of its own: nothing to fuse";
+}
+
+TEST(UwbPeerTwr, DeterministicForAGivenSeed) {
+  auto run = [] {
+    Swarm s(4, UWB_SCHEME_CICU, 15.0f, 3.0, 99);
+    for (int i = 0; i < 4; i++) Air::Get().Config(&s[i].dev).rx_drop_prob = 0.1;
+    s.StartAll();
+    s.RunForMs(2000);
+    std::vector<uint32_t> v;
+    for (int i = 0; i < 4; i++) {
+      v.push_back(s[i].twr.cnt.exchanges_ok);
+      v.push_back(s[i].twr.cnt.timeouts);
+      v.push_back(static_cast<uint32_t>(s[i].fused.size()));
+    }
+    v.push_back(Air::Get().TotalFrames());
+    return v;
+  };
+  EXPECT_EQ(run(), run());
+}
+
+}  // namespace
