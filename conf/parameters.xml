@@ -30,6 +30,8 @@
   <trajectory_file>trajectories/xytrajectory.txt</trajectory_file>
   <!-- agent k starts k*T/n into a closed trajectory of period T (true | false) -->
   <stagger_agents>true</stagger_agents>
+  <!-- named groups of agents reported apart in the summary, e.g. 'relays:0,1,2; worker:3' (empty = none) -->
+  <groups></groups>
 
   <!-- ===== Rates (control_hz, ekf_hz, tdoa_update_hz divide sim_hz; log_hz divides ekf_hz) ===== -->
   <!-- simulation tick rate (dynamics and attitude loop) [Hz] (100 .. 100000) -->

@@ -27,6 +27,7 @@ struct Params {
   std::string controller = "default";  // controller plug-in (default = CONTROLLER build flag)
   std::string trajectory_file = "trajectories/xytrajectory.txt";
   bool stagger_agents = true;          // agent k starts k*T/n into a closed loop
+  std::string groups;                  // "name:id,id; name:id": summary rows per group of agents
   // --- rates -----------------------------------------------------------------
   int sim_hz = 1000;
   int control_hz = 100;
@@ -83,6 +84,11 @@ struct Params {
   int ticks_per_control = 0, ticks_per_ekf = 0, ticks_per_tdoa_update = 0, ticks_per_log = 0;
   std::vector<bool> anchor_enabled;
   std::string resolved_scheme, resolved_agent, resolved_controller;
+  struct Group {
+    std::string name;
+    std::vector<int> ids;
+  };
+  std::vector<Group> agent_groups;
 
   bool limited() const { return coverage == "limited"; }
   double dt_s() const { return 1.0 / sim_hz; }

@@ -17,6 +17,12 @@ struct AgentResult {
   int64_t tdoa_applied = 0, tdoa_rejected = 0, twr_applied = 0, twr_rejected = 0, twr_skipped = 0;
 };
 
+struct GroupResult {
+  std::string name;
+  std::vector<int> ids;
+  double rmse_m = 0, nees = 0;
+};
+
 struct RunResult {
   int agents = 0;
   std::string scheme, coverage, engine;
@@ -26,6 +32,7 @@ struct RunResult {
   int64_t rejected_updates = 0;
   uint64_t trace_hash = 0;
   std::vector<AgentResult> per_agent;
+  std::vector<GroupResult> groups;  // from the preference `groups`
 };
 
 /// A read-only view of one agent for observers (animation, telemetry).

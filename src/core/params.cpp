@@ -175,6 +175,8 @@ std::vector<Entry> make_table() {
   text("trajectory_file", &Params::trajectory_file,
        "shared default trajectory (t x y per line); agent k uses <stem><k><ext> beside it when that file exists");
   boolean("stagger_agents", &Params::stagger_agents, "agent k starts k*T/n into a closed trajectory of period T");
+  text("groups", &Params::groups,
+       "named groups of agents reported apart in the summary, e.g. 'relays:0,1,2; worker:3' (empty = none)");
   // Rates
   integer("sim_hz", &Params::sim_hz, "Hz", 100, 100000, "simulation tick rate (dynamics and attitude loop)");
   integer("control_hz", &Params::control_hz, "Hz", 1, 100000, "position loop and trajectory sampling rate; divides sim_hz");
@@ -395,6 +397,31 @@ void finalize(Params& p, const std::string& where) {
         throw InputError(where, "disabled_anchors", "anchor index " + item + " does not exist",
                          "indices 0.." + std::to_string(n_anchor - 1));
       p.anchor_enabled[static_cast<size_t>(idx)] = false;
+    }
+  }
+  p.agent_groups.clear();
+  {
+    std::stringstream ss(p.groups);
+    std::string item;
+    while (std::getline(ss, item, ';')) {
+      item = trim(item);
+      if (item.empty()) continue;
+      const size_t colon = item.find(':');
+      if (colon == std::string::npos || trim(item.substr(0, colon)).empty())
+        throw InputError(where, "groups", "'" + item + "' is not a group", "'name:id,id' items separated by ';'");
+      Params::Group g{trim(item.substr(0, colon)), {}};
+      std::stringstream ids(item.substr(colon + 1));
+      std::string id;
+      while (std::getline(ids, id, ',')) {
+        id = trim(id);
+        if (id.empty()) continue;
+        long long v = parse_int("groups", id, where);
+        if (v < 0 || v >= p.agents)
+          throw InputError(where, "groups", "agent " + id + " does not exist", "ids 0.." + std::to_string(p.agents - 1));
+        g.ids.push_back(static_cast<int>(v));
+      }
+      if (g.ids.empty()) throw InputError(where, "groups", "group '" + g.name + "' has no agents", "at least one id");
+      p.agent_groups.push_back(g);
     }
   }
   const BuildDefaults d = build_defaults();

@@ -133,10 +133,10 @@ void dynamic_anchor_step(World& w, int j, int64_t k) {
   DynamicAnchorSim& d = w.dyn[static_cast<size_t>(j)];
   const int64_t t_epoch0 = (k - 1) * w.epoch_ticks;
   const auto& pubs = w.pubs[par_in][static_cast<size_t>(j)];
-  // Token bucket for the budget/n packets per second of one dynamic anchor; it holds 50 ms of
-  // budget (at least one reply) so that two peers asking in the same tick can both be answered.
+  // Token bucket for the budget/n packets per second of one dynamic anchor: it holds one second
+  // of budget, so no one-second window carries more than the budget plus the bucket's start.
   const double rate_per_tick = p.radio_budget_pps / n / p.sim_hz;
-  const double bucket = std::max(1.0, rate_per_tick * 0.05 * p.sim_hz);
+  const double bucket = std::max(1.0, rate_per_tick * p.sim_hz);
   // Requests to j in (tick, requester) order, so the noise stream is consumed deterministically.
   std::vector<TwrRequest> reqs;
   for (int i = 0; i < n; ++i)
@@ -341,6 +341,17 @@ RunResult finish_results(const World& w) {
   }
   r.rmse_m = n ? std::sqrt(e2 / n) : 0;
   r.nees = n ? nees / n : 0;
+  for (const Params::Group& g : p.agent_groups) {
+    double ge2 = 0, gnees = 0;
+    int64_t gn = 0;
+    for (int id : g.ids) {
+      const AgentSim& a = w.agents[static_cast<size_t>(id)];
+      ge2 += a.sum_e2;
+      gnees += a.sum_nees;
+      gn += a.res.samples;
+    }
+    r.groups.push_back({g.name, g.ids, gn ? std::sqrt(ge2 / gn) : 0, gn ? gnees / gn : 0});
+  }
   r.trace_hash = h;
   return r;
 }

@@ -50,6 +50,14 @@ std::string summary_json(const RunResult& r) {
       << ", \"twr_skipped\": " << a.twr_skipped << "}" << (i + 1 < r.per_agent.size() ? "," : "") << "\n";
   }
   o << "  ],\n";
+  o << "  \"groups\": [";
+  for (size_t g = 0; g < r.groups.size(); ++g) {
+    const GroupResult& gr = r.groups[g];
+    o << (g ? ", " : "") << "{\"name\": \"" << gr.name << "\", \"ids\": [";
+    for (size_t k = 0; k < gr.ids.size(); ++k) o << (k ? ", " : "") << gr.ids[k];
+    o << "], \"rmse_m\": " << num(gr.rmse_m) << ", \"nees\": " << num(gr.nees) << "}";
+  }
+  o << "],\n";
   o << "  \"trace_hash\": \"" << hash << "\",\n";
   o << "  \"wall_s\": " << num(r.wall_s) << "\n";
   o << "}\n";
@@ -83,6 +91,8 @@ void print_table(const RunResult& r, std::FILE* out) {
   }
   std::fprintf(out, "%-7s %10.4f %9.3f %12" PRId64 " %12" PRId64 " %12" PRId64 " %12" PRId64 "\n", "swarm", r.rmse_m,
                r.nees, ta, tr, wa, wr);
+  for (const GroupResult& g : r.groups)
+    std::fprintf(out, "%-7s %10.4f %9.3f   (group of %zu agents)\n", g.name.c_str(), g.rmse_m, g.nees, g.ids.size());
   std::fprintf(out, "trace_hash %016" PRIx64 "\n", r.trace_hash);
 }
 

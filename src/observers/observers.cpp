@@ -1,8 +1,47 @@
 #include "uwbsim/observers.h"
 
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
 #include "uwbsim/error.h"
 
+#ifdef UWBSIM_ANIMATION
+#include "../viz/viz.h"
+#endif
+#ifdef UWBSIM_LCM
+#include "../telemetry/lcm_observer.h"
+#endif
+
 namespace uwbsim {
+namespace {
+
+#ifdef UWBSIM_LCM
+// The resolved preferences exactly as --log writes them beside the CSV (write_resolved_params
+// only writes files), so that an LCM log carries them and lcm_to_csv.py can reproduce both files.
+std::string resolved_params_text(const Params& p) {
+  const char* tmpdir = std::getenv("TMPDIR");
+  std::string tmpl = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/uwbsim-params-XXXXXX";
+  std::vector<char> name(tmpl.begin(), tmpl.end());
+  name.push_back('\0');
+  const int fd = mkstemp(name.data());
+  if (fd < 0) throw InputError(tmpl, "--lcm", std::string("cannot make a temporary file: ") + std::strerror(errno), "a writable TMPDIR");
+  close(fd);
+  write_resolved_params(p, name.data());
+  std::ifstream in(name.data());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::remove(name.data());
+  return ss.str();
+}
+#endif
+
+}  // namespace
 
 bool animation_available() {
 #ifdef UWBSIM_ANIMATION
@@ -12,12 +51,29 @@ bool animation_available() {
 #endif
 }
 
-std::vector<std::unique_ptr<Observer>> make_observers(const ViewOptions& v, const Params&) {
+std::vector<std::unique_ptr<Observer>> make_observers(const ViewOptions& v, const Params& p) {
+  const std::string where = "command line";
   std::vector<std::unique_ptr<Observer>> obs;
   if ((v.window || !v.screenshot_path.empty()) && !animation_available())
-    throw InputError("command line", v.window ? "window" : "--screenshot", "this build has no animation",
-                     "a build made with ANIMATION=ON");
-  if (!v.lcm_url.empty()) throw InputError("command line", "--lcm", "this build has no LCM telemetry", "a build with LCM");
+    throw InputError(where, v.window ? "window" : "--screenshot", "this build has no animation", "a build made with ANIMATION=ON");
+  if (v.screenshot_at_s >= 0 && v.screenshot_path.empty()) throw InputError(where, "--at", "given without --screenshot", "--screenshot FILE.png --at T");
+  if (!v.screenshot_path.empty() && v.screenshot_at_s > p.duration_s) {
+    char b[128];
+    std::snprintf(b, sizeof b, "%g s is after the end of the run (duration_s = %g s)", v.screenshot_at_s, p.duration_s);
+    throw InputError(where, "--at", b, "a time between 0 and duration_s");
+  }
+  if (v.lcm_hz != 0 && v.lcm_url.empty()) throw InputError(where, "--lcm-hz", "given without --lcm", "--lcm URL --lcm-hz HZ");
+#ifdef UWBSIM_LCM
+  // Telemetry first: it is opened before the window so that a bad URL fails before anything appears.
+  if (!v.lcm_url.empty()) obs.push_back(telemetry::make_lcm_observer(v.lcm_url, {v.lcm_hz, resolved_params_text(p)}, p));
+#else
+  if (!v.lcm_url.empty())
+    throw InputError(where, "--lcm", "this build has no LCM telemetry", "a build with LCM (apt-get install liblcm-dev liblcm-bin)");
+#endif
+#ifdef UWBSIM_ANIMATION
+  if (!v.screenshot_path.empty()) obs.push_back(viz::make_screenshot_observer(p, v.screenshot_path, v.screenshot_at_s));
+  else if (v.window) obs.push_back(viz::make_window_observer(p));
+#endif
   return obs;
 }
 

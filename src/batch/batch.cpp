@@ -1,0 +1,194 @@
+#include "batch.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cinttypes>
+#include <exception>
+#include <mutex>
+#include <numeric>
+#include <set>
+#include <thread>
+
+#include "csv.h"
+#include "uwbsim/error.h"
+#include "uwbsim/plugins.h"
+#include "uwbsim/trajectory.h"
+
+namespace uwbsim::batch {
+namespace {
+
+std::string describe_row(const JobTable& t, size_t row) {
+  std::string s = "(";
+  for (size_t c = 0; c < t.columns.size(); ++c) s += (c ? " " : "") + t.columns[c] + "=" + t.rows[row][c];
+  return s + ")";
+}
+
+// Run time grows with the number of agents (each adds a vehicle, a filter and a
+// dynamic anchor) and with the simulated time; one agent costs about two units.
+double run_cost(const Params& p) { return p.duration_s * (p.agents + 1.0); }
+
+std::string clock_text(double s) {
+  if (!(s >= 0) || s > 1e7) return "--:--";
+  const long t = static_cast<long>(s + 0.5);
+  char b[32];
+  if (t >= 3600)
+    std::snprintf(b, sizeof b, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else
+    std::snprintf(b, sizeof b, "%ld:%02ld", t / 60, t % 60);
+  return b;
+}
+
+}  // namespace
+
+const std::vector<std::string>& result_columns() {
+  static const std::vector<std::string> c = {"rmse_m", "nees", "rejected_updates", "wall_s", "trace_hash"};
+  return c;
+}
+
+Params load_base(const BaseConfig& base) {
+  Params p = load_params_file(base.conf);
+  for (const std::string& s : base.sets) apply_override(p, s, "command line (--set)");
+  Params check = p;  // the base alone must already be a valid scenario
+  finalize(check, base.conf + " (after --set overrides)");
+  return p;
+}
+
+Params job_params(const Params& base, const JobTable& t, size_t row, const std::string& name) {
+  Params p = base;
+  p.engine = "serial";  // one run per worker thread; results are engine-independent (SPEC 7)
+  const std::string where = name + ", job " + std::to_string(row + 1) + " " + describe_row(t, row);
+  for (size_t c = 0; c < t.columns.size(); ++c) apply_override(p, t.columns[c] + "=" + t.rows[row][c], where);
+  finalize(p, where);
+  return p;
+}
+
+JobTable read_jobs(std::istream& in, const std::string& name, const Params& base) {
+  JobTable t;
+  std::set<std::string> known;
+  for (const ParamInfo& i : param_table()) known.insert(i.key);
+  std::string line;
+  std::vector<std::string> fields;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const std::string where = name + ":" + std::to_string(lineno);
+    if (!parse_csv_line(line, fields)) throw InputError(where, "", "malformed CSV record (unbalanced quotes)", "comma-separated fields, \"quoted\" where needed");
+    if (t.columns.empty()) {
+      std::set<std::string> seen;
+      for (const std::string& k : fields) {
+        if (!known.count(k)) throw InputError(where, k, "unknown preference in the job table header", "preference keys (see swarmulator --list-params)");
+        if (!seen.insert(k).second) throw InputError(where, k, "column given twice", "each preference once");
+      }
+      t.columns = fields;
+      continue;
+    }
+    if (fields.size() != t.columns.size())
+      throw InputError(where, "", std::to_string(fields.size()) + " fields", std::to_string(t.columns.size()) + " fields as in the header");
+    t.rows.push_back(fields);
+  }
+  if (t.columns.empty()) throw InputError(name, "", "empty job table", "a header line of preference keys, then one run per line");
+  std::set<std::string> trajectories;
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    Params p = job_params(base, t, r, name);
+    t.cost.push_back(run_cost(p));
+    if (!plugins().vehicles.count(p.resolved_agent) || !plugins().controllers.count(p.resolved_controller))
+      throw InputError(name + ", job " + std::to_string(r + 1) + " " + describe_row(t, r), "agent/controller", "plug-in not compiled in", "see swarmulator --list-plugins");
+    trajectories.insert(p.trajectory_file);
+  }
+  for (const std::string& f : trajectories) load_waypoints(f);  // a bad file fails now, before any run
+  return t;
+}
+
+std::string result_row(const std::vector<std::string>& values, const RunResult& r) {
+  std::vector<std::string> f = values;
+  char b[64];
+  std::snprintf(b, sizeof b, "%.10g", r.rmse_m);
+  f.emplace_back(b);
+  std::snprintf(b, sizeof b, "%.10g", r.nees);
+  f.emplace_back(b);
+  f.push_back(std::to_string(r.rejected_updates));
+  std::snprintf(b, sizeof b, "%.4f", r.wall_s);
+  f.emplace_back(b);
+  std::snprintf(b, sizeof b, "%016" PRIx64, r.trace_hash);
+  f.emplace_back(b);
+  return csv_line(f);
+}
+
+size_t run_jobs(const Params& base, const JobTable& t, const RunnerOptions& opt, std::FILE* out, std::FILE* progress) {
+  const size_t n = t.rows.size();
+  // Heaviest first: the long runs do not end up alone at the tail (LPT scheduling).
+  std::vector<size_t> order(n);
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return t.cost[a] > t.cost[b]; });
+  const double total_cost = std::accumulate(t.cost.begin(), t.cost.end(), 0.0);
+
+  std::atomic<size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::mutex mu;  // guards everything below
+  size_t written = 0;
+  double done_cost = 0;
+  std::exception_ptr failure;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_draw = t0 - std::chrono::hours(1);
+  const size_t grand_total = n + opt.done_before;
+
+  auto draw = [&](bool final) {  // with mu held
+    if (!opt.progress || !progress) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_draw).count();
+    if (!final && since < (opt.progress_tty ? 0.2 : 10.0)) return;
+    last_draw = now;
+    const double el = std::chrono::duration<double>(now - t0).count();
+    const double eta = done_cost > 0 ? el * (total_cost - done_cost) / done_cost : -1;
+    const size_t shown = written + opt.done_before;
+    const double frac = grand_total ? static_cast<double>(shown) / grand_total : 1.0;
+    const int width = 30;
+    std::string bar(static_cast<size_t>(frac * width + 1e-9), '#');
+    bar.resize(width, '.');
+    std::fprintf(progress, "%s[%s] %zu/%zu %5.1f%%  %.1f runs/s  elapsed %s  ETA %s%s", opt.progress_tty ? "\r" : "",
+                 bar.c_str(), shown, grand_total, 100 * frac, el > 0 ? written / el : 0.0, clock_text(el).c_str(),
+                 final ? "0:00" : clock_text(eta).c_str(), opt.progress_tty && !final ? "  " : "\n");
+    std::fflush(progress);
+  };
+
+  auto worker = [&] {
+    while (!stop.load()) {
+      const size_t k = next.fetch_add(1);
+      if (k >= n) return;
+      const size_t row = order[k];
+      try {
+        const Params p = job_params(base, t, row, "job table");
+        const RunResult r = run_scenario(p);
+        const std::string line = result_row(t.rows[row], r) + "\n";
+        std::lock_guard<std::mutex> lock(mu);
+        if (std::fputs(line.c_str(), out) < 0 || std::fflush(out) != 0) throw std::runtime_error("cannot write the results table");
+        ++written;
+        done_cost += t.cost[row];
+        draw(false);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!failure) failure = std::current_exception();
+        stop.store(true);
+        return;
+      }
+    }
+  };
+  const int nt = static_cast<int>(std::max<size_t>(1, std::min<size_t>(static_cast<size_t>(std::max(1, opt.threads)), n)));
+  std::vector<std::thread> pool;
+  for (int i = 0; i < nt; ++i) pool.emplace_back(worker);
+  for (std::thread& th : pool) th.join();
+  if (failure) {
+    if (opt.progress && progress && opt.progress_tty) std::fputc('\n', progress);
+    std::rethrow_exception(failure);
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    draw(true);
+  }
+  return written;
+}
+
+}  // namespace uwbsim::batch

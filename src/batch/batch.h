@@ -1,0 +1,60 @@
+// The in-process batch runner behind scripts/sweep.sh: a job table (one run per
+// row, one preference key per column) run on J worker threads, one serial-engine
+// run per worker, with one results row appended and flushed per finished run.
+#pragma once
+#include <cstdint>
+#include <cstdio>
+#include <istream>
+#include <string>
+#include <vector>
+
+#include "uwbsim/params.h"
+#include "uwbsim/sim.h"
+
+namespace uwbsim::batch {
+
+/// What every run starts from: a preferences file, then --set overrides.
+struct BaseConfig {
+  std::string conf = "conf/parameters.xml";
+  std::vector<std::string> sets;
+};
+
+/// A validated job table. `rows[i]` holds one value per column, as written.
+struct JobTable {
+  std::vector<std::string> columns;  // preference keys
+  std::vector<std::vector<std::string>> rows;
+  std::vector<double> cost;  // relative run cost (for scheduling and the ETA)
+};
+
+/// The result columns that follow the job columns (SPEC 8).
+const std::vector<std::string>& result_columns();
+
+/// Loads the base preferences (file + overrides). Throws InputError.
+Params load_base(const BaseConfig& base);
+
+/// Params of one job: base, then engine=serial, then the job's columns, finalized.
+/// Throws InputError naming `name` (the table), the row and its values.
+Params job_params(const Params& base, const JobTable& t, size_t row, const std::string& name);
+
+/// Reads a job table (CSV, header of preference keys, one run per row; blank
+/// lines and '#' comment lines skipped) and validates every row against the
+/// preference table, including cross-field rules and the trajectory files.
+/// Throws InputError naming `name`, the line and the key.
+JobTable read_jobs(std::istream& in, const std::string& name, const Params& base);
+
+/// One results row: the job's values, then rmse_m, nees, rejected_updates, wall_s, trace_hash.
+std::string result_row(const std::vector<std::string>& values, const RunResult& r);
+
+struct RunnerOptions {
+  int threads = 1;
+  bool progress = false;      // draw a progress bar with ETA
+  bool progress_tty = false;  // redraw in place (else one line every ~10 s)
+  size_t done_before = 0;     // runs of the grid already in the table (resume), for the bar
+};
+
+/// Runs every job on `threads` workers, heaviest first, appending each finished
+/// row to `out` (fflush per row). Stops at the first failing run and rethrows its
+/// error after the running ones finished. Returns the number of rows written.
+size_t run_jobs(const Params& base, const JobTable& t, const RunnerOptions& opt, std::FILE* out, std::FILE* progress);
+
+}  // namespace uwbsim::batch

@@ -1,0 +1,154 @@
+// swarmulator-batch: the in-process runner behind scripts/sweep.sh (docs/sweeps.md).
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "batch.h"
+#include "csv.h"
+#include "uwbsim/error.h"
+
+namespace {
+
+const char* kUsage =
+    "usage: swarmulator-batch --jobs FILE|- [--out FILE.csv|-] [options]\n"
+    "Runs every row of a job table (CSV: a header of preference keys, e.g.\n"
+    "agents,ranging_hz,seed, then one run per line) with the serial engine on J\n"
+    "worker threads, appending one results row per finished run (flushed):\n"
+    "the job's columns, then rmse_m,nees,rejected_updates,wall_s,trace_hash.\n"
+    "Every row is validated before the first run; bad input exits with status 2\n"
+    "and leaves the results table untouched. Rows appear in completion order.\n"
+    "  --jobs FILE|-       the job table ('-' = standard input)\n"
+    "  --out FILE|-        results table, appended to (default '-' = standard output);\n"
+    "                      an existing table must have the same header\n"
+    "  --conf FILE         preferences file (default conf/parameters.xml)\n"
+    "  --set KEY=VALUE     override a preference for every run (repeatable)\n"
+    "  --threads J         worker threads (default: the number of cores)\n"
+    "  --progress auto|on|off   progress bar with ETA on standard error (auto: when it is a terminal)\n"
+    "  --done-before N     runs already done (resume), for the progress bar\n"
+    "  --name TEXT         what to call the job table in messages\n"
+    "  --check             validate the job table and exit (nothing is run or written)\n"
+    "  --list-keys         print every preference key, one per line\n"
+    "  --help              this text\n";
+
+using uwbsim::InputError;
+
+long parse_count(const std::string& v, const char* opt, long min) {
+  char* end = nullptr;
+  long x = std::strtol(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || x < min)
+    throw InputError("command line", opt, "'" + v + "' is not an integer >= " + std::to_string(min), "an integer >= " + std::to_string(min));
+  return x;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    uwbsim::batch::BaseConfig base;
+    std::string jobs_path, out_path = "-", progress = "auto", name;
+    long threads = static_cast<long>(std::thread::hardware_concurrency());
+    long done_before = 0;
+    bool check = false;
+    auto value = [&](int& i, const char* opt) -> std::string {
+      if (i + 1 >= argc) throw InputError("command line", opt, "missing value", std::string("a value after ") + opt);
+      return argv[++i];
+    };
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--help" || a == "-h") {
+        std::fputs(kUsage, stdout);
+        return 0;
+      } else if (a == "--list-keys") {
+        for (const uwbsim::ParamInfo& p : uwbsim::param_table()) std::printf("%s\n", p.key.c_str());
+        return 0;
+      } else if (a == "--jobs") {
+        jobs_path = value(i, "--jobs");
+      } else if (a == "--out") {
+        out_path = value(i, "--out");
+      } else if (a == "--conf") {
+        base.conf = value(i, "--conf");
+      } else if (a == "--set") {
+        base.sets.push_back(value(i, "--set"));
+      } else if (a == "--threads") {
+        threads = parse_count(value(i, "--threads"), "--threads", 1);
+      } else if (a == "--progress") {
+        progress = value(i, "--progress");
+        if (progress != "auto" && progress != "on" && progress != "off")
+          throw InputError("command line", "--progress", "'" + progress + "'", "auto, on or off");
+      } else if (a == "--done-before") {
+        done_before = parse_count(value(i, "--done-before"), "--done-before", 0);
+      } else if (a == "--name") {
+        name = value(i, "--name");
+      } else if (a == "--check") {
+        check = true;
+      } else {
+        throw InputError("command line", a, "unknown option or extra argument", "see --help");
+      }
+    }
+    if (jobs_path.empty()) throw InputError("command line", "--jobs", "no job table given", "--jobs FILE or --jobs -");
+    if (threads < 1) threads = 1;
+
+    const uwbsim::Params p = uwbsim::batch::load_base(base);
+    uwbsim::batch::JobTable t;
+    if (jobs_path == "-") {
+      t = uwbsim::batch::read_jobs(std::cin, name.empty() ? "job table (standard input)" : name, p);
+    } else {
+      std::ifstream in(jobs_path);
+      if (!in) throw InputError(jobs_path, "", "cannot open the job table", "a readable CSV file");
+      t = uwbsim::batch::read_jobs(in, name.empty() ? jobs_path : name, p);
+    }
+    if (check) {
+      std::printf("%zu jobs OK\n", t.rows.size());
+      return 0;
+    }
+
+    std::vector<std::string> header = t.columns;
+    for (const std::string& c : uwbsim::batch::result_columns()) header.push_back(c);
+    const std::string header_line = uwbsim::batch::csv_line(header);
+    std::FILE* out = stdout;
+    if (out_path != "-") {
+      // Appending: check what is there first, so a mismatch leaves the table untouched.
+      std::ifstream old(out_path, std::ios::binary);
+      if (old) {
+        std::string content((std::istreambuf_iterator<char>(old)), std::istreambuf_iterator<char>());
+        if (!content.empty()) {
+          const std::string first = content.substr(0, content.find('\n'));
+          if (first != header_line && first != header_line + "\r")
+            throw InputError(out_path, "", "the existing table has another header ('" + first + "')", "'" + header_line + "'");
+          if (content.back() != '\n')
+            throw InputError(out_path, "", "ends in a partial row", "a table of complete lines (scripts/sweep.sh --resume repairs it)");
+        }
+        if (content.empty()) old.close();
+      }
+      out = std::fopen(out_path.c_str(), "a");
+      if (!out) throw InputError(out_path, "", "cannot open the results table for appending", "a writable path");
+      if (std::ftell(out) == 0) {
+        std::fprintf(out, "%s\n", header_line.c_str());
+        std::fflush(out);
+      }
+    } else {
+      std::printf("%s\n", header_line.c_str());
+      std::fflush(stdout);
+    }
+    uwbsim::batch::RunnerOptions opt;
+    opt.threads = static_cast<int>(threads);
+    opt.progress_tty = isatty(2) != 0;
+    opt.progress = progress == "on" || (progress == "auto" && opt.progress_tty);
+    opt.done_before = static_cast<size_t>(done_before);
+    uwbsim::batch::run_jobs(p, t, opt, out, stderr);
+    if (out != stdout && std::fclose(out) != 0) throw std::runtime_error("cannot close the results table");
+    return 0;
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "swarmulator-batch: %s\n", e.what());
+    return uwbsim::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "swarmulator-batch: error: %s\n", e.what());
+    return 1;
+  }
+}

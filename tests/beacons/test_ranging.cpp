@@ -1,0 +1,86 @@
+// Inter-agent ranging end to end (SPEC 3.5, 5): dynamic anchors, the schemes,
+// the packet budget and the greenhouse scenario.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "test_util.h"
+#include "uwbsim/sim.h"
+
+namespace uwbsim {
+namespace {
+
+double median_rmse(std::vector<std::string> sets, int seeds) {
+  std::vector<double> r;
+  for (int s = 1; s <= seeds; ++s) {
+    Params p = load_params_file("conf/parameters.xml");
+    for (const std::string& kv : sets) apply_override(p, kv, "test");
+    apply_override(p, "seed=" + std::to_string(s), "test");
+    apply_override(p, "engine=serial", "test");
+    finalize(p, "test");
+    r.push_back(run_scenario(p).rmse_m);
+  }
+  std::sort(r.begin(), r.end());
+  return 0.5 * (r[(r.size() - 1) / 2] + r[r.size() / 2]);
+}
+
+TEST(Ranging, FourAgentsBeatTheSingleAgentBaselineInLimitedCoverageForEveryScheme) {
+  const int seeds = 10;
+  const double base = median_rmse({"agents=1", "coverage=limited"}, seeds);
+  for (const char* scheme : {"simple", "cu", "cicu"}) {
+    const double coop = median_rmse({"agents=4", "coverage=limited", "ranging_hz=10", std::string("scheme=") + scheme}, seeds);
+    EXPECT_LT(coop, 0.6 * base) << scheme << ": median RMSE " << coop << " m vs baseline " << base << " m";
+  }
+}
+
+TEST(Ranging, EachAgentRangesAtItsRateRoundRobin) {
+  RunResult r = run_scenario(test::params({"agents=4", "ranging_hz=10", "duration_s=20", "coverage=full"}));
+  for (const AgentResult& a : r.per_agent) {
+    EXPECT_NEAR(static_cast<double>(a.twr_applied + a.twr_rejected + a.twr_skipped), 200.0, 2.0) << a.id;
+  }
+}
+
+TEST(Ranging, PacketBudgetCapsEachDynamicAnchor) {
+  // budget 40 packets/s over 4 agents: each dynamic anchor answers at most 10 per second,
+  // while its peers ask it 20 times per second.
+  RunResult r = run_scenario(
+      test::params({"agents=4", "ranging_hz=20", "duration_s=20", "coverage=full", "radio_budget_pps=40"}));
+  int64_t total = 0;
+  for (const AgentResult& a : r.per_agent) total += a.twr_applied + a.twr_rejected + a.twr_skipped;
+  EXPECT_LE(total, 4 * (10 * 20 + 10));  // the budget plus one full bucket at most
+  EXPECT_GE(total, 4 * (10 * 20) * 9 / 10);
+}
+
+TEST(Ranging, RangeLimitStopsExchanges) {
+  RunResult r = run_scenario(test::params({"agents=4", "ranging_hz=10", "duration_s=5", "twr_range_m=1"}));
+  for (const AgentResult& a : r.per_agent) EXPECT_EQ(a.twr_applied, 0);
+}
+
+TEST(Ranging, OffMeansNoExchanges) {
+  RunResult r = run_scenario(test::params({"agents=4", "ranging_hz=0", "duration_s=5"}));
+  for (const AgentResult& a : r.per_agent) EXPECT_EQ(a.twr_applied + a.twr_rejected + a.twr_skipped, 0);
+}
+
+Params greenhouse(std::initializer_list<std::string> sets) {
+  Params p = load_params_file("conf/greenhouse.xml");
+  for (const std::string& s : sets) apply_override(p, s, "test");
+  apply_override(p, "engine=serial", "test");
+  finalize(p, "test");
+  return p;
+}
+
+TEST(Greenhouse, RelaysCarryTheAnchorsToTheWorker) {
+  RunResult on = run_scenario(greenhouse({"duration_s=60"}));
+  RunResult off = run_scenario(greenhouse({"duration_s=60", "ranging_hz=0"}));
+  ASSERT_EQ(on.groups.size(), 2u);
+  EXPECT_EQ(on.groups[0].name, "relays");
+  EXPECT_EQ(on.groups[1].name, "worker");
+  EXPECT_EQ(on.groups[1].ids, std::vector<int>{3});
+  EXPECT_LT(on.groups[1].rmse_m, 0.5);
+  EXPECT_GT(off.groups[1].rmse_m, 3 * on.groups[1].rmse_m);
+  EXPECT_EQ(on.per_agent[3].tdoa_applied, 0);  // the worker never hears an anchor
+}
+
+}  // namespace
+}  // namespace uwbsim
