@@ -1,0 +1,89 @@
+"""Merge shard tables of one grid into one sorted results table (docs/sweeps.md).
+
+  merge.py --out MERGED.csv SHARD.csv [SHARD.csv ...] [--partial]
+
+Checks that the shards come from the same grid (their .meta.json), that no run
+appears twice with different results and, unless --partial, that every run of
+the grid is there. Writes MERGED.csv (grid order) and its .meta.json atomically.
+Bad input: a message and exit status 2, nothing written.
+"""
+import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sweeplib as sl  # noqa: E402
+
+
+def merge(out, shards, partial=False):
+    header, grid, meta0, rows = None, None, None, {}
+    for path in shards:
+        if not os.path.exists(path):
+            raise sl.SweepError(f"{path}: no such shard table")
+        h, rs, _ = sl.read_table(path)
+        if h is None:
+            continue  # a shard with nothing to do writes only its description
+        if header is None:
+            header = h
+        elif h != header:
+            raise sl.SweepError(f"{path}: columns {','.join(h)} differ from {shards[0]}'s {','.join(header)}")
+        m = sl.read_meta(path)
+        if m is not None:
+            if meta0 is None:
+                meta0 = m
+            else:
+                diff = [d for d in sl.meta_differences(meta0, m) if d != "shard"]
+                if diff:
+                    raise sl.SweepError(f"{path}: made by another grid than the other shards (differs in: {', '.join(diff)})")
+        ncol = len(header) - len(sl.RESULT_COLUMNS)
+        for i, r in enumerate(rs, 2):
+            if len(r) != len(header):
+                raise sl.SweepError(f"{path}:{i}: {len(r)} fields (expected {len(header)})")
+            key = tuple(r[:ncol])
+            if key in rows:
+                if rows[key][:-2] + rows[key][-1:] != r[:-2] + r[-1:]:  # all but wall_s
+                    # same run, different results: not the same build or preferences
+                    raise sl.SweepError(f"{path}:{i}: run {key} appears twice with different results")
+                continue
+            rows[key] = r
+    if header is None:
+        raise sl.SweepError("no rows in any shard")
+    ncol = len(header) - len(sl.RESULT_COLUMNS)
+    if meta0 is not None:
+        grid = sl.Grid.from_meta(meta0)
+        if grid.header != header:
+            raise sl.SweepError(f"the shards' columns do not match their grid description ({','.join(grid.header)})")
+        expected = set(grid.jobs())
+        extra = [k for k in rows if k not in expected]
+        if extra:
+            raise sl.SweepError(f"run {extra[0]} is not in the grid of {shards[0]}{sl.META_SUFFIX}")
+        missing = len(expected) - len(rows)
+        if missing and not partial:
+            raise sl.SweepError(f"{missing} of {len(expected)} runs of the grid are missing (run the missing shards, "
+                                f"or resume them, or pass --partial)")
+    merged = sl.sort_rows(list(rows.values()), ncol, grid)
+    sl.write_text_atomic(out, sl.table_csv(header, merged))
+    if meta0 is not None:
+        m = dict(meta0)
+        m["shard"] = None
+        sl.write_meta(out, m)
+    return len(merged)
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="merge.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--partial", action="store_true", help="allow missing runs")
+    ap.add_argument("shards", nargs="+")
+    a = ap.parse_args(argv)
+    try:
+        n = merge(a.out, a.shards, a.partial)
+    except sl.SweepError as e:
+        print(f"merge: {e}", file=sys.stderr)
+        return 2
+    print(f"merge: {n} runs from {len(a.shards)} table(s) -> {a.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,169 @@
+"""scripts/sweep.sh: Monte-Carlo sweeps over any preferences (SPEC 8, docs/sweeps.md).
+
+Expands the grid, takes this shard's slice, skips what the table already holds
+(--resume), checks every run's preferences, then hands the remaining runs to
+swarmulator-batch, which runs them on J threads and appends one row per run.
+Bad input: a message and exit status 2, the results table untouched.
+"""
+import argparse
+import glob
+import os
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sweeplib as sl  # noqa: E402
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def die(msg, status=2):
+    print(f"sweep: {msg}", file=sys.stderr)
+    sys.exit(status)
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: same prefix, status 2
+        self.print_usage(sys.stderr)
+        die(message)
+
+
+def find_batch(explicit):
+    """--batch, $SWARMULATOR_BATCH, beside the ./swarmulator symlink's target, or the newest build."""
+    for c in (explicit, os.environ.get("SWARMULATOR_BATCH")):
+        if c:
+            if not os.access(c, os.X_OK):
+                die(f"swarmulator-batch not found at '{c}'", 1)
+            return c
+    link = os.path.join(REPO, "swarmulator")
+    if os.path.exists(link):
+        c = os.path.join(os.path.dirname(os.path.realpath(link)), "swarmulator-batch")
+        if os.access(c, os.X_OK):
+            return c
+    found = sorted(glob.glob(os.path.join(REPO, "build", "*", "swarmulator-batch")), key=os.path.getmtime)
+    if found:
+        return found[-1]
+    die("swarmulator-batch is not built (run 'make build' at the repository root, or pass --batch PATH)", 1)
+
+
+def main(argv):
+    ap = Parser(prog="scripts/sweep.sh", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--axis", action="append", default=[], metavar="KEY=VALUES",
+                    help="a swept preference: v1,v2,... or a..b (integers) or a:b:n (n evenly spaced); repeatable")
+    ap.add_argument("--grid", metavar="FILE", help="grid file with 'axis KEY = VALUES', 'seeds = S', 'set KEY = VALUE' lines")
+    ap.add_argument("--seeds", metavar="S", help="seeds 1..S (or a..b, or a list)")
+    ap.add_argument("--out", metavar="FILE.csv", help="results table (one row per run)")
+    ap.add_argument("--jobs", metavar="J", type=int, help="worker threads (default: $SLURM_CPUS_PER_TASK or the number of cores)")
+    ap.add_argument("--resume", action="store_true", help="keep the rows already in --out and run only the missing ones")
+    ap.add_argument("--shard", metavar="K/N", help="run only shard K of N (1 <= K <= N): every N-th run of the grid")
+    ap.add_argument("--conf", metavar="FILE", default="conf/parameters.xml", help="preferences file (default conf/parameters.xml)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fixed preference for every run; repeatable")
+    ap.add_argument("--print-jobs", action="store_true", help="print the runs this command would do (CSV) and exit")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument("--batch", metavar="PATH", help="the swarmulator-batch binary (default: beside ./swarmulator)")
+    a = ap.parse_args(argv)
+
+    try:
+        axes, seeds, sets = [], None, []
+        if a.grid:
+            axes, seeds, sets = sl.read_grid_file(a.grid)
+        axes += [sl.parse_axis(s) for s in a.axis]
+        if a.seeds is not None:
+            if seeds is not None:
+                raise sl.SweepError("--seeds given on the command line and in the grid file (expected one of them)")
+            seeds = sl.parse_seeds(a.seeds)
+        if seeds is None:
+            raise sl.SweepError("no seeds (expected --seeds S or 'seeds = S' in the grid file)")
+        sets += a.set
+        if not axes:
+            raise sl.SweepError("no axis (expected at least one --axis KEY=VALUES or a --grid file)")
+        shard = sl.parse_shard(a.shard) if a.shard is not None else None
+        if a.jobs is not None and a.jobs < 1:
+            raise sl.SweepError(f"--jobs {a.jobs}: expected at least 1 worker")
+        if not a.out and not a.print_jobs:
+            raise sl.SweepError("no results table (expected --out FILE.csv)")
+        if not os.path.isfile(a.conf):
+            raise sl.SweepError(f"--conf {a.conf}: no such preferences file")
+        batch = find_batch(a.batch)
+        keys = subprocess.run([batch, "--list-keys"], check=True, capture_output=True, text=True).stdout.split()
+        grid = sl.Grid(axes, seeds, sets, conf=a.conf, conf_sha256=sl.file_sha256(a.conf))
+        grid.validate(set(keys))
+        all_jobs = grid.jobs()
+        mine = sl.shard_jobs(all_jobs, shard)
+        meta = grid.meta(shard)
+
+        # Every run of the whole grid must be a valid scenario, so all shards fail alike.
+        base_args = ["--conf", a.conf] + [x for s in sets for x in ("--set", s)]
+        chk = subprocess.run([batch, "--check", "--jobs", "-", "--name", "grid"] + base_args, input=sl.jobs_csv(grid.columns, all_jobs),
+                             capture_output=True, text=True)
+        if chk.returncode != 0:
+            die(chk.stderr.strip().replace("swarmulator-batch: ", "", 1), 2 if chk.returncode == 2 else 1)
+
+        done, truncate_at = set(), None
+        exists = bool(a.out) and os.path.exists(a.out) and os.path.getsize(a.out) > 0
+        if exists and not a.resume and not a.print_jobs:
+            raise sl.SweepError(f"--out {a.out}: the table exists; pass --resume to complete it or choose another file")
+        if exists and a.resume:
+            old = sl.read_meta(a.out)
+            if old is not None:
+                diff = sl.meta_differences(old, meta)
+                if diff:
+                    raise sl.SweepError(f"--resume: {a.out} was made by another grid (it differs in: {', '.join(diff)}; "
+                                        f"see {a.out}{sl.META_SUFFIX})")
+            header, rows, end = sl.read_table(a.out)
+            if header != grid.header:
+                raise sl.SweepError(f"--resume: {a.out} was made by another grid (columns {','.join(header or [])}, "
+                                    f"expected {','.join(grid.header)})")
+            wanted = set(mine)
+            ncol = len(grid.columns)
+            for i, r in enumerate(rows, 2):
+                if len(r) != len(grid.header):
+                    raise sl.SweepError(f"--resume: {a.out}:{i}: {len(r)} fields (expected {len(grid.header)})")
+                key = tuple(r[:ncol])
+                if key not in wanted:
+                    raise sl.SweepError(f"--resume: {a.out}:{i}: run ({', '.join(f'{c}={v}' for c, v in zip(grid.columns, key))}) "
+                                        f"is not in this grid{' shard' if shard else ''}: the table was made by another grid")
+                done.add(key)
+            if end < os.path.getsize(a.out):
+                truncate_at = end
+        todo = [j for j in mine if j not in done]
+        if a.print_jobs:
+            sys.stdout.write(sl.jobs_csv(grid.columns, todo))
+            return 0
+    except sl.SweepError as e:
+        die(str(e))
+    except subprocess.CalledProcessError as e:
+        die(f"{e.cmd[0]} failed: {e.stderr.strip()}", 1)
+
+    # From here on the input is valid: repair a torn last row, describe the grid, run.
+    if truncate_at is not None:
+        with open(a.out, "r+b") as f:
+            f.truncate(truncate_at)
+        print(f"sweep: dropped a partial last row of {a.out}", file=sys.stderr)
+    if sl.read_meta(a.out) is None:
+        sl.write_meta(a.out, meta)
+    if not todo:
+        if not os.path.exists(a.out) or os.path.getsize(a.out) == 0:
+            sl.write_text_atomic(a.out, sl.table_csv(grid.header, []))
+        print(f"sweep: all {len(mine)} runs already in {a.out}", file=sys.stderr)
+        return 0
+    if done:
+        print(f"sweep: resuming {a.out}: {len(done)} of {len(mine)} runs done", file=sys.stderr)
+    threads = a.jobs or int(os.environ.get("SLURM_CPUS_PER_TASK", 0) or 0) or os.cpu_count() or 1
+    args = [batch, "--jobs", "-", "--out", a.out, "--threads", str(threads), "--done-before", str(len(done)),
+            "--progress", "off" if a.quiet else "on"] + base_args
+    # The job list goes in on an unlinked temporary file and the runner replaces
+    # this process: a signal to sweep.sh reaches the runner, nothing is left behind.
+    tmp = tempfile.TemporaryFile()
+    tmp.write(sl.jobs_csv(grid.columns, todo).encode())
+    tmp.flush()
+    tmp.seek(0)
+    os.dup2(tmp.fileno(), 0)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execv(batch, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,308 @@
+"""Grids, shards and results tables of scripts/sweep.sh (docs/sweeps.md).
+
+Standard library only. Every user mistake raises SweepError, which the command
+line tools turn into a message and exit status 2 before anything is written.
+"""
+import csv
+import difflib
+import hashlib
+import io
+import itertools
+import json
+import os
+import re
+
+RESULT_COLUMNS = ["rmse_m", "nees", "rejected_updates", "wall_s", "trace_hash"]
+META_SUFFIX = ".meta.json"
+META_VERSION = 1
+
+
+class SweepError(Exception):
+    """Bad input: reported as 'sweep: <message>' with exit status 2."""
+
+
+_INT = r"[+-]?\d+"
+_NUM = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_RANGE_RE = re.compile(rf"^({_INT})\.\.({_INT})$")
+_SPACED_RE = re.compile(rf"^({_NUM}):({_NUM}):({_INT})$")
+
+
+def format_number(x):
+    """Text of a generated value: integers without a point, others to 12 digits."""
+    if abs(x - round(x)) < 1e-9 * max(1.0, abs(x)):
+        return str(int(round(x)))
+    return "%.12g" % x
+
+
+def expand_item(item, where):
+    """One comma-separated item: 'a..b' (integers), 'a:b:n' (n evenly spaced) or a literal."""
+    m = _RANGE_RE.match(item)
+    if m:
+        a, b = int(m.group(1)), int(m.group(2))
+        if a > b:
+            raise SweepError(f"{where}: '{item}': range start {a} is greater than its end {b} (expected a..b with a <= b)")
+        return [str(v) for v in range(a, b + 1)]
+    m = _SPACED_RE.match(item)
+    if m:
+        a, b, n = float(m.group(1)), float(m.group(2)), int(m.group(3))
+        if n < 1:
+            raise SweepError(f"{where}: '{item}': {n} values requested (expected a:b:n with n >= 1)")
+        if n == 1:
+            return [format_number(a)]
+        return [format_number(a + (b - a) * k / (n - 1)) for k in range(n)]
+    if ".." in item:
+        raise SweepError(f"{where}: '{item}' is not an integer range (expected a..b with integers a <= b)")
+    if item.count(":") == 2 and re.match(r"^[^:]*:[^:]*:[^:]*$", item):
+        raise SweepError(f"{where}: '{item}' is not an evenly spaced axis (expected a:b:n, numbers a, b and an integer n >= 1)")
+    return [item]
+
+
+def parse_values(text, where):
+    """'v1,v2,...' where each item may be 'a..b' or 'a:b:n'. Raises SweepError."""
+    text = text.strip()
+    if not text:
+        raise SweepError(f"{where}: no values (expected v1,v2,..., a..b or a:b:n)")
+    values = []
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            raise SweepError(f"{where}: empty value in '{text}' (expected v1,v2,... without empty items)")
+        values.extend(expand_item(item, where))
+    seen = set()
+    for v in values:
+        if v in seen:
+            raise SweepError(f"{where}: value '{v}' appears twice (expected each value once)")
+        seen.add(v)
+    return values
+
+
+def parse_axis(spec, where="--axis"):
+    """'key=values' -> (key, [values])."""
+    if "=" not in spec:
+        raise SweepError(f"{where} '{spec}': not an axis (expected key=v1,v2,..., key=a..b or key=a:b:n)")
+    key, text = spec.split("=", 1)
+    key = key.strip()
+    if not key:
+        raise SweepError(f"{where} '{spec}': no preference key before '=' (expected key=values)")
+    return key, parse_values(text, f"{where} {key}")
+
+
+def parse_seeds(text, where="--seeds"):
+    """'S' -> seeds 1..S; or an explicit list/range such as '5..9' or '1,4,7'."""
+    text = text.strip()
+    if re.fullmatch(r"\d+", text):
+        s = int(text)
+        if s < 1:
+            raise SweepError(f"{where} {text}: no seeds (expected a count >= 1, a range a..b or a list)")
+        return [str(v) for v in range(1, s + 1)]
+    values = parse_values(text, where)
+    for v in values:
+        if not re.fullmatch(r"\d+", v):
+            raise SweepError(f"{where}: seed '{v}' is not a non-negative integer")
+    return [str(int(v)) for v in values]
+
+
+def parse_shard(text):
+    """'K/N' with 1 <= K <= N -> (K, N)."""
+    m = re.fullmatch(r"\s*(\d+)\s*/\s*(\d+)\s*", text or "")
+    if not m:
+        raise SweepError(f"--shard '{text}': not a shard (expected K/N, e.g. 2/8, with 1 <= K <= N)")
+    k, n = int(m.group(1)), int(m.group(2))
+    if n < 1 or k < 1 or k > n:
+        raise SweepError(f"--shard {text}: shard {k} of {n} does not exist (expected K/N with 1 <= K <= N)")
+    return k, n
+
+
+def read_grid_file(path):
+    """A grid file: '#' comments and lines of
+         axis KEY = VALUES      (same forms as --axis)
+         seeds = S              (same forms as --seeds)
+         set KEY = VALUE        (same as --set)
+    Returns (axes [(key, values)], seeds or None, sets [str])."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except OSError as e:
+        raise SweepError(f"--grid {path}: cannot read the grid file ({e.strerror})")
+    axes, seeds, sets = [], None, []
+    for no, raw in enumerate(lines, 1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        where = f"{path}:{no}"
+        m = re.fullmatch(r"(axis|set)\s+([^=\s]+)\s*=\s*(.*)", line)
+        if m and m.group(1) == "axis":
+            axes.append(parse_axis(f"{m.group(2)}={m.group(3)}", where=f"{where}: axis"))
+            continue
+        if m and m.group(1) == "set":
+            if not m.group(3).strip():
+                raise SweepError(f"{where}: 'set {m.group(2)}' has no value (expected set KEY = VALUE)")
+            sets.append(f"{m.group(2)}={m.group(3).strip()}")
+            continue
+        m = re.fullmatch(r"seeds\s*=\s*(.*)", line)
+        if m:
+            if seeds is not None:
+                raise SweepError(f"{where}: seeds given twice (expected one 'seeds = S' line)")
+            seeds = parse_seeds(m.group(1), where=f"{where}: seeds")
+            continue
+        raise SweepError(f"{where}: '{line}' is not a grid line (expected 'axis KEY = VALUES', 'seeds = S' or 'set KEY = VALUE')")
+    return axes, seeds, sets
+
+
+class Grid:
+    """Axes x seeds, expanded in a fixed order: the first axis varies slowest, the seed fastest."""
+
+    def __init__(self, axes, seeds, sets=(), conf=None, conf_sha256=None):
+        self.axes = [(k, list(v)) for k, v in axes]
+        self.seeds = list(seeds)
+        self.sets = list(sets)
+        self.conf = conf
+        self.conf_sha256 = conf_sha256
+
+    def validate(self, known_keys):
+        seen = set()
+        if not self.seeds:
+            raise SweepError("no seeds (expected --seeds S or 'seeds = S' in the grid file)")
+        for key, values in self.axes:
+            if key == "seed":
+                raise SweepError("--axis seed: the seed is not an axis (expected --seeds S, a..b or a list)")
+            if key not in known_keys:
+                close = difflib.get_close_matches(key, sorted(known_keys), n=1)
+                hint = f" such as '{close[0]}'" if close else ""
+                raise SweepError(f"--axis {key}: unknown preference (expected a known preference{hint}; see ./swarmulator --list-params)")
+            if key in seen:
+                raise SweepError(f"--axis {key}: axis given twice (expected each key once)")
+            seen.add(key)
+            if not values:
+                raise SweepError(f"--axis {key}: no values")
+        for s in self.sets:
+            key = s.split("=", 1)[0].strip()
+            if "=" not in s or not key:
+                raise SweepError(f"--set '{s}': not an assignment (expected key=value)")
+            if key not in known_keys:
+                raise SweepError(f"--set {key}: unknown preference (see ./swarmulator --list-params)")
+            if key in seen:
+                raise SweepError(f"--set {key}: '{key}' is also an axis (expected a key either swept or set)")
+
+    @property
+    def columns(self):
+        return [k for k, _ in self.axes] + ["seed"]
+
+    @property
+    def header(self):
+        return self.columns + RESULT_COLUMNS
+
+    def jobs(self):
+        """Every run of the grid, as tuples of value text in column order."""
+        return [tuple(c) for c in itertools.product(*[v for _, v in self.axes], self.seeds)]
+
+    def meta(self, shard=None):
+        return {
+            "version": META_VERSION,
+            "axes": [[k, v] for k, v in self.axes],
+            "seeds": self.seeds,
+            "set": self.sets,
+            "conf": self.conf,
+            "conf_sha256": self.conf_sha256,
+            "shard": None if shard is None else f"{shard[0]}/{shard[1]}",
+        }
+
+    @staticmethod
+    def from_meta(m):
+        return Grid([(k, v) for k, v in m["axes"]], m["seeds"], m.get("set", []), m.get("conf"), m.get("conf_sha256"))
+
+
+def shard_jobs(jobs, shard):
+    """Shard K/N takes every N-th run starting at the (K-1)-th: disjoint, covering, balanced."""
+    if shard is None:
+        return list(jobs)
+    k, n = shard
+    return [j for i, j in enumerate(jobs) if i % n == k - 1]
+
+
+def file_sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 16), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def jobs_csv(columns, jobs):
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    w.writerows(jobs)
+    return buf.getvalue()
+
+
+def read_table(path):
+    """-> (header, rows, complete_bytes): rows as lists of text; a last line without
+    its line break (a run killed while writing) is left out and complete_bytes
+    tells where the complete lines end."""
+    with open(path, "rb") as f:
+        data = f.read()
+    end = data.rfind(b"\n") + 1
+    text = data[:end].decode("utf-8")
+    rows = list(csv.reader(io.StringIO(text)))
+    rows = [r for r in rows if r]
+    if not rows:
+        return None, [], end
+    return rows[0], rows[1:], end
+
+
+def write_text_atomic(path, text):
+    tmp = f"{path}.tmp.{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8", newline="") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def read_meta(table_path):
+    p = table_path + META_SUFFIX
+    if not os.path.exists(p):
+        return None
+    try:
+        with open(p, encoding="utf-8") as f:
+            return json.load(f)
+    except (OSError, ValueError) as e:
+        raise SweepError(f"{p}: unreadable grid description ({e})")
+
+
+def write_meta(table_path, meta):
+    write_text_atomic(table_path + META_SUFFIX, json.dumps(meta, indent=1) + "\n")
+
+
+def meta_differences(a, b, ignore=("conf",)):
+    """Names of the grid fields in which two grid descriptions differ."""
+    keys = ["axes", "seeds", "set", "conf_sha256", "shard", "conf"]
+    return [k for k in keys if k not in ignore and a.get(k) != b.get(k)]
+
+
+def natural_key(row, ncols):
+    """Sort key for the first ncols fields: numbers numerically, then text."""
+    out = []
+    for v in row[:ncols]:
+        try:
+            out.append((0, float(v), ""))
+        except ValueError:
+            out.append((1, 0.0, v))
+    return out
+
+
+def sort_rows(rows, ncols, grid=None):
+    """Grid order when the grid is known (first axis slowest, seed fastest), else natural order."""
+    if grid is not None:
+        index = {j: i for i, j in enumerate(grid.jobs())}
+        return sorted(rows, key=lambda r: (index.get(tuple(r[:ncols]), len(index)), natural_key(r, ncols)))
+    return sorted(rows, key=lambda r: natural_key(r, ncols))
+
+
+def table_csv(header, rows):
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    w.writerows(rows)
+    return buf.getvalue()
