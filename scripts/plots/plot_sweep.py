@@ -1,0 +1,323 @@
+"""Figures of a sweep table (SPEC 2, 6; docs/results.md).
+
+  plot_sweep.py --in results.csv --out DIR [--formats png,pdf]
+
+Reads a results table of scripts/sweep.sh with the columns agents and
+ranging_hz (scheme and coverage optional: a missing one counts as one value)
+and writes, as PNG and PDF:
+
+  rmse_surface            median RMSE over (n, f), one 3-D panel per scheme and coverage
+  rmse_vs_n_<coverage>    median RMSE vs n at f = 2, 10, 20 Hz, 25-75 % bands, schemes on one axis
+  rmse_vs_f_<coverage>    median RMSE vs f at n = 2, 4, 6, 8, 25-75 % bands, schemes on one axis
+  nees_vs_f_<coverage>    mean NEES vs f, one line per n, one panel per scheme, with 2 and the
+                          95 % chi-square band of M runs (SPEC 6)
+  improvement             % improvement of the median RMSE over the n = 1 baseline, per scheme and coverage
+
+plus stats.csv (per grid point: runs, median, 25 and 75 % RMSE, mean NEES) and
+figures.json (every figure with its panels' titles and axis labels).
+Slices ask for the nearest value present in the table and say which one they used.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+SCHEME_ORDER = ["simple", "cu", "cicu", "default"]
+SCHEME_LABEL = {"simple": "simple", "cu": "CU", "cicu": "CI-CU", "default": "default scheme", "-": "one scheme"}
+SCHEME_COLOR = {"simple": "tab:orange", "cu": "tab:blue", "cicu": "tab:green"}
+COVERAGE_LABEL = {"full": "full coverage", "limited": "limited coverage", "-": "one coverage"}
+F_SLICES = [2, 10, 20]
+N_SLICES = [2, 4, 6, 8]
+
+
+def chi2_cdf_even(x, k):
+    """P(X <= x) for X ~ chi-square with an even number k of degrees of freedom (closed form)."""
+    if x <= 0:
+        return 0.0
+    h = x / 2.0
+    term, s = 1.0, 1.0
+    for i in range(1, k // 2):
+        term *= h / i
+        s += term
+    return 1.0 - math.exp(-h) * s
+
+
+def chi2_quantile_even(p, k):
+    lo, hi = 0.0, max(10.0, 10.0 * k)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if chi2_cdf_even(mid, k) < p:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def nees_band(m):
+    """95 % band of the mean of M NEES values of a consistent 2-D filter: chi2(2M)/M (SPEC 6)."""
+    return chi2_quantile_even(0.025, 2 * m) / m, chi2_quantile_even(0.975, 2 * m) / m
+
+
+def load(path):
+    df = pd.read_csv(path, dtype={"scheme": str, "coverage": str, "trace_hash": str})
+    for c in ("agents", "ranging_hz", "rmse_m", "nees"):
+        if c not in df.columns:
+            raise SystemExit(f"plot_sweep: {path} has no column '{c}' (expected a sweep over agents and ranging_hz)")
+    for c in ("scheme", "coverage"):
+        if c not in df.columns:
+            df[c] = "-"
+    df["agents"] = df["agents"].astype(int)
+    df["ranging_hz"] = df["ranging_hz"].astype(float)
+    return df
+
+
+def ordered(values, order):
+    vals = list(dict.fromkeys(values))
+    return sorted(vals, key=lambda v: (order.index(v) if v in order else len(order), v))
+
+
+def stats(df):
+    g = df.groupby(["scheme", "coverage", "agents", "ranging_hz"])
+    s = g["rmse_m"].agg(runs="count", median="median", q25=lambda v: v.quantile(0.25), q75=lambda v: v.quantile(0.75))
+    s["nees_mean"] = g["nees"].mean()
+    s["rejected_mean"] = g["rejected_updates"].mean() if "rejected_updates" in df.columns else np.nan
+    return s.reset_index()
+
+
+def nearest(values, target):
+    values = np.asarray(sorted(set(values)))
+    return float(values[np.argmin(np.abs(values - target))])
+
+
+class Figures:
+    def __init__(self, out, formats):
+        self.out, self.formats, self.manifest = out, formats, []
+
+    def save(self, fig, name):
+        panels = []
+        for ax in fig.axes:
+            if ax.get_label() == "<colorbar>":
+                continue
+            panels.append({"title": ax.get_title(), "xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel(),
+                           "zlabel": ax.get_zlabel() if hasattr(ax, "get_zlabel") else ""})
+        files = []
+        for ext in self.formats:
+            path = os.path.join(self.out, f"{name}.{ext}")
+            fig.savefig(path, dpi=130)
+            files.append(os.path.basename(path))
+        title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+        self.manifest.append({"name": name, "title": title, "files": files, "panels": panels})
+        plt.close(fig)
+
+
+def scheme_label(s):
+    return SCHEME_LABEL.get(s, s)
+
+
+def cov_label(c):
+    return COVERAGE_LABEL.get(c, c)
+
+
+def plot_surfaces(st, schemes, coverages, figs, runs_text):
+    fig = plt.figure(figsize=(4.6 * len(schemes), 4.2 * len(coverages)))
+    for i, cov in enumerate(coverages):
+        zmax = st[st.coverage == cov]["median"].max()
+        zmin = st[st.coverage == cov]["median"].min()
+        logz = wide(zmin, zmax)
+        for j, sch in enumerate(schemes):
+            ax = fig.add_subplot(len(coverages), len(schemes), i * len(schemes) + j + 1, projection="3d")
+            d = st[(st.scheme == sch) & (st.coverage == cov)]
+            if d.empty:
+                ax.set_title(f"{scheme_label(sch)}, {cov_label(cov)}: no runs")
+                continue
+            piv = d.pivot(index="agents", columns="ranging_hz", values="median")
+            f, n = np.meshgrid(piv.columns.values, piv.index.values)
+            if logz:  # 3-D axes have no log scale: plot log10 and label the ticks in metres
+                z, lo, hi = np.log10(piv.values), math.floor(math.log10(zmin)), math.ceil(math.log10(zmax))
+                ax.plot_surface(n, f, z, cmap="viridis", vmin=lo, vmax=hi, edgecolor="k", linewidth=0.2)
+                ax.set_zlim(lo, hi)
+                ax.set_zticks(range(lo, hi + 1))
+                ax.set_zticklabels([f"{10.0 ** k:g}" for k in range(lo, hi + 1)])
+                ax.set_zlabel("median RMSE [m] (log)")
+            else:
+                ax.plot_surface(n, f, piv.values, cmap="viridis", vmin=0, vmax=zmax, edgecolor="k", linewidth=0.2)
+                ax.set_zlim(0, zmax * 1.05)
+                ax.set_zlabel("median RMSE [m]")
+            ax.set_xlabel("agents n")
+            ax.set_ylabel("ranging rate f [Hz]")
+            ax.set_title(f"{scheme_label(sch)}, {cov_label(cov)}")
+            ax.view_init(elev=25, azim=-135)
+    fig.suptitle(f"Median position RMSE over swarm size and ranging rate ({runs_text})")
+    fig.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.9, wspace=0.12, hspace=0.15)
+    figs.save(fig, "rmse_surface")
+
+
+def wide(lo, hi):
+    """Values spanning more than a factor 20 are shown on a log scale."""
+    return lo > 0 and hi / lo > 20
+
+
+def band_plot(ax, x, d, sch):
+    c = SCHEME_COLOR.get(sch)
+    ax.plot(x, d["median"], marker="o", ms=3, color=c, label=scheme_label(sch))
+    ax.fill_between(x, d["q25"], d["q75"], color=c, alpha=0.2, linewidth=0)
+
+
+def plot_slices(st, schemes, coverages, figs, runs_text):
+    f_all = sorted(st.ranging_hz.unique())
+    n_all = sorted(st.agents.unique())
+    for cov in coverages:
+        sc = st[st.coverage == cov]
+        logy = wide(sc["q25"].min(), sc["q75"].max())
+        ylim = (sc["q25"].min() / 1.3, sc["q75"].max() * 1.3) if logy else (0, sc["q75"].max() * 1.08)
+        fig, axes = plt.subplots(1, len(F_SLICES), figsize=(4.3 * len(F_SLICES), 3.8), sharey=True, squeeze=False)
+        for ax, ft in zip(axes[0], F_SLICES):
+            f = nearest(f_all, ft)
+            for sch in schemes:
+                d = sc[(sc.scheme == sch) & (sc.ranging_hz == f)].sort_values("agents")
+                if not d.empty:
+                    band_plot(ax, d.agents, d, sch)
+            ax.set_title(f"f = {f:.3g} Hz" + ("" if abs(f - ft) < 1e-9 else f" (nearest to {ft} Hz)"))
+            ax.set_xlabel("agents n")
+            ax.set_xticks(n_all)
+            ax.set_yscale("log" if logy else "linear")
+            ax.set_ylim(*ylim)
+            ax.grid(alpha=0.3)
+        axes[0][0].set_ylabel("RMSE [m] (median, 25-75 %)")
+        axes[0][0].legend()
+        fig.suptitle(f"RMSE vs swarm size, {cov_label(cov)} ({runs_text})")
+        fig.tight_layout()
+        figs.save(fig, f"rmse_vs_n_{cov}")
+
+        fig, axes = plt.subplots(1, len(N_SLICES), figsize=(4.0 * len(N_SLICES), 3.8), sharey=True, squeeze=False)
+        for ax, nt in zip(axes[0], N_SLICES):
+            n = int(nearest(n_all, nt))
+            for sch in schemes:
+                d = sc[(sc.scheme == sch) & (sc.agents == n)].sort_values("ranging_hz")
+                if not d.empty:
+                    band_plot(ax, d.ranging_hz, d, sch)
+            ax.set_title(f"n = {n}" + ("" if n == nt else f" (nearest to {nt})"))
+            ax.set_xlabel("ranging rate f [Hz]")
+            ax.set_yscale("log" if logy else "linear")
+            ax.set_ylim(*ylim)
+            ax.grid(alpha=0.3)
+        axes[0][0].set_ylabel("RMSE [m] (median, 25-75 %)")
+        axes[0][0].legend()
+        fig.suptitle(f"RMSE vs inter-agent ranging rate, {cov_label(cov)} ({runs_text})")
+        fig.tight_layout()
+        figs.save(fig, f"rmse_vs_f_{cov}")
+
+
+def plot_nees(st, schemes, coverages, figs, runs_text):
+    n_all = sorted(st.agents.unique())
+    cmap = plt.get_cmap("viridis")
+    for cov in coverages:
+        sc = st[st.coverage == cov]
+        m = int(sc["runs"].min())
+        lo, hi = nees_band(m)
+        ymin = min(lo / 1.5, sc["nees_mean"].min() / 1.3)
+        ymax = max(hi * 1.5, sc["nees_mean"].max() * 1.3)
+        fig, axes = plt.subplots(1, len(schemes), figsize=(4.4 * len(schemes), 3.9), sharey=True, squeeze=False)
+        for ax, sch in zip(axes[0], schemes):
+            ax.axhspan(lo, hi, color="0.85", label=f"95 % band, M = {m}: [{lo:.2f}, {hi:.2f}]")
+            ax.axhline(2.0, color="k", lw=1, ls="--", label="2 (consistent)")
+            for k, n in enumerate(n_all):
+                d = sc[(sc.scheme == sch) & (sc.agents == n)].sort_values("ranging_hz")
+                if not d.empty:
+                    ax.plot(d.ranging_hz, d.nees_mean, marker="o", ms=2.5, color=cmap(k / max(1, len(n_all) - 1)), label=f"n = {n}")
+            ax.set_title(scheme_label(sch))
+            ax.set_xlabel("ranging rate f [Hz]")
+            ax.set_yscale("log")
+            ax.set_ylim(ymin, ymax)
+            ax.grid(alpha=0.3)
+        axes[0][0].set_ylabel("mean NEES [-] (log)")
+        axes[0][-1].legend(fontsize=7, ncol=2, loc="upper left")
+        fig.suptitle(f"Filter consistency: mean NEES over {m} seeds, {cov_label(cov)}")
+        fig.tight_layout()
+        figs.save(fig, f"nees_vs_f_{cov}")
+
+
+def plot_improvement(st, schemes, coverages, figs, runs_text):
+    fig, axes = plt.subplots(len(coverages), len(schemes), figsize=(4.4 * len(schemes), 3.6 * len(coverages)), squeeze=False)
+    rows = []
+    for sch in schemes:
+        for cov in coverages:
+            d = st[(st.scheme == sch) & (st.coverage == cov)]
+            base = d[d.agents == 1].set_index("ranging_hz")["median"]
+            for _, r in d[d.agents > 1].iterrows():
+                if r.ranging_hz in base.index:
+                    rows.append((sch, cov, r.agents, r.ranging_hz, 100.0 * (base[r.ranging_hz] - r["median"]) / base[r.ranging_hz]))
+    imp = pd.DataFrame(rows, columns=["scheme", "coverage", "agents", "ranging_hz", "pct"])
+    lim = 100.0  # 100 % = no error left; worse than -100 % (more than doubled) saturates
+    for i, cov in enumerate(coverages):
+        for j, sch in enumerate(schemes):
+            ax = axes[i][j]
+            d = imp[(imp.scheme == sch) & (imp.coverage == cov)]
+            ax.set_title(f"{scheme_label(sch)}, {cov_label(cov)}")
+            ax.set_xlabel("ranging rate f [Hz]")
+            ax.set_ylabel("agents n")
+            if d.empty:
+                ax.text(0.5, 0.5, "no n = 1 baseline or no n > 1", ha="center", va="center", transform=ax.transAxes)
+                continue
+            piv = d.pivot(index="agents", columns="ranging_hz", values="pct")
+            f, n = piv.columns.values, piv.index.values
+            im = ax.pcolormesh(edges(f), edges(n), piv.values, cmap="RdBu", vmin=-lim, vmax=lim, shading="flat")
+            ax.set_yticks(n)
+            if piv.size <= 80:
+                for (r, c), v in np.ndenumerate(piv.values):
+                    if np.isfinite(v):
+                        ax.text(f[c], n[r], f"{v:.0f}", ha="center", va="center", fontsize=6,
+                                color="w" if abs(v) > 60 else "k")
+            fig.colorbar(im, ax=ax, label="improvement over n = 1 [%]", extend="min")
+    fig.suptitle(f"Median RMSE improvement over the non-cooperative n = 1 baseline ({runs_text})")
+    fig.tight_layout()
+    figs.save(fig, "improvement")
+    return imp
+
+
+def edges(v):
+    v = np.asarray(v, dtype=float)
+    if len(v) == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(prog="plot_sweep.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--in", dest="inp", required=True, help="results table of scripts/sweep.sh")
+    ap.add_argument("--out", required=True, help="directory for the figures")
+    ap.add_argument("--formats", default="png,pdf")
+    a = ap.parse_args(argv)
+    df = load(a.inp)
+    if df.empty:
+        raise SystemExit(f"plot_sweep: {a.inp} has no runs")
+    os.makedirs(a.out, exist_ok=True)
+    st = stats(df)
+    schemes = ordered(st.scheme, SCHEME_ORDER)
+    coverages = ordered(st.coverage, ["full", "limited"])
+    seeds = df["seed"].nunique() if "seed" in df.columns else int(st.runs.min())
+    runs_text = f"{len(df)} runs, {seeds} seeds per point"
+    figs = Figures(a.out, [f.strip() for f in a.formats.split(",") if f.strip()])
+    plot_surfaces(st, schemes, coverages, figs, runs_text)
+    plot_slices(st, schemes, coverages, figs, runs_text)
+    plot_nees(st, schemes, coverages, figs, runs_text)
+    imp = plot_improvement(st, schemes, coverages, figs, runs_text)
+    st.to_csv(os.path.join(a.out, "stats.csv"), index=False, float_format="%.6g")
+    imp.to_csv(os.path.join(a.out, "improvement.csv"), index=False, float_format="%.4g")
+    with open(os.path.join(a.out, "figures.json"), "w") as f:
+        json.dump({"source": os.path.basename(a.inp), "runs": len(df), "figures": figs.manifest}, f, indent=1)
+    print(f"plot_sweep: {len(figs.manifest)} figures from {len(df)} runs -> {a.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
