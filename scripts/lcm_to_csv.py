@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""Turn an LCM log of a run (swarmulator --lcm file://RUN.lcmlog?mode=w, or lcm-logger
+recording --lcm udpm://...) into the CSV that --log writes for the same run, byte for byte,
+and its FILE.params.xml beside it.
+
+    scripts/lcm_to_csv.py RUN.lcmlog OUT.csv [--types DIR]
+
+Debian has no Python binding of LCM (python3-lcm does not exist), but lcm-gen's Python
+output is pure Python (struct only). So the message types are generated from lcm/*.lcm
+with lcm-gen (Debian liblcm-bin) into a temporary folder, or taken from --types DIR (the
+build's generated/lcm_py), and the log file itself is read here from the LCM log format:
+each event is  sync 0xEDA1DA01, int64 event number, int64 timestamp [us], int32 channel
+length, int32 data length, channel, data  (big-endian). The generated decode() checks
+each message's type fingerprint.
+"""
+import argparse
+import glob
+import importlib
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+
+SYNC = 0xEDA1DA01
+HEADER = struct.Struct(">IqqII")
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STATE_PREFIX = "UWBSIM_STATE_"
+
+
+class BadInput(Exception):
+    pass
+
+
+def read_events(path):
+    """Yields (channel, data) of every event in an LCM log file."""
+    try:
+        f = open(path, "rb")
+    except OSError as e:
+        raise BadInput(f"{path}: cannot read the LCM log: {e.strerror}")
+    with f:
+        offset = 0
+        while True:
+            head = f.read(HEADER.size)
+            if not head:
+                return
+            if len(head) < HEADER.size:
+                raise BadInput(f"{path}: byte {offset}: truncated event header (expected {HEADER.size} bytes)")
+            sync, _num, _utime, clen, dlen = HEADER.unpack(head)
+            if sync != SYNC:
+                raise BadInput(f"{path}: byte {offset}: not an LCM log event (sync word {sync:#010x}, expected {SYNC:#010x})")
+            body = f.read(clen + dlen)
+            if len(body) < clen + dlen:
+                raise BadInput(f"{path}: byte {offset}: truncated event (expected {clen + dlen} bytes of channel and data)")
+            offset += HEADER.size + clen + dlen
+            yield body[:clen].decode("utf-8", "replace"), body[clen:]
+
+
+def load_types(types_dir, tmp):
+    if types_dir is None:
+        lcm_gen = shutil.which("lcm-gen")
+        if lcm_gen is None:
+            raise BadInput("lcm-gen not found: apt-get install liblcm-bin, or pass --types DIR (the build's generated/lcm_py)")
+        files = sorted(glob.glob(os.path.join(REPO, "lcm", "*.lcm")))
+        subprocess.run([lcm_gen, "--python", "--ppath", tmp] + files, check=True)
+        types_dir = tmp
+    if not os.path.isfile(os.path.join(types_dir, "uwbsim", "agent_state_t.py")):
+        raise BadInput(f"{types_dir}: no generated uwbsim LCM types (expected uwbsim/agent_state_t.py)")
+    sys.path.insert(0, types_dir)
+    return (importlib.import_module("uwbsim.agent_state_t").agent_state_t,
+            importlib.import_module("uwbsim.run_info_t").run_info_t)
+
+
+def params_path(log_path):
+    """As CsvLog::params_path: run.csv -> run.params.xml."""
+    stem = log_path[:-4] if len(log_path) > 4 and log_path.endswith(".csv") else log_path
+    return stem + ".params.xml"
+
+
+def convert(log, out, agent_state_t, run_info_t):
+    info, rows = None, []
+    for channel, data in read_events(log):
+        try:
+            if channel == "UWBSIM_RUN_INFO" and info is None:
+                info = run_info_t.decode(data)
+            elif channel.startswith(STATE_PREFIX):
+                rows.append(agent_state_t.decode(data))
+        except ValueError as e:  # the generated decode() refuses a wrong fingerprint
+            raise BadInput(f"{log}: channel {channel}: cannot decode ({e}); were the types in lcm/ changed?")
+    if info is None:
+        raise BadInput(f"{log}: no UWBSIM_RUN_INFO message (expected a log of a whole swarmulator --lcm run)")
+    rows.sort(key=lambda m: (m.tick, m.id))
+    pp = params_path(out)
+    lines = ["# uwbsim log: seed=%d agents=%d scheme=%s coverage=%s ranging_hz=%s; preferences in %s\n"
+             % (info.seed & 0xFFFFFFFFFFFFFFFF, info.agents, info.scheme, info.coverage, "%g" % info.ranging_hz, pp),
+             "t_s,id,true_x_m,true_y_m,est_x_m,est_y_m,sp_x_m,sp_y_m,pxx_m2,pxy_m2,pyy_m2,est_vx_mps,est_vy_mps,"
+             "bias_x_mps2,bias_y_mps2,in_zone\n"]
+    for m in rows:
+        v = (m.true_pos_m[0], m.true_pos_m[1], m.est_pos_m[0], m.est_pos_m[1], m.setpoint_m[0], m.setpoint_m[1],
+             m.cov_m2[0], m.cov_m2[1], m.cov_m2[2], m.est_vel_mps[0], m.est_vel_mps[1], m.est_bias_mps2[0],
+             m.est_bias_mps2[1])
+        lines.append("%.6f,%d," % (m.t_s, m.id) + ",".join("%.9g" % x for x in v) + ",%d\n" % (1 if m.in_zone else 0))
+    for path, text in ((out, "".join(lines)), (pp, info.params_xml)):
+        try:
+            with open(path + ".tmp", "w") as f:
+                f.write(text)
+            os.replace(path + ".tmp", path)
+        except OSError as e:
+            raise BadInput(f"{path}: cannot write: {e.strerror}")
+    return len(rows)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("log", help="LCM log file of a swarmulator --lcm run")
+    ap.add_argument("out", help="CSV to write (FILE.params.xml is written beside it)")
+    ap.add_argument("--types", help="folder with the generated Python LCM types (default: run lcm-gen)")
+    a = ap.parse_args()
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            agent_state_t, run_info_t = load_types(a.types, tmp)
+            n = convert(a.log, a.out, agent_state_t, run_info_t)
+    except BadInput as e:
+        print(f"lcm_to_csv: {e}", file=sys.stderr)
+        return 2
+    print(f"lcm_to_csv: {n} rows -> {a.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
