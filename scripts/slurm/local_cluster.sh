@@ -45,6 +45,8 @@ dir=$(cd "$dir" && pwd)
 chmod 755 "$dir"
 mkdir -p "$dir/munge" "$dir/state" "$dir/spool"
 chown munge:munge "$dir/munge"
+setpriv --reuid=munge --regid=munge --init-groups test -x "$dir/munge" ||
+  { log "the munge user cannot reach $dir/munge (make every parent directory of $dir world-executable)"; exit 1; }
 chmod 700 "$dir/munge"
 # A key of our own, so that this cluster trusts nothing else on the machine.
 dd if=/dev/urandom of="$dir/munge/munge.key" bs=1024 count=1 status=none

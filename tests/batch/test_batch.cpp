@@ -1,0 +1,125 @@
+// The batch runner: CSV records, job-table validation, and that J worker
+// threads give every run exactly the results of running it alone.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "batch.h"
+#include "csv.h"
+#include "uwbsim/error.h"
+
+namespace uwbsim::batch {
+namespace {
+
+Params base() {
+  BaseConfig b;
+  b.conf = UWBSIM_SOURCE_DIR "/conf/parameters.xml";
+  b.sets = {"duration_s=3", "trajectory_file=" UWBSIM_SOURCE_DIR "/trajectories/xytrajectory.txt"};
+  return load_base(b);
+}
+
+std::string error_of(const std::string& table) {
+  std::istringstream in(table);
+  try {
+    read_jobs(in, "jobs.csv", base());
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Csv, RoundTripsQuotedFields) {
+  const std::vector<std::string> f = {"plain", "a,b", "say \"hi\"", "", " edge "};
+  std::vector<std::string> back;
+  ASSERT_TRUE(parse_csv_line(csv_line(f), back));
+  EXPECT_EQ(back, f);
+  EXPECT_EQ(csv_line({"1", "2.5", "x"}), "1,2.5,x");
+}
+
+TEST(Csv, RejectsUnbalancedQuotes) {
+  std::vector<std::string> f;
+  EXPECT_FALSE(parse_csv_line("1,\"abc", f));
+  EXPECT_FALSE(parse_csv_line("\"a\"b,1", f));
+  ASSERT_TRUE(parse_csv_line(",,", f));
+  EXPECT_EQ(f.size(), 3u);
+}
+
+TEST(Jobs, ValidatesEveryRowBeforeRunning) {
+  EXPECT_NE(error_of("agnts,seed\n1,1\n").find("'agnts': unknown preference"), std::string::npos);
+  EXPECT_NE(error_of("agents,agents\n1,1\n").find("column given twice"), std::string::npos);
+  const std::string range = error_of("agents,seed\n1,1\n65,2\n");
+  EXPECT_NE(range.find("job 2 (agents=65 seed=2)"), std::string::npos) << range;
+  EXPECT_NE(range.find("'agents'"), std::string::npos) << range;
+  EXPECT_NE(error_of("agents,seed\n1,1,3\n").find("jobs.csv:2"), std::string::npos);
+  EXPECT_NE(error_of("# only a comment\n").find("empty job table"), std::string::npos);
+  EXPECT_NE(error_of("scheme,seed\nbest,1\n").find("'scheme'"), std::string::npos);
+  EXPECT_NE(error_of("trajectory_file,seed\n/nonexistent/traj.txt,1\n").find("/nonexistent/traj.txt"), std::string::npos);
+  EXPECT_EQ(error_of("agents,ranging_hz,seed\n# comment\n\n2,5,1\n"), "");
+}
+
+// Rows keyed by their job values, without wall_s.
+std::map<std::string, std::string> rows_of(const std::string& text) {
+  std::map<std::string, std::string> m;
+  std::istringstream in(text);
+  std::string line;
+  std::vector<std::string> f;
+  while (std::getline(in, line)) {
+    EXPECT_TRUE(parse_csv_line(line, f));
+    EXPECT_EQ(f.size(), 3u + result_columns().size());
+    const std::string key = f[0] + "," + f[1] + "," + f[2];
+    EXPECT_FALSE(m.count(key)) << "run written twice: " << key;
+    m[key] = f[3] + "," + f[4] + "," + f[5] + "," + f[7];
+  }
+  return m;
+}
+
+std::string run_to_text(const JobTable& t, int threads) {
+  std::FILE* out = std::tmpfile();
+  RunnerOptions opt;
+  opt.threads = threads;
+  EXPECT_EQ(run_jobs(base(), t, opt, out, nullptr), t.rows.size());
+  std::rewind(out);
+  std::string s;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, out)) > 0) s.append(buf, n);
+  std::fclose(out);
+  return s;
+}
+
+TEST(Runner, ThreadsGiveTheResultsOfSingleRuns) {
+  std::istringstream in("agents,ranging_hz,seed\n1,10,1\n3,10,1\n3,20,2\n2,5,3\n4,10,1\n3,10,2\n");
+  const JobTable t = read_jobs(in, "jobs", base());
+  const auto one = rows_of(run_to_text(t, 1));
+  const auto three = rows_of(run_to_text(t, 3));
+  ASSERT_EQ(one.size(), t.rows.size());
+  EXPECT_EQ(one, three);
+  // Each row is what run_scenario gives for that job alone (engine=serial).
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const RunResult res = run_scenario(job_params(base(), t, r, "jobs"));
+    char hash[32];
+    std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(res.trace_hash));
+    const std::string key = t.rows[r][0] + "," + t.rows[r][1] + "," + t.rows[r][2];
+    const std::string& row = one.at(key);
+    EXPECT_EQ(row.substr(row.rfind(',') + 1), hash) << key;
+  }
+}
+
+TEST(Runner, ResultRowHasTheContractColumns) {
+  EXPECT_EQ(result_columns(), (std::vector<std::string>{"rmse_m", "nees", "rejected_updates", "wall_s", "trace_hash"}));
+  RunResult r;
+  r.rmse_m = 0.125;
+  r.nees = 2.5;
+  r.rejected_updates = 3;
+  r.wall_s = 0.01;
+  r.trace_hash = 0xabcULL;
+  EXPECT_EQ(result_row({"4", "cicu", "7"}, r), "4,cicu,7,0.125,2.5,3,0.0100,0000000000000abc");
+}
+
+}  // namespace
+}  // namespace uwbsim::batch

@@ -1,0 +1,105 @@
+"""scripts/plots/plot_sweep.py on small synthetic tables: every figure is written
+as a non-empty PNG and PDF with the expected panels, titles and units."""
+import csv
+import json
+import os
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+REPO = os.environ.get("UWBSIM_REPO") or os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+PLOT = os.path.join(REPO, "scripts", "plots", "plot_sweep.py")
+PY = "/usr/bin/python3" if os.path.exists("/usr/bin/python3") else sys.executable
+sys.path.insert(0, os.path.join(REPO, "scripts", "plots"))
+
+
+def write_table(path, schemes, coverages, agents, rates, seeds):
+    rnd = random.Random(1)
+    cols = (["scheme"] if schemes else []) + (["coverage"] if coverages else []) + ["agents", "ranging_hz", "seed"]
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols + ["rmse_m", "nees", "rejected_updates", "wall_s", "trace_hash"])
+        for s in schemes or [None]:
+            for c in coverages or [None]:
+                for n in agents:
+                    for hz in rates:
+                        for seed in range(1, seeds + 1):
+                            rmse = (0.5 if c == "limited" else 0.1) / (1 + 0.1 * n * (n > 1)) * rnd.uniform(0.8, 1.2)
+                            nees = 2 * (1 + 0.05 * n * hz * (n > 1) * (s != "cicu")) * rnd.uniform(0.7, 1.3)
+                            row = ([s] if s else []) + ([c] if c else []) + [n, hz, seed]
+                            w.writerow(row + [f"{rmse:.6g}", f"{nees:.6g}", 0, 0.01, "%016x" % rnd.getrandbits(64)])
+
+
+class Plots(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="uwbsim-plots-test.")
+        self.addCleanup(shutil.rmtree, self.dir, True)
+
+    def plot(self, table):
+        out = os.path.join(self.dir, "fig")
+        r = subprocess.run([PY, PLOT, "--in", table, "--out", out], capture_output=True, text=True, timeout=240)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "figures.json")) as f:
+            return out, {m["name"]: m for m in json.load(f)["figures"]}
+
+    def assert_files(self, out, fig):
+        self.assertEqual(sorted(fig["files"]), sorted([fig["name"] + ".png", fig["name"] + ".pdf"]))
+        for name in fig["files"]:
+            p = os.path.join(out, name)
+            self.assertGreater(os.path.getsize(p), 5000, p)
+            with open(p, "rb") as f:
+                magic = f.read(8)
+            self.assertTrue(magic.startswith(b"\x89PNG") if name.endswith(".png") else magic.startswith(b"%PDF"), p)
+        self.assertTrue(fig["title"], fig["name"])
+
+    def test_full_layout(self):
+        table = os.path.join(self.dir, "t.csv")
+        write_table(table, ["simple", "cu", "cicu"], ["full", "limited"], range(1, 9), [2, 6, 10, 14, 20], 3)
+        out, figs = self.plot(table)
+        expected = {"rmse_surface": 6, "rmse_vs_n_full": 3, "rmse_vs_n_limited": 3, "rmse_vs_f_full": 4,
+                    "rmse_vs_f_limited": 4, "nees_vs_f_full": 3, "nees_vs_f_limited": 3, "improvement": 6}
+        self.assertEqual(set(figs), set(expected))
+        for name, panels in expected.items():
+            with self.subTest(figure=name):
+                self.assert_files(out, figs[name])
+                self.assertEqual(len(figs[name]["panels"]), panels)
+                for p in figs[name]["panels"]:
+                    self.assertTrue(p["title"])
+        titles = lambda n: [p["title"] for p in figs[n]["panels"]]  # noqa: E731
+        self.assertEqual(titles("rmse_surface"), [f"{s}, {c} coverage" for c in ("full", "limited") for s in ("simple", "CU", "CI-CU")])
+        self.assertEqual(titles("rmse_vs_n_full"), ["f = 2 Hz", "f = 10 Hz", "f = 20 Hz"])
+        self.assertEqual(titles("rmse_vs_f_limited"), ["n = 2", "n = 4", "n = 6", "n = 8"])
+        self.assertEqual(titles("nees_vs_f_full"), ["simple", "CU", "CI-CU"])
+        for p in figs["rmse_surface"]["panels"]:
+            self.assertEqual((p["xlabel"], p["ylabel"]), ("agents n", "ranging rate f [Hz]"))
+            self.assertIn("RMSE [m]", p["zlabel"])
+        self.assertIn("[m]", figs["rmse_vs_n_full"]["panels"][0]["ylabel"])
+        self.assertEqual(figs["rmse_vs_f_full"]["panels"][0]["xlabel"], "ranging rate f [Hz]")
+        self.assertIn("NEES", figs["nees_vs_f_limited"]["panels"][0]["ylabel"])
+        with open(os.path.join(out, "stats.csv")) as f:
+            self.assertEqual(sum(1 for _ in f) - 1, 3 * 2 * 8 * 5)
+
+    def test_one_scheme_one_coverage_and_nearest_slices(self):
+        table = os.path.join(self.dir, "t.csv")
+        write_table(table, None, None, range(1, 6), [2, 2.947368421, 9.578947368, 10.52631579, 20], 2)
+        out, figs = self.plot(table)
+        self.assertEqual(len(figs["rmse_surface"]["panels"]), 1)
+        self.assert_files(out, figs["rmse_vs_n_-"])
+        self.assertEqual([p["title"] for p in figs["rmse_vs_n_-"]["panels"]],
+                         ["f = 2 Hz", "f = 9.58 Hz (nearest to 10 Hz)", "f = 20 Hz"])
+        self.assertEqual([p["title"] for p in figs["rmse_vs_f_-"]["panels"]],
+                         ["n = 2", "n = 4", "n = 5 (nearest to 6)", "n = 5 (nearest to 8)"])
+
+    def test_chi_square_band(self):
+        import plot_sweep
+        lo, hi = plot_sweep.nees_band(30)
+        self.assertAlmostEqual(lo, 1.354, places=2)  # SPEC 6: about [1.35, 2.78] for M = 30
+        self.assertAlmostEqual(hi, 2.776, places=2)
+        self.assertAlmostEqual(plot_sweep.chi2_quantile_even(0.95, 2), 5.9915, places=3)
+
+
+if __name__ == "__main__":
+    unittest.main()
