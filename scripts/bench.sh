@@ -32,8 +32,16 @@ awk -v s="$s" -v t="$t" -v T=$sim_s 'BEGIN{
   printf "8 agents, TDOA only, threaded      : %8.1f ms wall  %7.0fx real time  (target >= 10x)\n", t*1000, T/t;
   printf "threaded / serial wall ratio       : %8.2f\n", t/s }'
 
-r_off=$(best 8 --set duration_s=$sim_s --set coverage=limited --set ranging_hz=0 --engine serial)
-r_on=$(best 8 --set duration_s=$sim_s --set coverage=limited --set ranging_hz=20 --engine serial)
+# Ranging on vs off, interleaved run by run so that load changes hit both alike.
+r_off="" r_on=""
+for ((r = 0; r < reps; r++)); do
+  reps_saved=$reps; reps=1
+  a=$(best 8 --set duration_s=$sim_s --set coverage=limited --set ranging_hz=0 --engine serial)
+  b=$(best 8 --set duration_s=$sim_s --set coverage=limited --set ranging_hz=20 --engine serial)
+  reps=$reps_saved
+  if [[ -z $r_off ]] || awk "BEGIN{exit !($a < $r_off)}"; then r_off=$a; fi
+  if [[ -z $r_on ]] || awk "BEGIN{exit !($b < $r_on)}"; then r_on=$b; fi
+done
 awk -v a="$r_off" -v b="$r_on" 'BEGIN{
   printf "8 agents, limited, ranging off     : %8.1f ms wall (serial)\n", a*1000;
   printf "8 agents, limited, ranging 20 Hz   : %8.1f ms wall (serial)\n", b*1000;

@@ -63,14 +63,23 @@ class Rng {
   /// Standard normal N(0, 1): Marsaglia-Tsang ziggurat (128 layers). The layer
   /// index and the value come from disjoint bits of one 64-bit draw.
   double normal() {
+    const uint64_t u = next_u64();
+    const int32_t hz = static_cast<int32_t>(u >> 32);
+    const int iz = static_cast<int>(u & 127u);
+    const ZigguratTables& z = ziggurat();
+    const int64_t ahz = hz < 0 ? -static_cast<int64_t>(hz) : hz;
+    if (ahz < z.kn[iz]) return hz * z.wn[iz];  // inside the layer's rectangle: ~99 % of draws
+    return normal_edge(hz, iz);
+  }
+  double normal(double sigma) { return sigma * normal(); }
+
+ private:
+  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  // The rare part of the ziggurat: the tail beyond r, or a wedge between layers.
+  __attribute__((noinline)) double normal_edge(int32_t hz, int iz) {
     const ZigguratTables& z = ziggurat();
     for (;;) {
-      const uint64_t u = next_u64();
-      const int32_t hz = static_cast<int32_t>(u >> 32);
-      const int iz = static_cast<int>(u & 127u);
-      const int64_t ahz = hz < 0 ? -static_cast<int64_t>(hz) : hz;
-      if (ahz < z.kn[iz]) return hz * z.wn[iz];  // inside the layer's rectangle: ~99 % of draws
-      if (iz == 0) {  // base layer: sample the tail beyond r
+      if (iz == 0) {
         double x, y;
         do {
           x = -std::log(1.0 - uniform()) / ZigguratTables::kR;
@@ -80,12 +89,13 @@ class Rng {
       }
       const double x = hz * z.wn[iz];
       if (z.fn[iz] + uniform() * (z.fn[iz - 1] - z.fn[iz]) < std::exp(-0.5 * x * x)) return x;
+      const uint64_t u = next_u64();
+      hz = static_cast<int32_t>(u >> 32);
+      iz = static_cast<int>(u & 127u);
+      const int64_t ahz = hz < 0 ? -static_cast<int64_t>(hz) : hz;
+      if (ahz < z.kn[iz]) return hz * z.wn[iz];
     }
   }
-  double normal(double sigma) { return sigma * normal(); }
-
- private:
-  static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
   struct ZigguratTables {
     static constexpr double kR = 3.442619855899;  // start of the tail
     int64_t kn[128];

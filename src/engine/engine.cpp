@@ -13,6 +13,7 @@ void run_serial(World& w, const BetweenEpochs& between) {
     if (w.ranging)
       for (int j = 0; j < n; ++j) dynamic_anchor_step(w, j, k);
     for (int i = 0; i < n; ++i) agent_step(w, i, k);
+    end_of_epoch(w, k);
     between(k);
   }
 }
@@ -25,6 +26,7 @@ void run_threads(World& w, const BetweenEpochs& between) {
   // the epoch counter it advances is read by every thread only after the barrier.
   int64_t k_done = 0;
   auto on_epoch_end = [&]() noexcept {
+    end_of_epoch(w, k_done);
     between(k_done);
     ++k_done;
   };

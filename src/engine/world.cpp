@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+
+#include "uwbsim/geometry.h"
 #include <cstring>
 
 #include "uwbsim/error.h"
@@ -31,6 +33,14 @@ void hash_doubles(uint64_t& h, const double* v, int n) {
 }
 
 int parity(int64_t k) { return static_cast<int>(k & 1); }
+
+void merge_static(World& w, int par) {
+  std::vector<AnchorPacket>& m = w.static_merged[par];
+  m.clear();
+  for (size_t j = 0; j < w.P.anchors.size(); ++j) m.insert(m.end(), w.static_out[par][j].begin(), w.static_out[par][j].end());
+  std::sort(m.begin(), m.end(),
+            [](const AnchorPacket& x, const AnchorPacket& y) { return x.tick != y.tick ? x.tick < y.tick : x.anchor < y.anchor; });
+}
 
 }  // namespace
 
@@ -113,22 +123,28 @@ std::unique_ptr<World> make_world(const Params& p, bool logging) {
   }
   // Epoch 0's static packets exist before the first step.
   for (int j = 0; j < static_cast<int>(p.anchors.size()); ++j)
-    tdoa_anchor_packets(p, j, 0, std::min(w->epoch_ticks, w->total_ticks), w->static_out[0][j]);
+    tdoa_anchor_packets(p, j, 0, std::min(w->epoch_ticks, w->total_ticks), w->static_out[0][j], w->anchor_tdma[j]);
+  merge_static(*w, 0);
   return w;
 }
+
+void end_of_epoch(World& w, int64_t k) { merge_static(w, parity(k + 1)); }
 
 void static_anchor_step(World& w, int j, int64_t k) {
   auto& out = w.static_out[parity(k + 1)][j];
   out.clear();
   const int64_t t0 = (k + 1) * w.epoch_ticks, t1 = std::min(t0 + w.epoch_ticks, w.total_ticks);
-  if (t0 < t1) tdoa_anchor_packets(w.P, j, t0, t1, out);
+  if (t0 < t1) tdoa_anchor_packets(w.P, j, t0, t1, out, w.anchor_tdma[j]);
 }
 
 void dynamic_anchor_step(World& w, int j, int64_t k) {
   const Params& p = w.P;
   const int n = p.agents;
   const int par_in = parity(k - 1), par_out = parity(k + 1);
-  for (int i = 0; i < n; ++i) w.inbox[par_out][static_cast<size_t>(i)][static_cast<size_t>(j)].clear();
+  for (int i = 0; i < n; ++i) {
+    auto& box = w.inbox[par_out][static_cast<size_t>(i)][static_cast<size_t>(j)];
+    if (!box.empty()) box.clear();
+  }
   if (!w.ranging || k < 1) return;
   DynamicAnchorSim& d = w.dyn[static_cast<size_t>(j)];
   const int64_t t_epoch0 = (k - 1) * w.epoch_ticks;
@@ -138,7 +154,8 @@ void dynamic_anchor_step(World& w, int j, int64_t k) {
   const double rate_per_tick = p.radio_budget_pps / n / p.sim_hz;
   const double bucket = std::max(1.0, rate_per_tick * p.sim_hz);
   // Requests to j in (tick, requester) order, so the noise stream is consumed deterministically.
-  std::vector<TwrRequest> reqs;
+  std::vector<TwrRequest>& reqs = d.scratch_requests;
+  reqs.clear();
   for (int i = 0; i < n; ++i)
     for (const TwrRequest& r : w.requests[par_in][static_cast<size_t>(i)])
       if (r.to == j) reqs.push_back(r);
@@ -152,7 +169,7 @@ void dynamic_anchor_step(World& w, int j, int64_t k) {
       continue;
     }
     const AgentPub& s = pubs[static_cast<size_t>(r.tick - t_epoch0)];
-    const double dist = std::hypot(r.true_x_m - s.true_x_m, r.true_y_m - s.true_y_m);
+    const double dist = distance_m(r.true_x_m - s.true_x_m, r.true_y_m - s.true_y_m);
     if (p.twr_range_m > 0 && dist > p.twr_range_m) continue;  // out of radio range: the exchange fails
     d.tokens -= 1.0;
     TwrDelivery del{};
@@ -179,12 +196,12 @@ void receive_anchor_packet(World& w, AgentSim& a, const AnchorPacket& pk, int64_
   const Kinematics& k = a.vehicle->kin();
   if (in_zone(p, k.x_m, k.y_m)) return;
   const Point2& aj = p.anchors[static_cast<size_t>(pk.anchor)];
-  const double rj = std::hypot(k.x_m - aj.x_m, k.y_m - aj.y_m);
+  const double rj = distance_m(k.x_m - aj.x_m, k.y_m - aj.y_m);
   if (p.anchor_range_m > 0 && rj > p.anchor_range_m) return;
   // A TDOA needs the previous packet of the same frame window: d_ij = |p - a_j| - |p - a_i| + n.
   if (a.last_anchor >= 0 && a.last_anchor != pk.anchor && t - a.last_anchor_tick <= tdoa_frame_ticks(p)) {
     const Point2& ai = p.anchors[static_cast<size_t>(a.last_anchor)];
-    const double ri = std::hypot(k.x_m - ai.x_m, k.y_m - ai.y_m);
+    const double ri = distance_m(k.x_m - ai.x_m, k.y_m - ai.y_m);
     a.tdoa_i = a.last_anchor;
     a.tdoa_j = pk.anchor;
     a.tdoa_d = rj - ri + a.rng_tdoa.normal(p.sigma_tdoa_m);
@@ -225,12 +242,9 @@ void agent_step(World& w, int i, int64_t k) {
   Ekf& ekf = a.controller->estimator();
 
   // Radio input of this epoch, merged in (tick, sender) order.
-  std::vector<AnchorPacket> pk;
-  for (int j = 0; j < static_cast<int>(p.anchors.size()); ++j)
-    pk.insert(pk.end(), w.static_out[par][j].begin(), w.static_out[par][j].end());
-  std::sort(pk.begin(), pk.end(),
-            [](const AnchorPacket& x, const AnchorPacket& y) { return x.tick != y.tick ? x.tick < y.tick : x.anchor < y.anchor; });
-  std::vector<TwrDelivery> del;
+  const std::vector<AnchorPacket>& pk = w.static_merged[par];
+  std::vector<TwrDelivery>& del = a.scratch_deliveries;
+  del.clear();
   if (w.ranging) {
     for (int j = 0; j < p.agents; ++j) {
       const auto& box = w.inbox[par][static_cast<size_t>(i)][static_cast<size_t>(j)];
@@ -239,9 +253,11 @@ void agent_step(World& w, int i, int64_t k) {
     std::sort(del.begin(), del.end(), [](const TwrDelivery& x, const TwrDelivery& y) {
       return x.deliver_tick != y.deliver_tick ? x.deliver_tick < y.deliver_tick : x.sender < y.sender;
     });
-    w.pubs[par][static_cast<size_t>(i)].clear();
-    w.requests[par][static_cast<size_t>(i)].clear();
   }
+  std::vector<AgentPub>& pubs = w.pubs[par][static_cast<size_t>(i)];
+  std::vector<TwrRequest>& requests = w.requests[par][static_cast<size_t>(i)];
+  pubs.clear();
+  requests.clear();
   a.last_peer = -1;
   size_t ip = 0, id = 0;
   for (int64_t t = t0; t < t1; ++t) {
@@ -283,11 +299,10 @@ void agent_step(World& w, int i, int64_t k) {
 
     if (w.ranging) {
       const Kinematics& kin = a.vehicle->kin();
-      w.pubs[par][static_cast<size_t>(i)].push_back(
-          {kin.x_m, kin.y_m, ekf.px(), ekf.py(), ekf.pxx(), ekf.pxy(), ekf.pyy()});
+      pubs.push_back({kin.x_m, kin.y_m, ekf.px(), ekf.py(), ekf.pxx(), ekf.pxy(), ekf.pyy()});
       if (static_cast<double>(t) >= a.next_request_tick) {
         a.next_request_tick += p.sim_hz / p.ranging_hz;
-        w.requests[par][static_cast<size_t>(i)].push_back({t, i, a.rr_next, kin.x_m, kin.y_m});
+        requests.push_back({t, i, a.rr_next, kin.x_m, kin.y_m});
         a.rr_next = (a.rr_next + 1) % p.agents;
         if (a.rr_next == i) a.rr_next = (a.rr_next + 1) % p.agents;
       }

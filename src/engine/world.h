@@ -85,6 +85,8 @@ struct AgentSim {
   uint64_t trace = 1469598103934665603ULL;
   std::vector<LogRow> log_rows;
   std::vector<MeasurementEvent> events;  // only when World::record_events
+  // scratch buffer of agent_step, kept to avoid allocating every epoch
+  std::vector<TwrDelivery> scratch_deliveries;
 };
 
 struct DynamicAnchorSim {
@@ -93,6 +95,7 @@ struct DynamicAnchorSim {
   double tokens = 1.0;
   int64_t last_tick = 0;
   int64_t dropped = 0;  // requests refused by the packet budget
+  std::vector<TwrRequest> scratch_requests;
   uint8_t seq = 0;
 };
 
@@ -109,6 +112,8 @@ struct World {
   std::vector<DynamicAnchorSim> dyn;
   // Double buffers indexed [parity][entity].
   std::vector<AnchorPacket> static_out[2][32];
+  std::vector<AnchorPacket> static_merged[2];  // all anchors' packets of an epoch in (tick, anchor) order
+  TdmaState anchor_tdma[32];  // static anchor j's schedule state, written only by its step
   std::vector<std::vector<AgentPub>> pubs[2];                // [parity][agent], one per tick of the epoch
   std::vector<std::vector<TwrRequest>> requests[2];          // [parity][agent]
   std::vector<std::vector<std::vector<TwrDelivery>>> inbox[2];  // [parity][receiver][sender]
@@ -124,6 +129,8 @@ std::unique_ptr<World> make_world(const Params& p, bool logging);
 void static_anchor_step(World& w, int j, int64_t k);
 void dynamic_anchor_step(World& w, int j, int64_t k);
 void agent_step(World& w, int i, int64_t k);
+/// Runs on one thread after every step of epoch k: merges the anchors' packets for epoch k+1 once for all agents.
+void end_of_epoch(World& w, int64_t k);
 
 /// Collects the results after the last epoch.
 RunResult finish_results(const World& w);

@@ -63,11 +63,11 @@ UpdateOutcome Ekf::update_position_scalar(double innovation, double hx, double h
   if (gate_sigma > 0.0 && innovation * innovation > gate_sigma * gate_sigma * s) return UpdateOutcome::kRejected;
   const Vec k = pht / s;
   x_ += k * innovation;
-  // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T, kept symmetric.
-  Mat a = Mat::Identity();
-  a.col(0) -= k * hx;
-  a.col(1) -= k * hy;
-  Mat pn = a * P_ * a.transpose() + (k * k.transpose()) * r_m2;
+  // Joseph form P = (I - K H) P (I - K H)^T + K R K^T, evaluated without forming I - K H:
+  // B = P - K (H P), then B (I - K H)^T = B - (B H^T) K^T. O(n^2) instead of two dense products.
+  Mat b = P_ - k * pht.transpose();  // H P = (P H^T)^T since P is symmetric
+  const Vec bht = b.col(0) * hx + b.col(1) * hy;
+  Mat pn = b - bht * k.transpose() + (k * k.transpose()) * r_m2;
   P_ = 0.5 * (pn + pn.transpose());
   return UpdateOutcome::kApplied;
 }

@@ -1,5 +1,7 @@
 #include <cmath>
 
+#include "uwbsim/geometry.h"
+
 #include "uwbsim/measurement.h"
 
 namespace uwbsim {
@@ -8,7 +10,7 @@ UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x
                              double sigma_m, double gate_sigma) {
   const double dxj = ekf.px() - aj_x_m, dyj = ekf.py() - aj_y_m;
   const double dxi = ekf.px() - ai_x_m, dyi = ekf.py() - ai_y_m;
-  const double rj = std::hypot(dxj, dyj), ri = std::hypot(dxi, dyi);
+  const double rj = distance_m(dxj, dyj), ri = distance_m(dxi, dyi);
   if (rj < 1e-9 || ri < 1e-9) return UpdateOutcome::kRejected;  // on an anchor: gradient undefined
   // h = |p - a_j| - |p - a_i|,  H = (p - a_j)/|p - a_j| - (p - a_i)/|p - a_i|
   const double h = rj - ri;

@@ -26,17 +26,20 @@ int slot_of(uint64_t seed, int64_t frame, int n, int j) {
 
 int64_t tdoa_frame_ticks(const Params& p) { return p.sim_hz / p.anchor_rate_hz; }
 
-void tdoa_anchor_packets(const Params& p, int j, int64_t t0, int64_t t1, std::vector<AnchorPacket>& out) {
-  if (!p.anchor_enabled[static_cast<size_t>(j)]) return;
+void tdoa_anchor_packets(const Params& p, int j, int64_t t0, int64_t t1, std::vector<AnchorPacket>& out,
+                         TdmaState& st) {
   const int64_t n = static_cast<int64_t>(p.anchors.size());
   const int64_t per_s = static_cast<int64_t>(p.anchor_rate_hz) * n;  // packets per second, all anchors
-  // Packet m (frame m / n, slot m % n) is sent at tick floor(m * sim_hz / per_s).
-  const int64_t f_first = (t0 * per_s / p.sim_hz) / n - 1;
-  const int64_t f_last = (t1 * per_s / p.sim_hz) / n + 1;
-  for (int64_t f = f_first < 0 ? 0 : f_first; f <= f_last; ++f) {
-    const int64_t m = f * n + slot_of(p.seed, f, static_cast<int>(n), j);
-    const int64_t tick = m * p.sim_hz / per_s;
-    if (tick >= t0 && tick < t1) out.push_back({tick, j});
+  for (;;) {
+    if (st.tick < 0) {
+      // Packet m (frame m / n, slot m % n) is sent at tick floor(m * sim_hz / per_s); ticks grow with the frame.
+      const int64_t m = st.frame * n + slot_of(p.seed, st.frame, static_cast<int>(n), j);
+      st.tick = m * p.sim_hz / per_s;
+    }
+    if (st.tick >= t1) return;  // keep it for the next call: each frame's shuffle is drawn once
+    if (st.tick >= t0 && p.anchor_enabled[static_cast<size_t>(j)]) out.push_back({st.tick, j});
+    ++st.frame;
+    st.tick = -1;
   }
 }
 

@@ -15,8 +15,17 @@ struct AnchorPacket {
   int anchor;
 };
 
-/// Appends anchor `j`'s packets with ticks in [t0, t1), in tick order.
-void tdoa_anchor_packets(const Params& p, int j, int64_t t0, int64_t t1, std::vector<AnchorPacket>& out);
+/// One anchor's place in the TDMA schedule: the first frame not yet emitted and
+/// its packet's tick (-1 until computed).
+struct TdmaState {
+  int64_t frame = 0;
+  int64_t tick = -1;
+};
+
+/// Appends anchor `j`'s packets with ticks in [t0, t1), in tick order, advancing its
+/// own `state`. Calls must come in time order, each t0 at or after the previous t1.
+void tdoa_anchor_packets(const Params& p, int j, int64_t t0, int64_t t1, std::vector<AnchorPacket>& out,
+                         TdmaState& state);
 
 /// Ticks of one TDMA frame (the longest gap between packets of one anchor's pair).
 int64_t tdoa_frame_ticks(const Params& p);
