@@ -35,6 +35,9 @@ def merge(out, shards, partial=False):
                 diff = [d for d in sl.meta_differences(meta0, m) if d != "shard"]
                 if diff:
                     raise sl.SweepError(f"{path}: made by another grid than the other shards (differs in: {', '.join(diff)})")
+                if m.get("build") != meta0.get("build"):
+                    print(f"merge: warning: {path} was made by another build of swarmulator-batch than {shards[0]}",
+                          file=sys.stderr)
         ncol = len(header) - len(sl.RESULT_COLUMNS)
         for i, r in enumerate(rs, 2):
             if len(r) != len(header):

@@ -62,6 +62,8 @@ def main(argv):
     ap.add_argument("--print-jobs", action="store_true", help="print the runs this command would do (CSV) and exit")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     ap.add_argument("--batch", metavar="PATH", help="the swarmulator-batch binary (default: beside ./swarmulator)")
+    ap.add_argument("--allow-other-build", action="store_true",
+                    help="with --resume: accept a table started by another build of swarmulator-batch")
     a = ap.parse_args(argv)
 
     try:
@@ -92,6 +94,7 @@ def main(argv):
         all_jobs = grid.jobs()
         mine = sl.shard_jobs(all_jobs, shard)
         meta = grid.meta(shard)
+        meta["build"] = sl.file_sha256(batch)  # a resumed table must not mix two simulators
 
         # Every run of the whole grid must be a valid scenario, so all shards fail alike.
         base_args = ["--conf", a.conf] + [x for s in sets for x in ("--set", s)]
@@ -111,6 +114,9 @@ def main(argv):
                 if diff:
                     raise sl.SweepError(f"--resume: {a.out} was made by another grid (it differs in: {', '.join(diff)}; "
                                         f"see {a.out}{sl.META_SUFFIX})")
+                if old.get("build") not in (None, meta["build"]) and not a.allow_other_build:
+                    raise sl.SweepError(f"--resume: {a.out} was started by another build of swarmulator-batch; its rows "
+                                        f"would mix two simulators (start a new table, or pass --allow-other-build)")
             header, rows, end = sl.read_table(a.out)
             if header != grid.header:
                 raise sl.SweepError(f"--resume: {a.out} was made by another grid (columns {','.join(header or [])}, "

@@ -275,9 +275,9 @@ def write_meta(table_path, meta):
     write_text_atomic(table_path + META_SUFFIX, json.dumps(meta, indent=1) + "\n")
 
 
-def meta_differences(a, b, ignore=("conf",)):
+def meta_differences(a, b, ignore=("conf", "build")):
     """Names of the grid fields in which two grid descriptions differ."""
-    keys = ["axes", "seeds", "set", "conf_sha256", "shard", "conf"]
+    keys = ["axes", "seeds", "set", "conf_sha256", "shard", "conf", "build"]
     return [k for k in keys if k not in ignore and a.get(k) != b.get(k)]
 
 
