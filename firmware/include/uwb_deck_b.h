@@ -15,11 +15,14 @@ extern "C" {
 
 /* Deck-B wiring (rewired deck, see README). IO1 (deck A CS), IO3 (Flow CS),
  * RX1/TX1 (deck A IRQ/RESET) and I2C are taken; SPI is a shared bus. */
-#ifndef UWB_DECK_B_CS_PIN
 #define UWB_DECK_B_CS_PIN DECK_GPIO_IO2
-#define UWB_DECK_B_IRQ_PIN DECK_GPIO_IO4  /* PC12 -> EXTI line 12 */
+#define UWB_DECK_B_IRQ_PIN DECK_GPIO_IO4 /* PC12 -> EXTI line 12 */
+#ifndef UWB_DECK_B_NO_RESET_PIN
 #define UWB_DECK_B_RESET_PIN DECK_GPIO_TX2 /* PA2, UART2 TX: UART2 is lost to other decks */
 #define UWB_DECK_B_USED_GPIO (DECK_USING_IO_2 | DECK_USING_IO_4 | DECK_USING_PA2)
+#else
+/* RSTn left unconnected: libdw1000 soft-resets the chip over SPI instead. */
+#define UWB_DECK_B_USED_GPIO (DECK_USING_IO_2 | DECK_USING_IO_4)
 #endif
 
 /* Deck A (upstream Loco) uses channel 2, preamble code 9. */

@@ -189,6 +189,9 @@ TEST_F(DeckB, ParamAndLogNames) {
   for (const char *n : {"enable", "scheme", "agentId", "nAgents", "rateHz", "sigmaTwr", "antDelay"}) {
     EXPECT_NE(std::find(params.begin(), params.end(), n), params.end()) << n;
   }
+  const auto deck = fake::ParamNames("deck");
+  EXPECT_NE(std::find(deck.begin(), deck.end(), "uwbPeerB"), deck.end());
+  EXPECT_EQ(fake::SetParam("deck", "uwbPeerB", 0), -1) << "read-only";
   const auto logs = fake::LogNames("uwbB");
   for (const char *n : {"rng0", "rng7", "R0", "R7", "nOk", "nTimeout", "nBadFrm", "nSkip", "rateHz", "lost", "covSrc"}) {
     EXPECT_NE(std::find(logs.begin(), logs.end(), n), logs.end()) << n;

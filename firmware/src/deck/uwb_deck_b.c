@@ -96,6 +96,7 @@ static void delayms(dwDevice_t *dev, unsigned int delay) {
   vTaskDelay(M2T(delay));
 }
 
+#ifdef UWB_DECK_B_RESET_PIN
 /* The DW1000 RSTn is open drain: pull low, then release (never drive high). */
 static void resetChip(dwDevice_t *dev) {
   (void)dev;
@@ -105,13 +106,17 @@ static void resetChip(dwDevice_t *dev) {
   pinMode(UWB_DECK_B_RESET_PIN, INPUT);
   vTaskDelay(M2T(5));
 }
+#define DECK_B_RESET_OP resetChip
+#else
+#define DECK_B_RESET_OP NULL
+#endif
 
 static dwOps_t dwOpsB = {
     .spiRead = spiRead,
     .spiWrite = spiWrite,
     .spiSetSpeed = spiSetSpeed,
     .delayms = delayms,
-    .reset = resetChip,
+    .reset = DECK_B_RESET_OP,
 };
 
 /* ---- estimator glue ---- */
@@ -229,7 +234,6 @@ static void deckBInit(DeckInfo *info) {
   pinMode(UWB_DECK_B_CS_PIN, OUTPUT);
   digitalWrite(UWB_DECK_B_CS_PIN, HIGH);
   pinMode(UWB_DECK_B_IRQ_PIN, INPUT);
-  resetChip(&dwmB);
 
   dwInit(&dwmB, &dwOpsB);
   if (dwConfigure(&dwmB) != 0) {
@@ -287,6 +291,11 @@ static const DeckDriver uwbDeckB = {
 };
 
 DECK_DRIVER(uwbDeckB);
+
+PARAM_GROUP_START(deck)
+/* Nonzero if deck B is attached and its DW1000 answered (like deck.bcLoco). */
+PARAM_ADD_CORE(PARAM_UINT8 | PARAM_RONLY, uwbPeerB, &isInit)
+PARAM_GROUP_STOP(deck)
 
 PARAM_GROUP_START(uwbB)
 /* 0 stops deck B in flight (radio idle, nothing fused) */

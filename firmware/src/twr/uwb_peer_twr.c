@@ -15,7 +15,8 @@
 #define FINAL_MIN_LEAD_US 100u
 #define RX_BUF_BYTES 128u
 
-static uint64_t us_to_ticks(uint32_t us) { return (uint64_t)((double)us * UWB_DW_TICKS_PER_US); }
+/* 1 us = 63897.6 ticks = 319488/5, exact in integers (no soft double on the M4). */
+static uint64_t us_to_ticks(uint32_t us) { return (uint64_t)us * 319488u / 5u; }
 
 static void start_listen(uwb_peer_twr_t *t) {
   dwNewReceive(t->dev);
