@@ -113,7 +113,10 @@ class WindowObserver : public Observer {
         rtf_ = rtf_ == 1.0 ? rtf_pref_ : 1.0;
         pace_reset_ = true;
         break;
-      case 'q': quit_ = true; break;
+      case 'q':
+        if (!quit_ && !scene_.finished) closed_early_ = true;
+        quit_ = true;
+        break;
       default: return;
     }
     scene_.rtf = rtf_;
@@ -195,19 +198,15 @@ class WindowObserver : public Observer {
       render(frame, view_);
       glfwSwapBuffers(w);
     }
-    std::fprintf(stderr, "swarmulator: window closed%s\n", scene_finished() ? "" : "; the run goes on without it");
-  }
-
-  bool scene_finished() {
     std::lock_guard<std::mutex> lk(mu_);
-    return scene_.finished;
+    if (closed_early_) std::fprintf(stderr, "swarmulator: window closed; the run goes on without it\n");
   }
 
   // Shared between the engine's thread and the GL thread, under mu_.
   std::mutex mu_;
   std::condition_variable cv_;
   Scene scene_;
-  bool dirty_ = false, paused_ = false, step_ = false, quit_ = false, pace_reset_ = true;
+  bool dirty_ = false, paused_ = false, step_ = false, quit_ = false, pace_reset_ = true, closed_early_ = false;
   bool gl_ready_ = false;
   std::string init_error_;
   double rtf_ = 1;
