@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 
 #include "swarm.hpp"
 
@@ -246,6 +247,62 @@ TEST(UwbPeerTwr, NoEstimateStillRangesButDoesNotFuse) {
   for (const auto &m : s[0].fused) EXPECT_NE(m.anchorId, 1);
   EXPECT_GT(s[0].twr.cnt.scheme_skips, 0u);
   EXPECT_TRUE(s[1].fused.empty()) << "1 has no estimate of its own: nothing to fuse";
+}
+
+// Stands in for deck A's TDoA3 traffic: a radio sending a 30-byte frame
+// every period_us on average (default 1.25 ms: 800 frames/s, twice the LPS
+// budget), jittered +-50 % so it cannot lock onto the TDMA round.
+struct Interferer : fake::Actor {
+  dwDevice_t dev{};
+  int64_t next = 0;
+  uint64_t period_us;
+  std::mt19937_64 rng{123};
+  explicit Interferer(uint8_t channel, uint64_t period = 1250) : period_us(period) {
+    dwInit(&dev, nullptr);
+    dwSetChannel(&dev, channel);
+    Air::Get().Config(&dev).x_m = 0.5;
+    Air::Get().AddActor(this);
+  }
+  int64_t NextTicks() const override { return next; }
+  void Run(int64_t now) override {
+    uint8_t frame[30] = {0x42};
+    dwNewTransmit(&dev);
+    dwSetData(&dev, frame, sizeof frame);
+    dwStartTransmit(&dev);
+    std::uniform_int_distribution<uint64_t> jitter(period_us / 2, period_us * 3 / 2);
+    next = now + fake::UsToTicks(jitter(rng));
+  }
+};
+
+TEST(UwbPeerTwr, TrafficOnDeckAChannelDoesNotDisturbDeckB) {
+  Swarm s(3, UWB_SCHEME_CU, 10.0f);
+  Interferer deck_a_traffic(CHANNEL_2);
+  s.StartAll();
+  s.RunForMs(3000);
+  for (int i = 0; i < 3; i++) {
+    EXPECT_EQ(Air::Get().Stats(&s[i].dev).collisions, 0u);
+    EXPECT_EQ(s[i].twr.cnt.bad_frames, 0u);
+    EXPECT_EQ(s[i].twr.cnt.timeouts, 0u);
+  }
+  EXPECT_GT(Air::Get().Stats(&deck_a_traffic.dev).tx_frames, 2000u);
+}
+
+TEST(UwbPeerTwr, SameChannelTrafficCollidesButNeverCorruptsARange) {
+  Swarm s(3, UWB_SCHEME_CU, 10.0f, 3.0, 4);
+  Interferer jammer(CHANNEL_5, 5000);  // a foreign 200 frames/s network on deck B's channel
+  s.StartAll();
+  s.RunForMs(3000);
+  uint32_t disturbed = 0;
+  for (int i = 0; i < 3; i++) {
+    disturbed += Air::Get().Stats(&s[i].dev).collisions + s[i].twr.cnt.bad_frames;
+    for (const auto &m : s[i].fused) EXPECT_NEAR(m.distance, TrueDistance(s, i, m.anchorId), 0.05);
+    for (int j = 0; j < 3; j++) {
+      if (i != j) {
+        EXPECT_GT(Ranges(s, i, j), 0u);
+      }
+    }
+  }
+  EXPECT_GT(disturbed, 0u) << "the jammer must be noticed, or the test above proves nothing";
 }
 
 TEST(UwbPeerTwr, DeterministicForAGivenSeed) {
