@@ -133,5 +133,5 @@
   <!-- initial velocity error: drawn from and assumed as N(0, s^2) [m/s] (1e-06 .. 100) -->
   <ekf_init_sigma_vel_mps>0.05</ekf_init_sigma_vel_mps>
   <!-- reject an update whose innovation exceeds this many sigmas; 0 = no gating [sigma] (0 .. 1000) -->
-  <gate_sigma>5</gate_sigma>
+  <gate_sigma>0</gate_sigma>
 </parameters>

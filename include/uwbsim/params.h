@@ -78,7 +78,7 @@ struct Params {
   double ekf_accel_model_mps2 = 0.005;
   double ekf_init_sigma_pos_m = 0.1;
   double ekf_init_sigma_vel_mps = 0.05;
-  double gate_sigma = 5.0;  // 0 = no gating
+  double gate_sigma = 0.0;  // 0 = no gating
 
   // Derived values (computed by finalize(), never set by the user).
   int ticks_per_control = 0, ticks_per_ekf = 0, ticks_per_tdoa_update = 0, ticks_per_log = 0;
