@@ -1,7 +1,5 @@
 # Host build of the firmware's portable code. Included by the root CMake with
 # add_subdirectory(firmware); the Crazyflie build uses Makefile/Kbuild instead.
-cmake_minimum_required(VERSION 3.16)
-
 # The root project may have declared only CXX; the shared code is C11.
 enable_language(C)
 

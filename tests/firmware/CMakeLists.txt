@@ -59,4 +59,4 @@ uwb_fw_test(test_uwb_peer_twr LIBS uwb_fw_twr uwb_fw_fakes)
 uwb_fw_test(test_uwb_deck_b SOURCES ${UWB_DECK_B_SRC} ${UWB_FAKES_DIR}/fake_kalman_patched.c
             LIBS uwb_fw_twr uwb_fw_fakes)
 uwb_fw_test(test_uwb_deck_b_unpatched SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes)
-uwb_fw_test(test_deck_pins SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes)
+uwb_fw_test(test_uwb_deck_b_pins SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes)
