@@ -241,7 +241,7 @@ int sh(const std::string& cmd) {
 TEST(LcmTelemetry, LogToCsvEqualsTheLogOfTheSameSeed) {
   const std::string d = test::temp_dir("lcm_csv");
   // One run writes both; the CSV header names its params file, so the converter writes to the same name.
-  const test::Proc run = test::run_binary("--quiet --seed 5 --set duration_s=6 --log '" + d + "/run.csv' --lcm 'file://" + d +
+  const test::Proc run = test::run_binary("--quiet --no-window --seed 5 --set duration_s=6 --log '" + d + "/run.csv' --lcm 'file://" + d +
                                           "/run.lcmlog?mode=w'");
   ASSERT_EQ(run.status, 0) << run.out;
   ASSERT_EQ(sh("mv '" + d + "/run.csv' '" + d + "/log.csv' && mv '" + d + "/run.params.xml' '" + d + "/log.params.xml'"), 0);
@@ -256,7 +256,7 @@ TEST(LcmTelemetry, LogToCsvEqualsTheLogOfTheSameSeed) {
   ASSERT_EQ(sh("rm '" + d + "/run.csv' && " + conv), 0);
   EXPECT_TRUE(slurp(d + "/run.csv") == log);
   // A second separate run with --lcm only: same seed, same CSV.
-  const test::Proc run2 = test::run_binary("--quiet --seed 5 --set duration_s=6 --engine serial --lcm 'file://" + d + "/two.lcmlog?mode=w'");
+  const test::Proc run2 = test::run_binary("--quiet --no-window --seed 5 --set duration_s=6 --engine serial --lcm 'file://" + d + "/two.lcmlog?mode=w'");
   ASSERT_EQ(run2.status, 0) << run2.out;
   ASSERT_EQ(sh(std::string("cd '") + UWBSIM_SOURCE_DIR + "' && '" UWBSIM_PYTHON "' scripts/lcm_to_csv.py '" + d + "/two.lcmlog' '" + d +
                "/run.csv' --types '" UWBSIM_LCM_PY_DIR "'"),
@@ -274,15 +274,15 @@ TEST(LcmTelemetry, ConverterRefusesWhatIsNotALogWithExit2) {
 }
 
 TEST(LcmTelemetry, CommandLineRefusesBadLcmOptionsWithExit2) {
-  test::Proc r = test::run_binary("--quiet --set duration_s=1 --lcm 'nosuchprovider://x'");
+  test::Proc r = test::run_binary("--quiet --no-window --set duration_s=1 --lcm 'nosuchprovider://x'");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--lcm"), std::string::npos) << r.out;
-  r = test::run_binary("--quiet --set duration_s=1 --lcm memq:// --lcm-hz 7");
+  r = test::run_binary("--quiet --no-window --set duration_s=1 --lcm memq:// --lcm-hz 7");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--lcm-hz"), std::string::npos) << r.out;
-  r = test::run_binary("--quiet --set duration_s=1 --lcm-hz 10");
+  r = test::run_binary("--quiet --no-window --set duration_s=1 --lcm-hz 10");
   EXPECT_EQ(r.status, 2) << r.out;
-  r = test::run_binary("--quiet --set duration_s=1 --lcm memq:// --lcm-hz 25");
+  r = test::run_binary("--quiet --no-window --set duration_s=1 --lcm memq:// --lcm-hz 25");
   EXPECT_EQ(r.status, 0) << r.out;
 }
 
