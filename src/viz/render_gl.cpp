@@ -62,7 +62,7 @@ void render(const Scene& s, const Viewport& v) {
     glVertex2d(x1, y1);
     glVertex2d(x0, y1);
     glEnd();
-    text("NO COVERAGE", x0 + 6, y0 + 6, 10);
+    text("NO COVERAGE", x0, y0 - 16, 10);  // above the zone, where nothing flies
   }
 
   // 1 m scale bar, bottom right.
@@ -76,18 +76,23 @@ void render(const Scene& s, const Viewport& v) {
   glLineWidth(1.0f);
   text("1 M", w - 20 - bar - text_width("1 M", 10) - 8, h - 18, 10);
 
-  // Flown paths (truth).
+  // Flown paths: truth solid, estimate dashed.
   glLineWidth(1.0f);
-  for (size_t i = 0; i < s.trails.size(); ++i) {
-    color(trail_color(static_cast<int>(i)));
-    glBegin(GL_LINE_STRIP);
-    const std::vector<float>& t = s.trails[i];
-    for (size_t k = 0; k + 1 < t.size(); k += 2) {
-      px(t[k], t[k + 1], x0, y0);
-      glVertex2d(x0, y0);
+  glLineStipple(2, 0x3333);
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) glEnable(GL_LINE_STIPPLE);
+    for (size_t i = 0; i < s.trails.size(); ++i) {
+      color(trail_color(static_cast<int>(i)));
+      glBegin(GL_LINE_STRIP);
+      const std::vector<float>& t = pass == 0 ? s.trails[i] : s.est_trails[i];
+      for (size_t k = 0; k + 1 < t.size(); k += 2) {
+        px(t[k], t[k + 1], x0, y0);
+        glVertex2d(x0, y0);
+      }
+      glEnd();
     }
-    glEnd();
   }
+  glDisable(GL_LINE_STIPPLE);
 
   // Anchors.
   for (size_t j = 0; j < s.anchors.size(); ++j) {
@@ -158,7 +163,7 @@ void render(const Scene& s, const Viewport& v) {
   glLineWidth(1.0f);
   text(s.title, w - 10 - text_width(s.title, 10), 12, 10);
   const std::string legend = s.show_keys ? "DRAG PAN  SCROLL ZOOM  P PAUSE  R RESUME  S STEP  M RTF  Q QUIT"
-                                         : "DISC TRUE   X ESTIMATE   ELLIPSE 95%   SQUARE SET-POINT   LINE TWR";
+                                         : "DISC TRUE  X ESTIMATE  ELLIPSE 95%  SQUARE SET-POINT  GREY TWR  DASHED EST. PATH";
   text(legend, 10, h - 18, 10);
 }
 

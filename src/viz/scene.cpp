@@ -94,6 +94,7 @@ Scene::Scene(const Params& p)
   title = b;
   const size_t n = static_cast<size_t>(p.agents);
   trails.assign(n, {});
+  est_trails.assign(n, {});
   last_twr_.assign(n * n, kNever);
   last_trail_tick_.assign(n, kNever);
 }
@@ -118,6 +119,8 @@ void Scene::update(int64_t t, const std::vector<AgentView>& views, const std::ve
     last_trail_tick_[i] = t;
     trails[i].push_back(static_cast<float>(v.true_x_m));
     trails[i].push_back(static_cast<float>(v.true_y_m));
+    est_trails[i].push_back(static_cast<float>(v.est_x_m));
+    est_trails[i].push_back(static_cast<float>(v.est_y_m));
   }
 }
 

@@ -89,7 +89,8 @@ class Scene {
   bool have_agents = false;
   std::vector<AgentView> agents;
   std::vector<AgentView> first_agents;  // the first epoch's views (for world_bounds)
-  std::vector<std::vector<float>> trails;  // per agent: x0 y0 x1 y1 ... of the true path
+  std::vector<std::vector<float>> trails;      // per agent: x0 y0 x1 y1 ... of the true path
+  std::vector<std::vector<float>> est_trails;  // the same for the estimate
   std::vector<Link> active_links() const;
   // HUD state, set by the window.
   double rtf = 0;  // 0 = as fast as possible

@@ -45,7 +45,7 @@ TEST(VizFont, EveryCharacterOfTheHudHasAGlyph) {
   s.finished = true;
   all += s.status_line();
   all += "DRAG PAN  SCROLL ZOOM  P PAUSE  R RESUME  S STEP  M RTF  Q QUIT 0123456789 .:-+=/%()NO COVERAGE 1 M";
-  all += "DISC TRUE   X ESTIMATE   ELLIPSE 95%   SQUARE SET-POINT   LINE TWR";
+  all += "DISC TRUE  X ESTIMATE  ELLIPSE 95%  SQUARE SET-POINT  GREY TWR  DASHED EST. PATH";
   for (char c : all) EXPECT_TRUE(viz::has_glyph(c)) << "no glyph for '" << c << "'";
 }
 
