@@ -239,7 +239,7 @@ def plot_nees(st, schemes, coverages, figs, runs_text):
             ax.set_ylim(ymin, ymax)
             ax.grid(alpha=0.3)
         axes[0][0].set_ylabel("mean NEES [-] (log)")
-        axes[0][-1].legend(fontsize=7, ncol=2, loc="upper left")
+        axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
         fig.suptitle(f"Filter consistency: mean NEES over {m} seeds, {cov_label(cov)}")
         fig.tight_layout()
         figs.save(fig, f"nees_vs_f_{cov}")

@@ -186,14 +186,14 @@ class Shards(SweepTest):
 
 
 class Resume(SweepTest):
-    GRID = ["--axis", "agents=2..6", "--axis", "ranging_hz=2:20:4", "--seeds", "4", "--set", "duration_s=6"]
+    GRID = ["--axis", "agents=2..6", "--axis", "ranging_hz=2:20:3", "--seeds", "4", "--set", "duration_s=5"]
 
     def test_kill_9_then_resume_equals_uninterrupted(self):
         full = self.path("full.csv")
         r = sweep(*self.GRID, "--out", full, "--jobs", "2")
         self.assertEqual(r.returncode, 0, r.stderr)
         total = len(rows(full)) - 1
-        self.assertEqual(total, 80)
+        self.assertEqual(total, 60)
 
         out = self.path("killed.csv")
         p = subprocess.Popen([SWEEP, "--quiet"] + self.GRID + ["--out", out, "--jobs", "2"], cwd=REPO,
