@@ -152,6 +152,17 @@ void expect_matches(const Received& got, const Recorder& rec, const RunResult& r
   }
 }
 
+// Through LCM's C API: lcm-cpp-impl.hpp's subscription trampoline casts through void* in a
+// way UBSan's vptr check rejects (LCM's code, not ours).
+void subscribe_all(lcm::LCM& l, Received& got) {
+  lcm_subscribe(
+      l.getUnderlyingLCM(), ".*",
+      [](const lcm_recv_buf_t* rbuf, const char* channel, void* user) {
+        static_cast<Received*>(user)->take(channel, rbuf->data, rbuf->data_size);
+      },
+      &got);
+}
+
 RunResult run_with(const Params& p, std::vector<Observer*> obs) {
   RunOptions o;
   o.observers = std::move(obs);
@@ -163,11 +174,7 @@ TEST(LcmTelemetry, MemqRoundTripDecodesEqualToTheRun) {
   auto lcm = std::make_shared<lcm::LCM>("memq://");
   ASSERT_TRUE(lcm->good());
   Received got;
-  struct Handler {
-    Received* got;
-    void on(const lcm::ReceiveBuffer* rbuf, const std::string& channel) { got->take(channel, rbuf->data, rbuf->data_size); }
-  } h{&got};
-  lcm->subscribe(".*", &Handler::on, &h);
+  subscribe_all(*lcm, got);
   Recorder rec;
   auto obs = telemetry::make_lcm_observer(lcm, {}, p);
   const RunResult r = run_with(p, {obs.get(), &rec});
@@ -197,11 +204,7 @@ TEST(LcmTelemetry, RateDecimatesTheStatesAndMustDivideTheLogRate) {
   const Params p = test::params({"duration_s=2", "seed=2"});
   auto lcm = std::make_shared<lcm::LCM>("memq://");
   Received got;
-  struct Handler {
-    Received* got;
-    void on(const lcm::ReceiveBuffer* rbuf, const std::string& channel) { got->take(channel, rbuf->data, rbuf->data_size); }
-  } h{&got};
-  lcm->subscribe(".*", &Handler::on, &h);
+  subscribe_all(*lcm, got);
   Recorder rec;
   auto obs = telemetry::make_lcm_observer(lcm, {10.0, ""}, p);  // log_hz 50 -> every 5th row
   const RunResult r = run_with(p, {obs.get(), &rec});

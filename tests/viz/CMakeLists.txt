@@ -30,9 +30,14 @@ if(NOT XVFB_RUN)
   return()
 endif()
 # One ctest entry for the whole binary: one X server for all of its tests. llvmpipe runs
-# single-threaded (LP_NUM_THREADS=0) so the sanitizers see only our threads; the leak
-# checker is told about the X/Mesa libraries' process-lifetime allocations.
+# single-threaded (LP_NUM_THREADS=0) so the sanitizers see only our threads. Mesa's DRI
+# driver leaks a few small blocks per context and is unloaded by glfwTerminate, so LSan
+# can neither name nor suppress them: this one test runs without leak detection (ASan and
+# UBSan stay on; test_viz_unit and the telemetry tests keep leak detection).
+set(viz_display_env LP_NUM_THREADS=0 LIBGL_ALWAYS_SOFTWARE=1)
+if(SANITIZE STREQUAL "address")
+  list(APPEND viz_display_env ASAN_OPTIONS=detect_leaks=0)
+endif()
 add_test(NAME viz.display COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:test_viz_display>
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-set_tests_properties(viz.display PROPERTIES RESOURCE_LOCK xvfb TIMEOUT 300
-  ENVIRONMENT "LP_NUM_THREADS=0;LIBGL_ALWAYS_SOFTWARE=1;LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+set_tests_properties(viz.display PROPERTIES RESOURCE_LOCK xvfb TIMEOUT 300 ENVIRONMENT "${viz_display_env}")
