@@ -34,7 +34,7 @@ const char* kUsage =
     "  --screenshot FILE.png write a picture of the scene at sim time --at T (headless)\n"
     "  --at T                sim time of the screenshot in seconds\n"
     "  --lcm URL             publish telemetry on LCM (e.g. udpm://239.255.76.67:7667?ttl=0)\n"
-    "  --lcm-hz HZ           telemetry rate (default: every epoch)\n"
+    "  --lcm-hz HZ           agent-state rate; divides log_hz (default: every --log row)\n"
     "  --list-params         print every preference with its type, unit and meaning\n"
     "  --list-plugins        print the compiled-in agents, controllers and beacons\n"
     "  --help                this text\n";
