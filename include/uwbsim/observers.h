@@ -15,7 +15,7 @@ struct ViewOptions {
   std::string screenshot_path;      // --screenshot FILE.png (headless)
   double screenshot_at_s = -1;      // --at T
   std::string lcm_url;              // --lcm URL, empty = off
-  double lcm_hz = 0;                // --lcm-hz, 0 = every epoch
+  double lcm_hz = 0;                // --lcm-hz, 0 = every log row (log_hz)
 };
 
 /// True when this build has the animation window (ANIMATION=ON).
