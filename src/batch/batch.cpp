@@ -9,6 +9,7 @@
 #include <numeric>
 #include <set>
 #include <thread>
+#include <utility>
 
 #include "csv.h"
 #include "uwbsim/error.h"
@@ -91,12 +92,17 @@ JobTable read_jobs(std::istream& in, const std::string& name, const Params& base
   }
   if (t.columns.empty()) throw InputError(name, "", "empty job table", "a header line of preference keys, then one run per line");
   std::set<std::string> trajectories;
+  std::set<std::pair<std::string, int>> probed;
   for (size_t r = 0; r < t.rows.size(); ++r) {
     Params p = job_params(base, t, r, name);
     t.cost.push_back(run_cost(p));
     if (!plugins().vehicles.count(p.resolved_agent) || !plugins().controllers.count(p.resolved_controller))
       throw InputError(name + ", job " + std::to_string(r + 1) + " " + describe_row(t, r), "agent/controller", "plug-in not compiled in", "see swarmulator --list-plugins");
-    trajectories.insert(p.trajectory_file);
+    if (probed.insert({p.trajectory_file, p.agents}).second) {
+      trajectories.insert(p.trajectory_file);
+      for (int i = 0; i < p.agents; ++i)  // the numbered per-agent files that exist
+        trajectories.insert(agent_trajectory_path(p.trajectory_file, i));
+    }
   }
   for (const std::string& f : trajectories) load_waypoints(f);  // a bad file fails now, before any run
   return t;

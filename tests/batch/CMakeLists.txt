@@ -21,7 +21,9 @@ foreach(t gridlib sweep_cli plots)
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(batch.py.${t} PROPERTIES ENVIRONMENT "${batch_env}" TIMEOUT 300)
 endforeach()
-set_tests_properties(batch.py.plots PROPERTIES LABELS "no_sanitize")
+# Script logic: slow under the sanitizers and adds nothing there (test_batch runs the
+# threaded runner under ASan/UBSan and TSan).
+set_tests_properties(batch.py.plots batch.py.sweep_cli batch.py.gridlib PROPERTIES LABELS "no_sanitize")
 
 # A real single-node Slurm cluster (root only: skipped otherwise).
 add_test(NAME batch.slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm.sh WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

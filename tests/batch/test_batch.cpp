@@ -2,7 +2,11 @@
 // threads give every run exactly the results of running it alone.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -80,9 +84,17 @@ std::map<std::string, std::string> rows_of(const std::string& text) {
 
 std::string run_to_text(const JobTable& t, int threads) {
   std::FILE* out = std::tmpfile();
+  std::FILE* progress = std::tmpfile();
   RunnerOptions opt;
   opt.threads = threads;
-  EXPECT_EQ(run_jobs(base(), t, opt, out, nullptr), t.rows.size());
+  opt.progress = true;  // the bar is drawn from the workers: exercised under TSan too
+  opt.progress_tty = true;
+  EXPECT_EQ(run_jobs(base(), t, opt, out, progress), t.rows.size());
+  std::rewind(progress);
+  char bar[256] = {0};
+  EXPECT_GT(std::fread(bar, 1, sizeof bar - 1, progress), 0u);
+  EXPECT_NE(std::string(bar).find("ETA"), std::string::npos);
+  std::fclose(progress);
   std::rewind(out);
   std::string s;
   char buf[4096];
@@ -108,6 +120,34 @@ TEST(Runner, ThreadsGiveTheResultsOfSingleRuns) {
     const std::string& row = one.at(key);
     EXPECT_EQ(row.substr(row.rfind(',') + 1), hash) << key;
   }
+}
+
+// A run that fails after validation (here: a per-agent trajectory file spoilt
+// in between) stops the sweep and its error reaches the caller; the rows of
+// the runs that finished are complete lines.
+TEST(Runner, StopsAtAFailingRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("uwbsim-batch-test-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  fs::copy_file(UWBSIM_SOURCE_DIR "/trajectories/xytrajectory.txt", dir / "t.txt", fs::copy_options::overwrite_existing);
+  fs::copy_file(UWBSIM_SOURCE_DIR "/trajectories/xytrajectory.txt", dir / "t2.txt", fs::copy_options::overwrite_existing);
+  std::istringstream in("agents,trajectory_file,seed\n2," + (dir / "t.txt").string() + ",1\n3," + (dir / "t.txt").string() +
+                        ",1\n");
+  const JobTable t = read_jobs(in, "jobs", base());
+  std::ofstream(dir / "t2.txt") << "0 0 0\nnot a way-point\n";
+  std::FILE* out = std::tmpfile();
+  RunnerOptions opt;
+  opt.threads = 2;
+  EXPECT_THROW(run_jobs(base(), t, opt, out, nullptr), InputError);
+  std::rewind(out);
+  char buf[4096] = {0};
+  const size_t n = std::fread(buf, 1, sizeof buf - 1, out);
+  EXPECT_TRUE(n == 0 || buf[n - 1] == '\n');
+  std::fclose(out);
+  // Validation itself now sees the spoilt file.
+  std::istringstream again("agents,trajectory_file,seed\n3," + (dir / "t.txt").string() + ",1\n");
+  EXPECT_THROW(read_jobs(again, "jobs", base()), InputError);
+  fs::remove_all(dir);
 }
 
 TEST(Runner, ResultRowHasTheContractColumns) {
