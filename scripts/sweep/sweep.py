@@ -143,6 +143,8 @@ def main(argv):
         die(f"{e.cmd[0]} failed: {e.stderr.strip()}", 1)
 
     # From here on the input is valid: repair a torn last row, describe the grid, run.
+    if os.path.dirname(a.out):
+        os.makedirs(os.path.dirname(a.out), exist_ok=True)
     if truncate_at is not None:
         with open(a.out, "r+b") as f:
             f.truncate(truncate_at)
