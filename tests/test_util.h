@@ -2,6 +2,8 @@
 #pragma once
 #include <array>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -24,9 +26,11 @@ struct Proc {
   std::string out;  // stdout and stderr together
 };
 
-/// Runs the swarmulator binary with `args` (shell words) from the repository root.
-inline Proc run_binary(const std::string& args) {
-  const std::string cmd = std::string("cd '") + UWBSIM_SOURCE_DIR + "' && '" + UWBSIM_BINARY + "' " + args + " 2>&1";
+/// Runs the swarmulator binary with `args` (shell words) from the repository root; with
+/// --no-window unless `window`, so ANIMATION=ON builds behave like the others.
+inline Proc run_binary(const std::string& args, bool window = false) {
+  const std::string cmd = std::string("cd '") + UWBSIM_SOURCE_DIR + "' && '" + UWBSIM_BINARY + "' " +
+                          (window ? "" : "--no-window ") + args + " 2>&1";
   Proc r{-1, ""};
   FILE* f = popen(cmd.c_str(), "r");
   if (!f) return r;
@@ -36,6 +40,14 @@ inline Proc run_binary(const std::string& args) {
   int st = pclose(f);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+/// The whole content of a file ("" if it cannot be read).
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
 }
 
 /// A fresh temporary directory for one test.

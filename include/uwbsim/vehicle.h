@@ -18,8 +18,14 @@ struct Kinematics {
 class Vehicle {
  public:
   virtual ~Vehicle() = default;
-  /// Places the vehicle at rest attitude with the given position and velocity.
-  virtual void reset(double x_m, double y_m, double vx_mps, double vy_mps) = 0;
+  /// Places the vehicle level with the given position and velocity.
+  virtual void reset(double x_m, double y_m, double vx_mps, double vy_mps) {
+    k_ = Kinematics{};
+    k_.x_m = x_m;
+    k_.y_m = y_m;
+    k_.vx_mps = vx_mps;
+    k_.vy_mps = vy_mps;
+  }
   /// One tick of length dt toward the commanded acceleration; `noise` draws the actuator noise.
   virtual void step(double ax_cmd_mps2, double ay_cmd_mps2, Rng& noise) = 0;
   const Kinematics& kin() const { return k_; }

@@ -371,15 +371,26 @@ RunResult finish_results(const World& w) {
   return r;
 }
 
-std::vector<LogRow> take_log_rows(World& w) {
-  std::vector<LogRow> rows;
+namespace {
+// Moves every agent's buffered items (member `field`) into one vector sorted by (tick, agent):
+// each agent's own items are already in tick order, so a stable sort by tick and agent suffices.
+template <typename T, typename Key>
+std::vector<T> gather(World& w, std::vector<T> AgentSim::*field, Key agent_of) {
+  std::vector<T> out;
   for (AgentSim& a : w.agents) {
-    rows.insert(rows.end(), a.log_rows.begin(), a.log_rows.end());
-    a.log_rows.clear();
+    auto& v = a.*field;
+    out.insert(out.end(), v.begin(), v.end());
+    v.clear();
   }
-  std::sort(rows.begin(), rows.end(),
-            [](const LogRow& x, const LogRow& y) { return x.tick != y.tick ? x.tick < y.tick : x.id < y.id; });
-  return rows;
+  std::stable_sort(out.begin(), out.end(), [&](const T& x, const T& y) {
+    return x.tick != y.tick ? x.tick < y.tick : agent_of(x) < agent_of(y);
+  });
+  return out;
+}
+}  // namespace
+
+std::vector<LogRow> take_log_rows(World& w) {
+  return gather(w, &AgentSim::log_rows, [](const LogRow& r) { return r.id; });
 }
 
 std::vector<AgentView> agent_views(const World& w) {
@@ -394,15 +405,7 @@ std::vector<AgentView> agent_views(const World& w) {
 }
 
 std::vector<MeasurementEvent> take_events(World& w) {
-  std::vector<MeasurementEvent> ev;
-  for (AgentSim& a : w.agents) {
-    ev.insert(ev.end(), a.events.begin(), a.events.end());
-    a.events.clear();
-  }
-  std::stable_sort(ev.begin(), ev.end(), [](const MeasurementEvent& x, const MeasurementEvent& y) {
-    return x.tick != y.tick ? x.tick < y.tick : x.receiver < y.receiver;
-  });
-  return ev;
+  return gather(w, &AgentSim::events, [](const MeasurementEvent& e) { return e.receiver; });
 }
 
 }  // namespace uwbsim

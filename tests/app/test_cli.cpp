@@ -16,28 +16,22 @@ bool exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
 }
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 TEST(Cli, RunWritesSummaryLogAndResolvedPreferences) {
   const std::string d = test::temp_dir("cli_ok");
   test::Proc r = test::run_binary("3 --seed 4 --engine serial --set duration_s=2 --summary " + d + "/s.json --log " + d + "/run.csv");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("swarm"), std::string::npos);  // the table
-  const std::string js = slurp(d + "/s.json");
+  const std::string js = test::slurp(d + "/s.json");
   for (const char* k : {"\"agents\": 3", "\"scheme\"", "\"coverage\"", "\"ranging_hz\"", "\"seed\": 4", "\"sim_time_s\": 2",
                         "\"rmse_m\"", "\"nees\"", "\"rejected_updates\"", "\"per_agent\"", "\"id\": 2", "\"trace_hash\"",
                         "\"wall_s\""})
     EXPECT_NE(js.find(k), std::string::npos) << k;
-  const std::string csv = slurp(d + "/run.csv");
+  const std::string csv = test::slurp(d + "/run.csv");
   EXPECT_NE(csv.find("t_s,id,true_x_m,true_y_m,est_x_m,est_y_m,sp_x_m,sp_y_m,pxx_m2,pxy_m2,pyy_m2"), std::string::npos);
   // 2 s at log_hz = 50: 100 samples x 3 agents, plus a comment line and the header.
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 302);
-  const std::string prefs = slurp(d + "/run.params.xml");
+  const std::string prefs = test::slurp(d + "/run.params.xml");
   EXPECT_NE(prefs.find("<seed>4</seed>"), std::string::npos);
   EXPECT_NE(prefs.find("<agents>3</agents>"), std::string::npos);
   EXPECT_FALSE(exists(d + "/run.csv.tmp"));
@@ -63,7 +57,7 @@ TEST(Cli, BadInputExitsWithStatus2AndWritesNothing) {
       {"--conf " + d + "/bad.xml", "bad.xml:4: malformed XML"},
       {"--set trajectory_file=/nonexistent_traj.txt", "/nonexistent_traj.txt: 'trajectory_file': cannot open"},
       {"--set trajectory_file=" + d + "/badtraj.txt", "badtraj.txt:2: 'trajectory_file': 2 values on the line"},
-      {"--screenshot x.png --at 1", "'--screenshot'"},
+      {"--screenshot /nonexistent_dir/x.png --at 1", "'--screenshot'"},  // no animation, or an unwritable path
       {"--at soon", "'--at': 'soon' is not a non-negative number"},
   };
   for (const auto& [args, message] : cases) {

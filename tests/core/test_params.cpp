@@ -12,15 +12,9 @@
 namespace uwbsim {
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 TEST(Params, ShippedConfHoldsEveryPreferenceAndNothingElse) {
-  const std::string xml = slurp("conf/parameters.xml");
+  const std::string xml = test::slurp("conf/parameters.xml");
   for (const ParamInfo& i : param_table())
     EXPECT_NE(xml.find("<" + i.key + ">"), std::string::npos) << i.key << " missing from conf/parameters.xml";
   // Loading rejects unknown keys, so loading it proves there is nothing else.
@@ -28,7 +22,7 @@ TEST(Params, ShippedConfHoldsEveryPreferenceAndNothingElse) {
 }
 
 TEST(Params, ReadmeDocumentsEveryPreference) {
-  const std::string readme = slurp("README.md");
+  const std::string readme = test::slurp("README.md");
   for (const ParamInfo& i : param_table())
     EXPECT_NE(readme.find("`" + i.key + "`"), std::string::npos) << i.key << " not in the README reference";
 }

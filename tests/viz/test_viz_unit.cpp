@@ -160,8 +160,8 @@ TEST(VizNoDisplay, UnwritableScreenshotPathIsBadInput) {
 
 #ifdef UWBSIM_TEST_ANIMATION_BUILD
 TEST(VizCommandLine, NoDisplayMeansAClearMessageAndExit2) {
-  test::Proc r = test::run_binary("--set duration_s=1 --quiet");  // run_binary passes the environment on
-  without_display([&] { r = test::run_binary("--set duration_s=1 --quiet"); });
+  test::Proc r{};  // run_binary passes the environment on
+  without_display([&] { r = test::run_binary("--set duration_s=1 --quiet", /*window=*/true); });
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--no-window"), std::string::npos) << r.out;
   without_display([&] { r = test::run_binary("--set duration_s=1 --quiet --screenshot /tmp/uwbsim_x.png --at 0.5"); });

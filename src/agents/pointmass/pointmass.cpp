@@ -9,13 +9,6 @@ namespace {
 class PointMass final : public Vehicle {
  public:
   explicit PointMass(const Params& p) : dt_(p.dt_s()) {}
-  void reset(double x, double y, double vx, double vy) override {
-    k_ = Kinematics{};
-    k_.x_m = x;
-    k_.y_m = y;
-    k_.vx_mps = vx;
-    k_.vy_mps = vy;
-  }
   void step(double ax_cmd, double ay_cmd, Rng&) override {
     k_.ax_mps2 = ax_cmd;
     k_.ay_mps2 = ay_cmd;

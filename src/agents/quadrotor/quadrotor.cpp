@@ -26,11 +26,7 @@ class Quadrotor final : public Vehicle {
         sigma_u_(p.torque_noise_sigma) {}
 
   void reset(double x, double y, double vx, double vy) override {
-    k_ = Kinematics{};
-    k_.x_m = x;
-    k_.y_m = y;
-    k_.vx_mps = vx;
-    k_.vy_mps = vy;
+    Vehicle::reset(x, y, vx, vy);
     rate_roll_ = rate_pitch_ = int_roll_ = int_pitch_ = 0.0;
     ax_cmd_last_ = ay_cmd_last_ = pitch_d_ = roll_d_ = 0.0;
   }
