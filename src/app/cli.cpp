@@ -126,7 +126,10 @@ int cli_main(int argc, char** argv) {
     // LOG=ON builds log every run (Swarmulator habit); the name only needs to be new.
     if (log.empty()) {
       std::filesystem::create_directories("logs");
-      log = "logs/log_" + std::to_string(std::time(nullptr)) + ".csv";
+      const std::time_t now = std::time(nullptr);
+      char stamp[32];
+      std::strftime(stamp, sizeof stamp, "%Y%m%d_%H%M%S", std::localtime(&now));
+      log = std::string("logs/log_") + stamp + ".csv";
     }
 #endif
     Params p = load_params_file(conf);
