@@ -16,6 +16,11 @@ if [[ ${FULL:-} == 1 ]]; then
   table=$build/sweep/full.csv
   figdir=docs/figures
   resume=(--resume)
+  # Resume only a table of this very build; a rebuilt simulator starts afresh.
+  if [[ -f $table.meta.json ]] && ! grep -q "\"build\": \"$(sha256sum "$SWARMULATOR_BATCH" | cut -d' ' -f1)\"" "$table.meta.json"; then
+    echo "make_figures: $table was made by another build; starting it afresh" >&2
+    rm -f "$table" "$table.meta.json"
+  fi
 else
   grid=scripts/sweep/grids/reduced.grid
   table=$build/sweep/reduced.csv
