@@ -111,7 +111,8 @@ class Figures:
         files = []
         for ext in self.formats:
             path = os.path.join(self.out, f"{name}.{ext}")
-            fig.savefig(path, dpi=130)
+            # No creation date in the PDF: the same table gives byte-identical files.
+            fig.savefig(path, dpi=130, metadata={"CreationDate": None} if ext == "pdf" else None)
             files.append(os.path.basename(path))
         title = fig._suptitle.get_text() if fig._suptitle is not None else ""
         self.manifest.append({"name": name, "title": title, "files": files, "panels": panels})
