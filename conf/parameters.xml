@@ -96,7 +96,7 @@
   <inertia_zz_kgm2>2.28e-5</inertia_zz_kgm2>
   <!-- gravitational acceleration g [m/s^2] (0.1 .. 100) -->
   <gravity_mps2>9.81</gravity_mps2>
-  <!-- zero-mean Gaussian noise on each torque input U2..U4 per tick [N] (0 .. 10) -->
+  <!-- zero-mean Gaussian noise on each torque input U2, U3 (roll, pitch) per tick; yaw is held [N] (0 .. 10) -->
   <torque_noise_sigma>0.005</torque_noise_sigma>
 
   <!-- ===== Controller: cascaded PID (SPEC 3.2) ===== -->

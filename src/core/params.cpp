@@ -240,7 +240,7 @@ std::vector<Entry> make_table() {
   real("inertia_yy_kgm2", &Params::inertia_yy_kgm2, "kg m^2", 1e-9, 10, "moment of inertia Iy");
   real("inertia_zz_kgm2", &Params::inertia_zz_kgm2, "kg m^2", 1e-9, 10, "moment of inertia Iz");
   real("gravity_mps2", &Params::gravity_mps2, "m/s^2", 0.1, 100, "gravitational acceleration g");
-  real("torque_noise_sigma", &Params::torque_noise_sigma, "N", 0, 10, "zero-mean Gaussian noise on each torque input U2..U4 per tick");
+  real("torque_noise_sigma", &Params::torque_noise_sigma, "N", 0, 10, "zero-mean Gaussian noise on each torque input U2, U3 (roll, pitch) per tick; yaw is held");
   // Controller
   real("pos_kp", &Params::pos_kp, "1/s^2", 0, 1e4, "position loop proportional gain");
   real("pos_kd", &Params::pos_kd, "1/s", 0, 1e4, "position loop derivative (velocity) gain");
