@@ -70,7 +70,7 @@ int cli_main(int argc, char** argv) {
     bool have_n = false;
     ViewOptions view;
     view.window = animation_available();  // Swarmulator habit: ANIMATION=ON builds open the window
-    auto parse_seconds = [&](const std::string& text, const char* opt) {
+    auto parse_nonnegative = [&](const std::string& text, const char* opt) {
       char* end = nullptr;
       double v = std::strtod(text.c_str(), &end);
       if (text.empty() || *end != '\0' || !(v >= 0) || !std::isfinite(v))
@@ -110,11 +110,11 @@ int cli_main(int argc, char** argv) {
       } else if (a == "--screenshot") {
         view.screenshot_path = value(i, "--screenshot");
       } else if (a == "--at") {
-        view.screenshot_at_s = parse_seconds(value(i, "--at"), "--at");
+        view.screenshot_at_s = parse_nonnegative(value(i, "--at"), "--at");
       } else if (a == "--lcm") {
         view.lcm_url = value(i, "--lcm");
       } else if (a == "--lcm-hz") {
-        view.lcm_hz = parse_seconds(value(i, "--lcm-hz"), "--lcm-hz");
+        view.lcm_hz = parse_nonnegative(value(i, "--lcm-hz"), "--lcm-hz");
       } else if (!a.empty() && a[0] != '-' && !have_n) {
         have_n = true;
         sets.push_back("agents=" + a);

@@ -20,15 +20,19 @@ bool in_zone(const Params& p, double x, double y) {
          std::fabs(y - p.zone_center_y_m) < 0.5 * p.zone_size_y_m;
 }
 
-// FNV-1a over the bytes of a few doubles: the trace hash of SPEC 8.
+// FNV-1a over the 8 bytes of a word, least significant first: the trace hash of SPEC 8.
+void hash_word(uint64_t& h, uint64_t bits) {
+  for (int b = 0; b < 8; ++b) {
+    h ^= (bits >> (8 * b)) & 0xFFu;
+    h *= 1099511628211ULL;
+  }
+}
+
 void hash_doubles(uint64_t& h, const double* v, int n) {
   for (int k = 0; k < n; ++k) {
     uint64_t bits;
     std::memcpy(&bits, &v[k], sizeof bits);
-    for (int b = 0; b < 8; ++b) {
-      h ^= (bits >> (8 * b)) & 0xFFu;
-      h *= 1099511628211ULL;
-    }
+    hash_word(h, bits);
   }
 }
 
@@ -164,10 +168,7 @@ void dynamic_anchor_step(World& w, int j, int64_t k) {
   for (const TwrRequest& r : reqs) {
     d.tokens = std::min(bucket, d.tokens + rate_per_tick * static_cast<double>(r.tick - d.last_tick));
     d.last_tick = r.tick;
-    if (d.tokens < 1.0) {  // over the per-anchor packet budget: no reply
-      ++d.dropped;
-      continue;
-    }
+    if (d.tokens < 1.0) continue;  // over the per-anchor packet budget: no reply
     const AgentPub& s = pubs[static_cast<size_t>(r.tick - t_epoch0)];
     const double dist = distance_m(r.true_x_m - s.true_x_m, r.true_y_m - s.true_y_m);
     if (p.twr_range_m > 0 && dist > p.twr_range_m) continue;  // out of radio range: the exchange fails
@@ -338,7 +339,7 @@ RunResult finish_results(const World& w) {
   r.sim_time_s = static_cast<double>(w.total_ticks) / p.sim_hz;
   double e2 = 0, nees = 0;
   int64_t n = 0;
-  uint64_t h = 1469598103934665603ULL;
+  uint64_t h = kFnvOffset;
   for (const AgentSim& a : w.agents) {
     AgentResult ar = a.res;
     ar.rmse_m = ar.samples ? std::sqrt(a.sum_e2 / ar.samples) : 0;
@@ -347,11 +348,7 @@ RunResult finish_results(const World& w) {
     nees += a.sum_nees;
     n += ar.samples;
     r.rejected_updates += ar.tdoa_rejected + ar.twr_rejected;
-    // Fold the per-agent trace hashes in id order.
-    for (int b = 0; b < 8; ++b) {
-      h ^= (a.trace >> (8 * b)) & 0xFFu;
-      h *= 1099511628211ULL;
-    }
+    hash_word(h, a.trace);  // fold the per-agent trace hashes in id order
     r.per_agent.push_back(ar);
   }
   r.rmse_m = n ? std::sqrt(e2 / n) : 0;

@@ -56,6 +56,9 @@ struct LogRow {
   int in_zone;
 };
 
+/// FNV-1a offset basis: the start of every trace hash.
+constexpr uint64_t kFnvOffset = 1469598103934665603ULL;
+
 struct AgentSim {
   int id = 0;
   std::unique_ptr<Vehicle> vehicle;
@@ -82,7 +85,7 @@ struct AgentSim {
   // metrics
   double sum_e2 = 0, sum_nees = 0;
   AgentResult res;
-  uint64_t trace = 1469598103934665603ULL;
+  uint64_t trace = kFnvOffset;
   std::vector<LogRow> log_rows;
   std::vector<MeasurementEvent> events;  // only when World::record_events
   // scratch buffer of agent_step, kept to avoid allocating every epoch
@@ -94,7 +97,6 @@ struct DynamicAnchorSim {
   Rng rng_twr;
   double tokens = 1.0;
   int64_t last_tick = 0;
-  int64_t dropped = 0;  // requests refused by the packet budget
   std::vector<TwrRequest> scratch_requests;
   uint8_t seq = 0;
 };
