@@ -7,8 +7,9 @@ ranging_hz (scheme and coverage optional: a missing one counts as one value)
 and writes, as PNG and PDF:
 
   rmse_surface            median RMSE over (n, f), one 3-D panel per scheme and coverage
-  rmse_vs_n_<coverage>    median RMSE vs n at f = 2, 10, 20 Hz, 25-75 % bands, schemes on one axis
-  rmse_vs_f_<coverage>    median RMSE vs f at n = 2, 4, 6, 8, 25-75 % bands, schemes on one axis
+  rmse_vs_n_<coverage>    median RMSE vs n at f = 2, 10, 20 Hz, bands: the median's 95 % interval,
+                          schemes on one axis
+  rmse_vs_f_<coverage>    median RMSE vs f at n = 2, 4, 6, 8, bands as above
   nees_vs_f_<coverage>    mean NEES vs f, one line per n, one panel per scheme, with 2 and the
                           95 % chi-square band of M runs (SPEC 6)
                           (no _<coverage> suffix for a table without a coverage column)
@@ -22,8 +23,10 @@ and the bound (PCRB), one curve or panel per coverage: they depend on the scheme
 only through the trajectory flown, so they are taken from the CI-CU runs (else from
 the first scheme in SCHEME_ORDER that has them), and the labels say which.
 
-plus stats.csv (per grid point: runs, median, 25 and 75 % RMSE, mean NEES; with the
-oracle columns also the oracle's and the bound's median and quartiles, the oracle's
+plus stats.csv (per grid point: runs, median, 25 and 75 % RMSE, the median's 95 % bootstrap
+interval ci_lo, ci_hi (scripts/stats/intervals.py, percentile method; none for a point with one
+run), mean NEES; with the oracle columns also the oracle's and the bound's median, quartiles and
+interval, the oracle's
 mean NEES and the medians of each run's RMSE / oracle RMSE and RMSE / bound) and
 figures.json (every figure with its panels' titles, axis labels and curves). Rows whose
 status is not ok (diverged runs) are counted and left out; a table that cannot be
@@ -42,6 +45,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "stats"))
+from intervals import median_interval_percentile  # noqa: E402
 
 SCHEME_ORDER = ["simple", "cu", "cicu", "pairwise", "central", "default"]
 SCHEME_LABEL = {"simple": "simple", "cu": "CU", "cicu": "CI-CU", "pairwise": "pairwise", "central": "central",
@@ -126,9 +132,17 @@ def has_oracle(df):
     return all(c in df.columns for c in ORACLE_COLUMNS) and df["oracle_rmse_m"].notna().any()
 
 
+def median_ci(g, col, prefix):
+    """The median's 95 % bootstrap interval per grid point, as columns <prefix>ci_lo and <prefix>ci_hi."""
+    ci = g[col].apply(lambda v: median_interval_percentile(v.dropna().values))
+    return {f"{prefix}ci_lo": ci.map(lambda t: t[0]), f"{prefix}ci_hi": ci.map(lambda t: t[1])}
+
+
 def stats(df):
     g = df.groupby(["scheme", "coverage", "agents", "ranging_hz"])
     s = g["rmse_m"].agg(runs="count", median="median", q25=lambda v: v.quantile(0.25), q75=lambda v: v.quantile(0.75))
+    for k, v in median_ci(g, "rmse_m", "").items():
+        s[k] = v
     s["nees_mean"] = g["nees"].mean()
     s["rejected_mean"] = g["rejected_updates"].mean() if "rejected_updates" in df.columns else np.nan
     if has_oracle(df):  # the reference beside each scheme's own runs (only the runs with oracle=on count)
@@ -139,6 +153,8 @@ def stats(df):
             s[f"{name}_median"] = g[col].median()
             s[f"{name}_q25"] = g[col].quantile(0.25)
             s[f"{name}_q75"] = g[col].quantile(0.75)
+            for k, v in median_ci(g, col, f"{name}_").items():
+                s[k] = v
         s["oracle_nees_mean"] = g["oracle_nees"].mean()
         s["oracle_rejected_mean"] = g["oracle_rejected"].mean()
         s["over_oracle_median"] = g["over_oracle"].median()  # median of each run's RMSE / oracle RMSE
@@ -165,8 +181,9 @@ def series(st, schemes):
         d = st[(st.scheme == src) & (st.oracle_runs > 0)]
         keep = ["coverage", "agents", "ranging_hz"]
         oracle = d[keep].assign(runs=d.oracle_runs, median=d.oracle_median, q25=d.oracle_q25, q75=d.oracle_q75,
-                                nees_mean=d.oracle_nees_mean)
-        bound = d[keep].assign(runs=d.oracle_runs, median=d.bound_median, q25=d.bound_q25, q75=d.bound_q75, nees_mean=np.nan)
+                                ci_lo=d.oracle_ci_lo, ci_hi=d.oracle_ci_hi, nees_mean=d.oracle_nees_mean)
+        bound = d[keep].assign(runs=d.oracle_runs, median=d.bound_median, q25=d.bound_q25, q75=d.bound_q75,
+                               ci_lo=d.bound_ci_lo, ci_hi=d.bound_ci_hi, nees_mean=np.nan)
         out.append(("oracle", f"oracle (beside {scheme_label(src)})", oracle))
         out.append(("bound", f"PCRB (beside {scheme_label(src)})", bound))
     return out
@@ -254,12 +271,13 @@ def wide(lo, hi):
 
 
 def band_plot(ax, x, d, key, label):
-    """A scheme: its median with the 25-75 % band; the oracle: dashed, lighter band; the bound: a dotted median."""
+    """A scheme: its median with the band of the median's 95 % interval; the oracle: dashed, lighter band; the
+    bound: a dotted median."""
     c, ls = REF_STYLE.get(key, (SCHEME_COLOR.get(key), "-"))
     ax.plot(x, d["median"], marker="o" if key not in REF_STYLE else None, ms=3, color=c, ls=ls,
             lw=1.8 if key in REF_STYLE else 1.5, label=label)
     if key != "bound":
-        ax.fill_between(x, d["q25"], d["q75"], color=c, alpha=0.1 if key in REF_STYLE else 0.2, linewidth=0)
+        ax.fill_between(x, d["ci_lo"], d["ci_hi"], color=c, alpha=0.1 if key in REF_STYLE else 0.2, linewidth=0)
 
 
 def plot_slices(curves, coverages, figs, runs_text):
@@ -268,9 +286,10 @@ def plot_slices(curves, coverages, figs, runs_text):
     n_all = sorted(allst.agents.unique())
     for cov in coverages:
         sc = allst[allst.coverage == cov]
-        lo_v = min(sc["q25"].min(), sc["median"].min())  # the bound has no band drawn: its median counts
-        logy = wide(lo_v, sc["q75"].max())
-        ylim = (lo_v / 1.3, sc["q75"].max() * 1.3) if logy else (0, sc["q75"].max() * 1.08)
+        lo_v = np.nanmin([sc["ci_lo"].min(), sc["median"].min()])  # the bound has no band drawn: its median counts
+        hi_v = np.nanmax([sc["ci_hi"].max(), sc["median"].max()])
+        logy = wide(lo_v, hi_v)
+        ylim = (lo_v / 1.3, hi_v * 1.3) if logy else (0, hi_v * 1.08)
         fig, axes = plt.subplots(1, len(F_SLICES), figsize=(4.3 * len(F_SLICES), 3.8), sharey=True, squeeze=False)
         for ax, ft in zip(axes[0], F_SLICES):
             f = nearest(f_all, ft)
@@ -284,7 +303,7 @@ def plot_slices(curves, coverages, figs, runs_text):
             ax.set_yscale("log" if logy else "linear")
             ax.set_ylim(*ylim)
             ax.grid(alpha=0.3)
-        axes[0][0].set_ylabel("RMSE [m] (median, 25-75 %)")
+        axes[0][0].set_ylabel("RMSE [m] (median, 95 % interval)")
         axes[0][0].legend(fontsize=7 if len(curves) > 4 else None)
         fig.suptitle(f"RMSE vs swarm size, {cov_label(cov)} ({runs_text})")
         fig.tight_layout()
@@ -302,7 +321,7 @@ def plot_slices(curves, coverages, figs, runs_text):
             ax.set_yscale("log" if logy else "linear")
             ax.set_ylim(*ylim)
             ax.grid(alpha=0.3)
-        axes[0][0].set_ylabel("RMSE [m] (median, 25-75 %)")
+        axes[0][0].set_ylabel("RMSE [m] (median, 95 % interval)")
         axes[0][0].legend(fontsize=7 if len(curves) > 4 else None)
         fig.suptitle(f"RMSE vs inter-agent ranging rate, {cov_label(cov)} ({runs_text})")
         fig.tight_layout()
