@@ -91,6 +91,7 @@ add_library(uwbsim_core STATIC
   src/radio/channel/channel.cpp
   src/radio/channel/obstacles.cpp
   src/radio/channel/clock_drift.cpp
+  src/errors/persistent_errors.cpp
   src/estimator/central_ekf.cpp
   src/estimator/pcrb.cpp
   src/reference/reference.cpp

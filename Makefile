@@ -38,7 +38,7 @@ help:
 	@echo "make firmware-check  compile the firmware for the Crazyflie's Cortex-M4F"
 	@echo "make firmware-image  build the real cf2.bin against the crazyflie-firmware fixture, check its size"
 	@echo "make bench      engine speed benchmark (scripts/bench.sh)"
-	@echo "make channel-fit     refit the UWB channel to the UTIL data (conf/channel/util.xml, docs/channel/)"
+	@echo "make channel-fit     refit the UWB channel and the persistent errors to the shared data (conf/channel/util.xml, conf/errors/measured.xml, docs/channel/)"
 
 # Configured without the tests (a quicker configure; `make test` turns them on) and with the
 # core in unity batches (CMakeLists.txt, UWBSIM_UNITY): what a fresh clone's `make run` builds.
@@ -105,6 +105,7 @@ figures: deps-test build
 # UWB channel fitted to the UTIL static dataset (SPEC 3.6, docs/channel.md).
 channel-fit: deps-test
 	$(PYTHON) scripts/channel/fit_channel.py
+	$(PYTHON) scripts/channel/fit_persistent.py
 
 clean:
 	rm -rf build swarmulator

@@ -7,6 +7,10 @@
      --set is relative to the working directory. -->
 <parameters>
 
+  <!-- ===== Errors that persist: the preset (issue 20, docs/errors.md; first, so later values win) ===== -->
+  <!-- errors that persist (docs/errors.md): measured applies the preset conf/errors/measured.xml (fitted values, and what the filter is told) at this point; off, the default, is the thesis's Gaussian world (off | measured) -->
+  <errors>off</errors>
+
   <!-- ===== Scenario ===== -->
   <!-- number of agents n (the positional N of ./swarmulator N sets it) (1 .. 100000) -->
   <agents>4</agents>
@@ -188,4 +192,44 @@
   <robust_nlos_material>metal</robust_nlos_material>
   <!-- robust=nlos: consecutive updates that share one NLOS bias; R grows by this many times the law's E[x^2] (0 .. 10000) -->
   <robust_nlos_updates>10</robust_nlos_updates>
+
+  <!-- ===== Errors that persist (issue 20, docs/errors.md); each off at 0, errors=measured sets the fitted values ===== -->
+  <!-- each anchor's survey error per axis, drawn once per run: the radios are there, the filter knows the preferences' position [m] (0 .. 100) -->
+  <err_anchor_survey_sigma_m>0</err_anchor_survey_sigma_m>
+  <!-- each anchor's TDOA clock/synchronisation offset, drawn once per run: d_ij carries o_j - o_i [m] (0 .. 100) -->
+  <err_tdoa_anchor_offset_sigma_m>0</err_tdoa_anchor_offset_sigma_m>
+  <!-- per agent-anchor link a bias field of the tag position (stationary, drawn once per run) with this spread [m] (0 .. 100) -->
+  <err_link_bias_sigma_m>0</err_link_bias_sigma_m>
+  <!-- correlation length L of the link bias field: correlation exp(-(h/L)^2) at distance h [m] (0.001 .. 1e+06) -->
+  <err_link_bias_corr_m>0.5</err_link_bias_corr_m>
+  <!-- LOS geometry: a TDOA pair's bias is c0 + c1 sep (this is c0), sep = the two anchors' distance clamped to [err_tdoa_sep_min_m, err_tdoa_sep_max_m]; added to d_ij for i < j, subtracted for i > j (the dataset's tdoa21 = -tdoa12) [m] (-10 .. 10) -->
+  <err_tdoa_sep_bias_m>0</err_tdoa_sep_bias_m>
+  <!-- c1 of the LOS TDOA pair bias c0 + c1 sep (-1 .. 1) -->
+  <err_tdoa_sep_bias_per_m>0</err_tdoa_sep_bias_per_m>
+  <!-- anchor separations below this use its bias (no extrapolation) [m] (0 .. 1e+06) -->
+  <err_tdoa_sep_min_m>0</err_tdoa_sep_min_m>
+  <!-- anchor separations above this use its bias (no extrapolation) [m] (0 .. 1e+06) -->
+  <err_tdoa_sep_max_m>1000000</err_tdoa_sep_max_m>
+  <!-- uncalibrated antenna delays: mean bias of a TWR range (negative = short), half from each radio [m] (-100 .. 100) -->
+  <err_twr_delay_mean_m>0</err_twr_delay_mean_m>
+  <!-- uncalibrated antenna delays: spread of each radio's share between radios [m] (0 .. 100) -->
+  <err_twr_delay_sigma_m>0</err_twr_delay_sigma_m>
+  <!-- the antenna delays are calibrated: each radio keeps only err_twr_delay_residual_m of its delay (true | false) -->
+  <err_twr_calibrated>false</err_twr_calibrated>
+  <!-- calibrated antenna delays: spread of each radio's residual range bias [m] (0 .. 100) -->
+  <err_twr_delay_residual_m>0</err_twr_delay_residual_m>
+  <!-- attitude estimate error per axis (stationary Gauss-Markov): g tan(e) joins the horizontal acceleration [deg] (0 .. 45) -->
+  <err_attitude_sigma_deg>0</err_attitude_sigma_deg>
+  <!-- correlation time of the attitude error [s] (0.001 .. 1e+06) -->
+  <err_attitude_tau_s>1</err_attitude_tau_s>
+  <!-- spread of each flow deck's scale error (fraction), once per run (0 .. 1) -->
+  <err_flow_scale_sigma>0</err_flow_scale_sigma>
+  <!-- mean scale error of the flow decks (fraction) (-0.9 .. 1) -->
+  <err_flow_scale_mean>0</err_flow_scale_mean>
+  <!-- gyro bias left in the flow's rotation compensation, per agent and axis N(0, s^2) [rad/s] (0 .. 10) -->
+  <err_flow_gyro_bias_radps>0</err_flow_gyro_bias_radps>
+  <!-- error of the flow's rotation compensation factor (fraction of the body rotation left in the counts) (-10 .. 10) -->
+  <err_flow_gyro_scale>0</err_flow_gyro_scale>
+  <!-- the VL53L1x reads this much above the true height [m] (-10 .. 10) -->
+  <err_tof_bias_m>0</err_tof_bias_m>
 </parameters>

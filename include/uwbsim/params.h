@@ -112,6 +112,27 @@ struct Params {
   int robust_recovery_after = 25;
   std::string robust_nlos_material = "metal";  // robust=nlos: the fitted law the map-free cover assumes on every link
   double robust_nlos_updates = 10.0;           // robust=nlos: consecutive updates sharing one NLOS bias draw
+  // --- errors that persist (issue 20, SPEC 3.7, docs/errors.md); all 0 = off ---------
+  std::string errors = "off";                 // off|measured: the preset conf/errors/<name>.xml, applied when set
+  double err_anchor_survey_sigma_m = 0;       // each anchor's survey error per axis, once per run
+  double err_tdoa_anchor_offset_sigma_m = 0;  // each anchor's TDOA clock/sync offset (metres), once per run
+  double err_link_bias_sigma_m = 0;           // per agent-anchor link: a smooth bias field of the tag position
+  double err_link_bias_corr_m = 0.5;          // its correlation length
+  double err_tdoa_sep_bias_m = 0;             // geometry: the pair's LOS TDOA bias c0 + c1 sep (sep = |a_i - a_j|,
+  double err_tdoa_sep_bias_per_m = 0;         // clamped to the fitted range), + for i < j, - for i > j
+  double err_tdoa_sep_min_m = 0;
+  double err_tdoa_sep_max_m = 1e6;
+  double err_twr_delay_mean_m = 0;            // each radio's antenna-delay range bias (mean; uncalibrated)
+  double err_twr_delay_sigma_m = 0;           // its spread between radios
+  bool err_twr_calibrated = false;            // calibration removes the delay, leaving err_twr_delay_residual_m
+  double err_twr_delay_residual_m = 0;
+  double err_attitude_sigma_deg = 0;          // attitude error (per axis, Gauss-Markov) leaking g into the acceleration
+  double err_attitude_tau_s = 1;
+  double err_flow_scale_sigma = 0;            // each flow deck's scale error (fraction), once per run
+  double err_flow_scale_mean = 0;
+  double err_flow_gyro_bias_radps = 0;        // gyro bias left in the flow's rotation compensation, per agent
+  double err_flow_gyro_scale = 0;             // compensation factor error (fraction of the body rate)
+  double err_tof_bias_m = 0;                  // the VL53L1x reads this much above the truth
 
   double dt_s() const { return 1.0 / sim_hz; }
 

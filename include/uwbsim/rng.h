@@ -23,6 +23,13 @@ enum class Purpose : uint64_t {
   // The Flowdeck v2 (issue 15): drawn from only when flow = on.
   kFlowNoise = 30,  // PMW3901 count noise, per agent
   kTofNoise = 31,   // VL53L1x height noise, per agent
+  // Errors that persist (issue 20): drawn from only when their preference is non-zero.
+  kErrSurvey = 40,        // anchor survey error, per anchor
+  kErrAnchorOffset = 41,  // anchor TDOA clock/sync offset, per anchor
+  kErrLinkBias = 42,      // the bias field of one agent-anchor link, per (agent, anchor)
+  kErrTwrDelay = 43,      // antenna delay, per radio (agent)
+  kErrAttitude = 44,      // attitude error process, per agent
+  kErrFlow = 45,          // flow scale and gyro errors, per agent
 };
 
 inline uint64_t splitmix64(uint64_t& x) {

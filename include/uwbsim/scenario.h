@@ -18,6 +18,9 @@ namespace uwbsim {
 namespace channel {
 class Channel;
 }
+namespace errors {
+class ErrorModel;
+}
 struct RobustSettings;
 
 enum class Coverage { kFull, kLimited };
@@ -63,6 +66,7 @@ struct Scenario {
 
   std::shared_ptr<const channel::Channel> channel;  // the UWB channel (SPEC 3.6); null when channel=off
   std::shared_ptr<const RobustSettings> robust;     // robust updates (src/estimator/robust.h); mode off by default
+  std::shared_ptr<const errors::ErrorModel> errors;  // errors that persist (issue 20); null when all are off
 
   int n_agents() const { return prefs.agents; }
   int n_anchors() const { return static_cast<int>(prefs.anchors.size()); }

@@ -154,7 +154,7 @@ void apply_flow(const Scenario& s, AgentSim& a) {
 // The Flowdeck after the dynamics of tick t: a frame ends / a height is read when due.
 void step_flow(const Scenario& s, AgentSim& a, int64_t t) {
   const Kinematics& kin = a.vehicle->kin();
-  const FlowDeck::Output o = a.flow.step(t, kin.x_m, kin.y_m, s.prefs.flow_height_m);
+  const FlowDeck::Output o = a.flow.step(t, kin.x_m, kin.y_m, s.prefs.flow_height_m, kin.roll_rad, kin.pitch_rad);
   if (o.tof) {
     a.tof_valid = a.flow.tof().valid;
     if (a.tof_valid) a.tof_height_m = a.flow.tof().height_m;

@@ -97,6 +97,9 @@ void check_range(const ParamInfo& info, double v, const std::string& text, const
   }
 }
 
+void set_value(Params& p, const std::string& key, const std::string& value, const std::string& where);
+void apply_errors_preset(Params& p, const std::string& name, const std::string& where);
+
 std::vector<Entry> make_table() {
   std::vector<Entry> t;
   auto real = [&t](const char* key, double Params::*m, const char* unit, double lo, double hi, const char* help) {
@@ -173,6 +176,21 @@ std::vector<Entry> make_table() {
     t.push_back(std::move(e));
   };
 
+  // Preset first (issue 20): a file that sets it has its own later values win, and the saved copy reloads the same.
+  {
+    Entry e;
+    e.info = {"errors", "choice", "",
+              "errors that persist (docs/errors.md): measured applies the preset conf/errors/measured.xml (fitted values, "
+              "and what the filter is told) at this point; off, the default, is the thesis's Gaussian world",
+              "off|measured", 0, 0, false};
+    e.set = [](Params& p, const std::string& s, const std::string& w) {
+      if (s != "off" && s != "measured") throw InputError(w, "errors", "'" + s + "' is not allowed", "one of off|measured");
+      if (s != "off") apply_errors_preset(p, s, w);
+      p.errors = s;
+    };
+    e.get = [](const Params& p) { return p.errors; };
+    t.push_back(std::move(e));
+  }
   // Scenario
   integer("agents", &Params::agents, "", 1, 100000, "number of agents n (the positional N of ./swarmulator N sets it)");
   real("duration_s", &Params::duration_s, "s", 0.001, 1e6, "simulated time of one run");
@@ -336,6 +354,39 @@ std::vector<Entry> make_table() {
        "robust=nlos: the material of channel_file whose fitted NLOS law (anchor-tag) the filter assumes any link may carry");
   real("robust_nlos_updates", &Params::robust_nlos_updates, "", 0, 1e4,
        "robust=nlos: consecutive updates that share one NLOS bias; R grows by this many times the law's E[x^2]");
+  // Errors that persist (issue 20, docs/errors.md): each off at 0; errors=measured sets the fitted values
+  real("err_anchor_survey_sigma_m", &Params::err_anchor_survey_sigma_m, "m", 0, 100,
+       "each anchor's survey error per axis, drawn once per run: the radios are there, the filter knows the preferences' position");
+  real("err_tdoa_anchor_offset_sigma_m", &Params::err_tdoa_anchor_offset_sigma_m, "m", 0, 100,
+       "each anchor's TDOA clock/synchronisation offset, drawn once per run: d_ij carries o_j - o_i");
+  real("err_link_bias_sigma_m", &Params::err_link_bias_sigma_m, "m", 0, 100,
+       "per agent-anchor link a bias field of the tag position (stationary, drawn once per run) with this spread");
+  real("err_link_bias_corr_m", &Params::err_link_bias_corr_m, "m", 0.001, 1e6,
+       "correlation length L of the link bias field: correlation exp(-(h/L)^2) at distance h");
+  real("err_tdoa_sep_bias_m", &Params::err_tdoa_sep_bias_m, "m", -10, 10,
+       "LOS geometry: a TDOA pair's bias is c0 + c1 sep (this is c0), sep = the two anchors' distance clamped to [err_tdoa_sep_min_m, "
+       "err_tdoa_sep_max_m]; added to d_ij for i < j, subtracted for i > j (the dataset's tdoa21 = -tdoa12)");
+  real("err_tdoa_sep_bias_per_m", &Params::err_tdoa_sep_bias_per_m, "", -1, 1, "c1 of the LOS TDOA pair bias c0 + c1 sep");
+  real("err_tdoa_sep_min_m", &Params::err_tdoa_sep_min_m, "m", 0, 1e6, "anchor separations below this use its bias (no extrapolation)");
+  real("err_tdoa_sep_max_m", &Params::err_tdoa_sep_max_m, "m", 0, 1e6, "anchor separations above this use its bias (no extrapolation)");
+  real("err_twr_delay_mean_m", &Params::err_twr_delay_mean_m, "m", -100, 100,
+       "uncalibrated antenna delays: mean bias of a TWR range (negative = short), half from each radio");
+  real("err_twr_delay_sigma_m", &Params::err_twr_delay_sigma_m, "m", 0, 100,
+       "uncalibrated antenna delays: spread of each radio's share between radios");
+  boolean("err_twr_calibrated", &Params::err_twr_calibrated,
+          "the antenna delays are calibrated: each radio keeps only err_twr_delay_residual_m of its delay");
+  real("err_twr_delay_residual_m", &Params::err_twr_delay_residual_m, "m", 0, 100,
+       "calibrated antenna delays: spread of each radio's residual range bias");
+  real("err_attitude_sigma_deg", &Params::err_attitude_sigma_deg, "deg", 0, 45,
+       "attitude estimate error per axis (stationary Gauss-Markov): g tan(e) joins the horizontal acceleration");
+  real("err_attitude_tau_s", &Params::err_attitude_tau_s, "s", 0.001, 1e6, "correlation time of the attitude error");
+  real("err_flow_scale_sigma", &Params::err_flow_scale_sigma, "", 0, 1, "spread of each flow deck's scale error (fraction), once per run");
+  real("err_flow_scale_mean", &Params::err_flow_scale_mean, "", -0.9, 1, "mean scale error of the flow decks (fraction)");
+  real("err_flow_gyro_bias_radps", &Params::err_flow_gyro_bias_radps, "rad/s", 0, 10,
+       "gyro bias left in the flow's rotation compensation, per agent and axis N(0, s^2)");
+  real("err_flow_gyro_scale", &Params::err_flow_gyro_scale, "", -10, 10,
+       "error of the flow's rotation compensation factor (fraction of the body rotation left in the counts)");
+  real("err_tof_bias_m", &Params::err_tof_bias_m, "m", -10, 10, "the VL53L1x reads this much above the true height");
   return t;
 }
 
@@ -368,6 +419,33 @@ void set_value(Params& p, const std::string& key, const std::string& value, cons
   if (!e) throw InputError(where, key, "unknown preference", known_keys_hint(key));
   e->set(p, value, where);
   p.origin[key] = where;
+}
+
+// errors=<name>: every preference of conf/errors/<name>.xml (the data root's), applied in file order.
+void apply_errors_preset(Params& p, const std::string& name, const std::string& where) {
+  const std::string root = data_root();
+  const std::string path = (root.empty() ? std::string("conf") : root + "/conf") + "/errors/" + name + ".xml";
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(where, "errors", "cannot open the preset " + path, "a readable conf/errors/" + name + ".xml");
+  const std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto at = [&](ptrdiff_t offset) {
+    int line = 1;
+    for (ptrdiff_t i = 0; i < offset && i < static_cast<ptrdiff_t>(content.size()); ++i)
+      if (content[static_cast<size_t>(i)] == '\n') ++line;
+    return path + ":" + std::to_string(line);
+  };
+  pugi::xml_document doc;
+  const pugi::xml_parse_result r = doc.load_buffer(content.data(), content.size());
+  if (!r) throw InputError(at(r.offset), "", std::string("malformed XML: ") + r.description(), "well-formed XML");
+  const pugi::xml_node root_node = doc.document_element();
+  if (std::string(root_node.name()) != "parameters")
+    throw InputError(at(root_node.offset_debug()), root_node.name(), "wrong root element", "<parameters> as the root element");
+  for (pugi::xml_node n = root_node.first_child(); n; n = n.next_sibling()) {
+    if (n.type() != pugi::node_element) continue;
+    const std::string key = n.name();
+    if (key == "errors") throw InputError(at(n.offset_debug()), key, "a preset cannot set errors", "the preset's own values");
+    set_value(p, key, trim(n.text().as_string()), at(n.offset_debug()));
+  }
 }
 
 Params default_params() {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../errors/persistent_errors.h"
 #include "../estimator/robust.h"
 #include "../radio/channel/channel.h"
 #include "../radio/tdoa_anchor.h"
@@ -65,6 +66,7 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
 
   s->anchor_enabled = parse_disabled_anchors(q, where);
   s->channel = channel::build_channel(q);
+  if (errors::ErrorModel::any(q)) s->errors = std::make_shared<const errors::ErrorModel>(q);
   {
     auto r = std::make_shared<RobustSettings>();
     robust_mode_from_name(q.robust, r->mode);  // the choice is validated when set

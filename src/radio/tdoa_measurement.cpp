@@ -19,6 +19,8 @@ TdoaReceiver::TdoaReceiver(const Scenario& s, uint64_t agent_id)
       channel_error_(s.prefs.seed, agent_id, Purpose::kChannelTdoa),
       channel_loss_(s.prefs.seed, agent_id, Purpose::kChannelLoss) {
   if (s.channel) drift_ = channel::agent_clock_drift(*s.channel, s.prefs.seed, agent_id);
+  if (s.errors && s.errors->link_fields())
+    for (int j = 0; j < s.n_anchors(); ++j) link_fields_.push_back(errors::draw_link_field(s.prefs, agent_id, j));
 }
 
 bool TdoaReceiver::receive(const Scenario& s, const AnchorPacket& pk, double x, double y, int64_t t) {
@@ -45,17 +47,21 @@ bool TdoaReceiver::take(const Scenario& s, TdoaPair& out) {
   if (!pending_) return false;
   pending_ = false;
   const Params& p = s.prefs;
-  const Point2& ai = p.anchors[static_cast<size_t>(pair_i_)];
-  const Point2& aj = p.anchors[static_cast<size_t>(pair_j_)];
+  // Issue 20: with survey errors the radios are where the anchors really are, not where the preferences say.
+  const Point2 ai = s.errors ? s.errors->true_anchor(pair_i_) : p.anchors[static_cast<size_t>(pair_i_)];
+  const Point2 aj = s.errors ? s.errors->true_anchor(pair_j_) : p.anchors[static_cast<size_t>(pair_j_)];
   const double x = pair_x_m_, y = pair_y_m_;
   // d_ij = |p - a_j| - |p - a_i| + n at the true position where the second packet was heard.
   const double rj = distance_m(x - aj.x_m, y - aj.y_m), ri = distance_m(x - ai.x_m, y - ai.y_m);
+  // Issue 20: the errors that persist (anchor offsets, link bias fields, LOS geometry), drawing nothing.
+  const double persistent = s.errors ? errors::tdoa_persistent_m(*s.errors, link_fields_, pair_i_, pair_j_, x, y) : 0.0;
   if (s.channel) {
     // SPEC 3.6: the fitted LOS/NLOS error of the links' state, the tag's clock scaling the difference.
     out = {pair_i_, pair_j_, channel::tdoa_with_drift_m(rj - ri, drift_) + s.channel->tdoa_error_m({x, y}, ai, aj, channel_error_)};
   } else {
     out = {pair_i_, pair_j_, rj - ri + noise_.normal(p.sigma_tdoa_m)};
   }
+  if (s.errors) out.d_m += persistent;
   return true;
 }
 

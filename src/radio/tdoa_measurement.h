@@ -6,6 +6,9 @@
 // the pairs the filter never sees cost no draw.
 #pragma once
 #include <cstdint>
+#include <vector>
+
+#include "../errors/persistent_errors.h"
 
 #include "tdoa_anchor.h"
 #include "uwbsim/rng.h"
@@ -43,6 +46,7 @@ class TdoaReceiver {
   // The UWB channel's own streams (drawn from only when it is on) and this agent's clock drift.
   Rng channel_error_, channel_loss_;
   double drift_ = 0;
+  std::vector<errors::LinkField> link_fields_;  // per anchor: this agent's link bias field (issue 20), when on
 };
 
 }  // namespace uwbsim

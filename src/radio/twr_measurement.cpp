@@ -4,6 +4,7 @@
 
 #include "channel/channel.h"
 #include "channel/clock_drift.h"
+#include "../errors/persistent_errors.h"
 #include "peer_link.h"
 #include "uwbsim/geometry.h"
 
@@ -46,6 +47,7 @@ TwrRefusal DynamicAnchor::answer(const Scenario& s, const TwrRequest& r, const A
   } else {
     out.range_m = dist + noise_.normal(p.sigma_twr_m);
   }
+  if (s.errors) out.range_m += s.errors->twr_bias_m(r.from, id_);  // issue 20: the radios' antenna delays
   // The ids are the message's 8-bit address fields; the simulator delivers by index, so they wrap
   // harmlessly for swarms above 256.
   PeerState peer{};

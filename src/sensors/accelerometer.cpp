@@ -13,6 +13,16 @@ Accelerometer::Accelerometer(const Scenario& s, uint64_t id)
   bias_x_ = bias.normal(s.prefs.accel_bias_sigma_mps2);
   bias_y_ = bias.normal(s.prefs.accel_bias_sigma_mps2);
   walk_ = bias;
+  if (s.prefs.err_attitude_sigma_deg > 0) {
+    // Stationary Gauss-Markov: e' = phi e + w, phi = exp(-dt / tau), var(w) = sigma^2 (1 - phi^2); starts stationary.
+    att_sigma_rad_ = s.prefs.err_attitude_sigma_deg * M_PI / 180.0;
+    att_phi_ = std::exp(-s.dt_s / s.prefs.err_attitude_tau_s);
+    att_step_sigma_rad_ = att_sigma_rad_ * std::sqrt(1.0 - att_phi_ * att_phi_);
+    g_mps2_ = s.prefs.gravity_mps2;
+    att_ = Rng(s.prefs.seed, id, Purpose::kErrAttitude);
+    att_x_rad_ = att_.normal(att_sigma_rad_);
+    att_y_rad_ = att_.normal(att_sigma_rad_);
+  }
 }
 
 AccelReading Accelerometer::take_mean() {

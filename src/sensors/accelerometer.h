@@ -6,6 +6,7 @@
 // reading as the sum's exact law N(0, n sigma^2) (the filter never sees a
 // single sample), which saves 2(n-1) normal draws per agent and EKF step.
 #pragma once
+#include <cmath>
 #include <cstdint>
 
 #include "uwbsim/rng.h"
@@ -29,6 +30,14 @@ class Accelerometer {
       bias_x_ += walk_.normal(walk_step_sigma_);
       bias_y_ += walk_.normal(walk_step_sigma_);
     }
+    if (att_sigma_rad_ > 0) {
+      // Issue 20: the attitude estimate's error (Gauss-Markov, per axis) leaks g tan(e) into the
+      // horizontal acceleration the filter is given.
+      att_x_rad_ = att_phi_ * att_x_rad_ + att_.normal(att_step_sigma_rad_);
+      att_y_rad_ = att_phi_ * att_y_rad_ + att_.normal(att_step_sigma_rad_);
+      sum_x_ += g_mps2_ * std::tan(att_x_rad_);
+      sum_y_ += g_mps2_ * std::tan(att_y_rad_);
+    }
     sum_x_ += true_ax_mps2 + bias_x_;
     sum_y_ += true_ay_mps2 + bias_y_;
     ++n_;
@@ -46,6 +55,10 @@ class Accelerometer {
   int sqrt_n_for_ = 0;     // the n that sigma_sum_ was computed for
   double sigma_sum_ = 0;   // noise_sigma_ * sqrt(n): the sigma of the sum of n samples' noise
   Rng noise_, walk_;
+  // Attitude error (issue 20): off when att_sigma_rad_ = 0 (its stream is then never drawn from).
+  double att_sigma_rad_ = 0, att_phi_ = 0, att_step_sigma_rad_ = 0, g_mps2_ = 0;
+  double att_x_rad_ = 0, att_y_rad_ = 0;
+  Rng att_;
 };
 
 }  // namespace uwbsim

@@ -59,19 +59,41 @@ FlowDeck::FlowDeck(const Scenario& s, uint64_t id)
   p_.flow_ticks = s.ticks_per_flow;
   p_.tof_ticks = s.ticks_per_tof;
   p_.tick_s = s.dt_s;
+  const Params& q = s.prefs;
+  if (q.err_flow_scale_sigma > 0 || q.err_flow_scale_mean != 0 || q.err_flow_gyro_bias_radps > 0 ||
+      q.err_flow_gyro_scale != 0 || q.err_tof_bias_m != 0) {
+    p_.errors = true;
+    Rng r(q.seed, id, Purpose::kErrFlow);
+    p_.scale = 1.0 + q.err_flow_scale_mean + r.normal(q.err_flow_scale_sigma);
+    p_.gyro_bias_x_radps = r.normal(q.err_flow_gyro_bias_radps);
+    p_.gyro_bias_y_radps = r.normal(q.err_flow_gyro_bias_radps);
+    p_.gyro_scale = q.err_flow_gyro_scale;
+    p_.tof_bias_m = q.err_tof_bias_m;
+  }
 }
 
-FlowDeck::Output FlowDeck::step(int64_t t, double x_m, double y_m, double height_m) {
+FlowDeck::Output FlowDeck::step(int64_t t, double x_m, double y_m, double height_m, double roll_rad, double pitch_rad) {
   Output out;
   const int64_t end = t + 1;  // the state given is the one at the end of tick t
   if (end % p_.flow_ticks == 0) {
-    flow_ = flow_frame(p_, x_m - x0_m_, y_m - y0_m_, height_m, p_.flow_ticks * p_.tick_s, flow_rng_);
+    const double frame_s = p_.flow_ticks * p_.tick_s;
+    double dx = x_m - x0_m_, dy = y_m - y0_m_;
+    if (p_.errors) {
+      // Issue 20: the deck's scale error, and the rotation its gyro compensation leaves (bias, factor error),
+      // as the equivalent displacement at height z (a pitch-up rotation reads as motion along -x, roll along +y).
+      dx = p_.scale * dx + height_m * (p_.gyro_bias_x_radps * frame_s - p_.gyro_scale * (pitch_rad - pitch0_rad_));
+      dy = p_.scale * dy + height_m * (p_.gyro_bias_y_radps * frame_s + p_.gyro_scale * (roll_rad - roll0_rad_));
+      roll0_rad_ = roll_rad;
+      pitch0_rad_ = pitch_rad;
+    }
+    flow_ = flow_frame(p_, dx, dy, height_m, frame_s, flow_rng_);
     x0_m_ = x_m;
     y0_m_ = y_m;
     out.flow = true;
   }
   if (end % p_.tof_ticks == 0) {
     tof_ = tof_read(height_m, tof_rng_);
+    if (p_.errors && tof_.valid) tof_.height_m += p_.tof_bias_m;
     out.tof = true;
   }
   return out;

@@ -78,6 +78,12 @@ struct FlowDeckParams {
   int flow_ticks = 10;      // sim ticks per flow frame (100 Hz at 1 kHz)
   int tof_ticks = 100;      // sim ticks per ToF reading (10 Hz at 1 kHz)
   double tick_s = 0.001;    // one sim tick
+  // Errors that persist (issue 20), this deck's own draws: the counts are made from
+  // scale * dx + z (gyro_bias * T + gyro_scale * (rotation over the frame)), the ToF reads z + tof_bias.
+  bool errors = false;
+  double scale = 1.0;
+  double gyro_bias_x_radps = 0, gyro_bias_y_radps = 0, gyro_scale = 0;
+  double tof_bias_m = 0;
 };
 
 /// One flow frame from the true displacement (dx, dy) over frame_s at height z.
@@ -102,7 +108,7 @@ class FlowDeck {
   struct Output {
     bool flow = false, tof = false;
   };
-  Output step(int64_t t, double x_m, double y_m, double height_m);
+  Output step(int64_t t, double x_m, double y_m, double height_m, double roll_rad = 0, double pitch_rad = 0);
   const FlowReading& flow() const { return flow_; }
   const TofReading& tof() const { return tof_; }
 
@@ -110,6 +116,7 @@ class FlowDeck {
   FlowDeckParams p_;
   Rng flow_rng_, tof_rng_;
   double x0_m_ = 0, y0_m_ = 0;
+  double roll0_rad_ = 0, pitch0_rad_ = 0;  // the attitude at the frame's start (issue 20: gyro compensation)
   FlowReading flow_;
   TofReading tof_;
 };

@@ -1,0 +1,434 @@
+#!/usr/bin/env python3
+"""Fits the errors that persist (issue 20, SPEC 3.7) to the shared data and writes the preset.
+
+  fit_persistent.py [--static TAR] [--flights TAR] [--out-dir DIR]
+
+Data (../shared/data, README there; cite them where the results are used):
+  * UTIL static dataset (W. Zhao, A. Goudar, X. Qiao, A. P. Schoellig, "UTIL: An
+    Ultra-wideband Time-difference-of-arrival Indoor Localization Dataset", IJRR 2024):
+    per placement the median and MAD of the error; the placement model
+    (persistent_model.py) and its leave-one-placement-out validation;
+  * two UTIL flights (util-flights.tar.xz): TDoA3 (0426-traj15) and TDoA2
+    (const3-tdoa2-obs-log1) residuals against Vicon -> per-anchor offsets (least squares
+    over the pair medians) and a variogram of the per-pair residuals against the tag's
+    displacement -> nugget (noise), sill (link bias) and correlation length; the IMU
+    against Vicon -> accelerometer noise, bias, bias walk (Allan deviation) and the slow
+    horizontal acceleration error (attitude); the Flowdeck's counts against Vicon ->
+    its scale and gyro-compensation factor; the ToF against Vicon -> its bias;
+  * MILUV peer ranging (Shalaby et al., IJRR 2025): antenna-delay shares per radio.
+
+Writes (into DIR, default the tree):
+  conf/errors/measured.xml        the preset (fitted values + what the filter is told)
+  docs/channel/persistent_report.md, docs/channel/lopo.csv, docs/channel/placements.csv
+Deterministic: no random draws except a fixed-seed subsample for the variogram; rounded output.
+"""
+import argparse
+import os
+import sys
+import tarfile
+import tempfile
+
+import numpy as np
+import pandas as pd
+from scipy import optimize, signal
+from scipy.spatial.transform import Rotation
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import persistent_model as pm  # noqa: E402
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+DATA = os.path.join(REPO, "..", "shared", "data")
+LEVER_M = np.array([-0.01245, 0.00127, 0.0908])  # UWB tag on the body (the UTIL scripts' value)
+G = 9.81
+MODEL_COUNTS_PER_RAD = 35.0 / 0.716736 / 0.1  # the simulator's and upstream mm_flow.c's PMW3901 model
+UPSTREAM_OMEGA_FACTOR = 1.25                   # upstream mm_flow.c subtracts 1.25 x the gyro rate
+
+# The flow's scale error is one value per deck: a frame's share of it is covered as if N frames
+# (one second at 100 Hz) shared one draw, R + N E[x^2] (the rule of robust=nlos, docs/channel.md).
+FLOW_SHARED_FRAMES = 100
+# What the filter is told (chosen once, for every scenario and scheme; docs/errors.md says why).
+FILTER = {
+    "robust": "cauchy",  # heavy-tailed in-flight TDOA (12.6 % beyond 0.5 m on the TDoA3 flight)
+}
+
+
+def unpack(tar, tmp):
+    with tarfile.open(tar) as t:
+        t.extractall(tmp, filter="data") if hasattr(tarfile, "data_filter") else t.extractall(tmp)
+
+
+def mad(v):
+    v = np.asarray(v)
+    return float(1.4826 * np.median(np.abs(v - np.median(v))))
+
+
+# --- flights: UWB ----------------------------------------------------------------------------
+
+def flight_residuals(d):
+    an = pd.read_csv(os.path.join(d, "anchors.csv")).set_index("id")
+    gt = pd.read_csv(os.path.join(d, "gt_pose.csv"))
+    td = pd.read_csv(os.path.join(d, "tdoa.csv"))
+    rot = Rotation.from_quat(gt[["qx", "qy", "qz", "qw"]].to_numpy())
+    p = gt[["x_m", "y_m", "z_m"]].to_numpy() + rot.apply(LEVER_M)
+    P = np.column_stack([np.interp(td.t_s, gt.t_s, p[:, k]) for k in range(3)])
+    A = an.loc[td.idA][["x_m", "y_m", "z_m"]].to_numpy()
+    B = an.loc[td.idB][["x_m", "y_m", "z_m"]].to_numpy()
+    # tdoa_m = |p - a_B| - |p - a_A| (util-flights.md, checked against the truth)
+    r = td.tdoa_m.to_numpy() - (np.linalg.norm(P - B, axis=1) - np.linalg.norm(P - A, axis=1))
+    ok = (P[:, 2] > 0.3) & (np.abs(td.tdoa_m.to_numpy()) <= np.linalg.norm(A - B, axis=1))  # airborne, possible
+    out = td[ok].copy()
+    out["r"] = r[ok]
+    out["x"], out["y"], out["z"] = P[ok, 0], P[ok, 1], P[ok, 2]
+    return out, int((~ok).sum())
+
+
+def anchor_offsets(td):
+    g = td.groupby(["idA", "idB"]).r.agg(["count", "median"]).reset_index()
+    n = 8
+    A = np.zeros((len(g) + 1, n))
+    y = np.zeros(len(g) + 1)
+    w = np.ones(len(g) + 1)
+    for k, (a, b, c, m) in enumerate(g.itertuples(index=False)):
+        A[k, int(b)] += 1
+        A[k, int(a)] -= 1
+        y[k] = m
+        w[k] = np.sqrt(c)
+    A[-1, :] = 1  # offsets sum to zero (only differences are seen)
+    w[-1] = 100
+    o, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
+    res = y[:-1] - A[:-1] @ o
+    return o, float(np.std(o, ddof=1)), float(np.std(res, ddof=1)), len(g)
+
+
+def variogram(td, edges=(0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)):
+    """Robust variogram of the per-pair residual (its median removed) against the tag's displacement,
+    pairs of samples of the same anchor pair more than 50 ms apart; fit nugget + sill (1 - exp(-(h/L)^2))."""
+    edges = np.asarray(edges)
+    td = td.copy()
+    td["rc"] = td.r - td.groupby(["idA", "idB"]).r.transform("median")
+    acc = [[] for _ in edges[:-1]]
+    rng = np.random.default_rng(20)
+    for _, g in td.groupby(["idA", "idB"]):
+        if len(g) < 30:
+            continue
+        g = g.sort_values("t_s")
+        t, X, v = g.t_s.to_numpy(), g[["x", "y", "z"]].to_numpy(), g.rc.to_numpy()
+        i, j = rng.integers(0, len(g), 20000), rng.integers(0, len(g), 20000)
+        m = (i != j) & (np.abs(t[i] - t[j]) > 0.05)
+        i, j = i[m], j[m]
+        h = np.linalg.norm(X[i] - X[j], axis=1)
+        k = np.digitize(h, edges) - 1
+        for kk in range(len(edges) - 1):
+            acc[kk].append(v[i][k == kk] - v[j][k == kk])
+    hs, gs = [], []
+    for kk in range(len(edges) - 1):
+        dv = np.concatenate(acc[kk])
+        if len(dv) < 50:
+            continue
+        hs.append(0.5 * (edges[kk] + edges[kk + 1]))
+        gs.append(mad(dv) ** 2 / 2)
+    hs, gs = np.array(hs), np.array(gs)
+    f = lambda p, h: p[0] ** 2 + p[1] ** 2 * (1 - np.exp(-(h / p[2]) ** 2))  # noqa: E731
+    res = optimize.least_squares(lambda p: (f(p, hs) - gs) / gs, [0.1, 0.05, 0.5], bounds=([0, 0, 0.01], [1, 1, 10]))
+    nugget, sill, ell = (float(v) for v in res.x)
+    return {"h": hs, "gamma": gs, "nugget_m": nugget, "pair_bias_m": sill, "corr_m": ell}
+
+
+# --- flights: IMU, flow, ToF -----------------------------------------------------------------
+
+def imu_errors(d):
+    imu = pd.read_csv(os.path.join(d, "imu.csv"))
+    gt = pd.read_csv(os.path.join(d, "gt_pose.csv"))
+    rest = imu[imu.t_s < 3.0]  # on the ground before take-off
+    noise = float(np.mean([rest.acc_x_mps2.std(), rest.acc_y_mps2.std()]))
+    gyro_bias = float(np.sqrt(np.mean(rest[["gyro_x_radps", "gyro_y_radps"]].mean().to_numpy() ** 2)))
+    t = np.arange(max(imu.t_s.min(), gt.t_s.min()) + 1, min(imu.t_s.max(), gt.t_s.max()) - 1, 0.01)
+    pos = np.column_stack([np.interp(t, gt.t_s, gt[c]) for c in ["x_m", "y_m", "z_m"]])
+    q = np.column_stack([np.interp(t, gt.t_s, gt[c]) for c in ["qx", "qy", "qz", "qw"]])
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    f = np.column_stack([np.interp(t, imu.t_s, signal.savgol_filter(imu[c].to_numpy(), 21, 2))
+                         for c in ["acc_x_mps2", "acc_y_mps2", "acc_z_mps2"]])
+    aw = Rotation.from_quat(q).apply(f) - np.array([0, 0, G])
+    b, a = signal.butter(2, 2.0 / 50)  # 2 Hz: what the position filter integrates
+    pdd = np.gradient(np.gradient(signal.filtfilt(b, a, pos, axis=0), 0.01, axis=0), 0.01, axis=0)
+    e = (signal.filtfilt(b, a, aw, axis=0) - pdd)[pos[:, 2] > 0.3, :2]
+    mean = e.mean(axis=0)
+    ec = e - mean
+    sd = float(np.sqrt(np.mean(ec ** 2)))
+    taus = []
+    for k in range(2):
+        ac = np.correlate(ec[:, k], ec[:, k], "full")[len(ec) - 1:]
+        ac /= ac[0]
+        taus.append(float(np.argmax(ac < np.exp(-1)) * 0.01))
+    adev = {}
+    for tau in (1.0, 2.0, 4.0, 8.0):
+        m = int(tau / 0.01)
+        nb = len(ec) // m
+        adev[tau] = float(np.mean([np.sqrt(0.5 * np.mean(np.diff(ec[: nb * m, k].reshape(nb, m).mean(1)) ** 2))
+                                   for k in range(2)]))
+    # A random walk of density K has Allan deviation K sqrt(tau / 3): the largest tau bounds K.
+    walk_bound = adev[8.0] / np.sqrt(8.0 / 3.0)
+    return {"noise_mps2": noise, "bias_mps2": float(np.sqrt(np.mean(mean ** 2))), "slow_sd_mps2": sd,
+            "slow_tau_s": float(np.mean(taus)), "adev": adev, "walk_bound": float(walk_bound), "gyro_bias_radps": gyro_bias}
+
+
+def flow_errors(d):
+    fl = pd.read_csv(os.path.join(d, "flow.csv"))
+    gt = pd.read_csv(os.path.join(d, "gt_pose.csv"))
+    imu = pd.read_csv(os.path.join(d, "imu.csv"))
+    tof = pd.read_csv(os.path.join(d, "tof.csv"))
+    tt = fl.t_s.to_numpy()
+    dt = np.diff(tt, prepend=np.nan)
+    tg = gt.t_s.to_numpy()
+    b, a = signal.butter(2, 5.0 / 50)
+    sm = signal.filtfilt(b, a, gt[["x_m", "y_m", "z_m"]].to_numpy(), axis=0)
+    p1 = np.column_stack([np.interp(tt, tg, sm[:, k]) for k in range(3)])
+    p0 = np.column_stack([np.interp(tt - dt, tg, sm[:, k]) for k in range(3)])
+    q = np.column_stack([np.interp(tt, tg, gt[c]) for c in ["qx", "qy", "qz", "qw"]])
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    db = Rotation.from_quat(q).inv().apply(p1 - p0)
+    z = p1[:, 2]
+    gyr = np.column_stack([np.interp(tt, imu.t_s, imu[c]) for c in ["gyro_x_radps", "gyro_y_radps"]])
+    ok = (z > 0.3) & (dt > 0.005) & (dt < 0.03)
+    # flowdeck_v1v2.c: body-x motion is -dpixel_y, body-y motion -dpixel_x
+    mx, my = -fl.dpixel_y.to_numpy(), -fl.dpixel_x.to_numpy()
+    out = {}
+    for name, m, dd, om in (("x", mx, db[:, 0], gyr[:, 1]), ("y", my, db[:, 1], gyr[:, 0])):
+        X = np.column_stack([dd[ok] / z[ok], om[ok] * dt[ok]])
+        c, *_ = np.linalg.lstsq(X, m[ok], rcond=None)
+        out[name] = {"counts_per_rad": float(c[0]), "gyro_counts_per_rad": float(abs(c[1])),
+                     "res_counts": float(np.std(m[ok] - X @ c))}
+    scale = np.mean([out[k]["counts_per_rad"] for k in "xy"]) / MODEL_COUNTS_PER_RAD - 1
+    scale_sd = abs(out["x"]["counts_per_rad"] - out["y"]["counts_per_rad"]) / 2 / MODEL_COUNTS_PER_RAD
+    # The counts a rotation leaves after upstream's compensation (1.25 x the model's counts per radian),
+    # as a fraction of the model's counts per radian: what the filter reads as displacement.
+    gyro_left = np.mean([UPSTREAM_OMEGA_FACTOR * MODEL_COUNTS_PER_RAD - out[k]["gyro_counts_per_rad"] for k in "xy"]) \
+        / MODEL_COUNTS_PER_RAD
+    # The filter's own model (the model's counts per radian, exact compensation) against the data: its
+    # residual, and the typical counts of a frame in flight.
+    fw = [mx[ok] - MODEL_COUNTS_PER_RAD * (db[ok, 0] / z[ok] - UPSTREAM_OMEGA_FACTOR * gyr[ok, 1] * dt[ok]),
+          my[ok] - MODEL_COUNTS_PER_RAD * (db[ok, 1] / z[ok] + UPSTREAM_OMEGA_FACTOR * gyr[ok, 0] * dt[ok])]
+    fw_rms = float(np.sqrt(np.mean(np.concatenate(fw) ** 2)))
+    typical_counts = float(MODEL_COUNTS_PER_RAD * np.median(np.hypot(db[ok, 0], db[ok, 1]) / z[ok]))
+    zt = np.interp(tof.t_s, tg, gt.z_m)
+    air = zt > 0.3
+    e = tof.tof_m[air] - zt[air]
+    return {"axes": out, "fw_rms_counts": fw_rms, "typical_counts": typical_counts, "scale_mean": float(scale), "scale_sd": float(scale_sd), "gyro_left": float(gyro_left),
+            "tof_bias_m": float(np.median(e)), "tof_mad_m": mad(e), "n": int(ok.sum())}
+
+
+def miluv_delays(d):
+    mr = pd.read_csv(os.path.join(d, "ranges.csv"))
+    mr["raw_err"] = mr.range_raw_m - mr.gt_range_m
+    g = mr[mr.kind == "inter-robot"]
+    ids = sorted(set(g.from_id) | set(g.to_id))
+    ix = {k: i for i, k in enumerate(ids)}
+    res = {}
+    for col in ("raw_err", "err_m"):
+        pm_ = g.groupby(["from_id", "to_id"])[col].median().reset_index()
+        A = np.zeros((len(pm_), len(ids)))
+        for k, (a, b, _) in enumerate(pm_.itertuples(index=False)):
+            A[k, ix[a]] += 1
+            A[k, ix[b]] += 1
+        share, *_ = np.linalg.lstsq(A, pm_[col].to_numpy(), rcond=None)
+        res[col] = (float(np.mean(share)), float(np.std(share, ddof=1)))
+    return {"raw_pair_mean_m": 2 * res["raw_err"][0], "raw_share_sd_m": res["raw_err"][1],
+            "calibrated_share_sd_m": res["err_m"][1], "calibrated_mad_m": mad(g.err_m),
+            "calibrated_median_m": float(g.err_m.median()), "calibrated_sd_m": float(g.err_m.std())}
+
+
+# --- outputs -----------------------------------------------------------------------------------
+
+def r5(v):
+    return f"{v:.5g}"
+
+
+def write_preset(path, vals):
+    L = ['<?xml version="1.0"?>',
+         "<!-- The preset errors=measured (issue 20, docs/errors.md). Generated by scripts/channel/fit_persistent.py",
+         "     (make channel-fit) from ../shared/data: the UTIL static dataset and two UTIL flights (W. Zhao, A. Goudar,",
+         "     X. Qiao, A. P. Schoellig, IJRR 2024) and the MILUV peer-ranging file (Shalaby et al., IJRR 2025);",
+         "     do not edit by hand. Applied where errors=measured is set (command-line order; a preferences",
+         "     file's later values win). The filter's settings at the end are chosen once, for every scenario",
+         "     and scheme (docs/errors.md, \"What the filter is told\"). -->",
+         "<parameters>"]
+    for key, value, why in vals:
+        L.append(f"  <!-- {why} -->")
+        L.append(f"  <{key}>{value}</{key}>")
+    L.append("</parameters>")
+    with open(path, "w") as f:
+        f.write("\n".join(L) + "\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--static", default=os.path.join(DATA, "util-static-dataset.tar.xz"))
+    ap.add_argument("--flights", default=os.path.join(DATA, "util-flights.tar.xz"))
+    ap.add_argument("--out-dir", default=REPO)
+    a = ap.parse_args()
+    for f in (a.static, a.flights):
+        if not os.path.isfile(f):
+            print(f"fit_persistent: {f}: no such file (expected the shared data tarball)", file=sys.stderr)
+            return 2
+    with tempfile.TemporaryDirectory(prefix="uwbsim-persist-") as tmp:
+        unpack(a.static, tmp)
+        unpack(a.flights, tmp)
+        df = pm.placements(os.path.join(tmp, "static-dataset"))
+        fd = os.path.join(tmp, "util-flights")
+        t3, t3_drop = flight_residuals(os.path.join(fd, "0426-traj15"))
+        t2, t2_drop = flight_residuals(os.path.join(fd, "const3-tdoa2-obs-log1"))
+        t2_los = t2[~t2.idA.isin([5, 6])]  # pairs 5-6 and 6-7 cross the obstacles (util-flights.md)
+        off3, off3_sd, off3_res, off3_pairs = anchor_offsets(t3)
+        off2, off2_sd, off2_res, off2_pairs = anchor_offsets(t2_los)
+        v3, v2 = variogram(t3), variogram(t2_los)
+        imu2 = imu_errors(os.path.join(fd, "const3-tdoa2-obs-log1"))
+        imu3 = imu_errors(os.path.join(fd, "0426-traj15"))
+        flow = flow_errors(os.path.join(fd, "const3-tdoa2-obs-log1"))
+        twr = miluv_delays(os.path.join(fd, "miluv-rangedev-20240203"))
+
+    # LOS geometry: the feature set with the smallest leave-one-placement-out error.
+    los_choice = {}
+    for name, feats in pm.LOS_FEATURES.items():
+        r = pd.DataFrame(pm.lopo(df, "los", feats))
+        los_choice[name] = float(np.sqrt(np.mean((r.median_m - r.bias_q50_m) ** 2)))
+    best = min(los_choice, key=lambda k: (round(los_choice[k], 6), k))
+    lopo_rows = []
+    for g in pm.group_order(df.group.unique()):
+        lopo_rows += pm.lopo(df, g, pm.LOS_FEATURES[best] if g == "los" else [])
+    lopo = pd.DataFrame(lopo_rows)
+    los_model = pm.GroupModel(df[df.group == "los"], pm.LOS_FEATURES[best])
+    los_sep = df[df.group == "los"].sep
+
+    out_conf = os.path.join(a.out_dir, "conf", "errors")
+    out_docs = os.path.join(a.out_dir, "docs", "channel")
+    os.makedirs(out_conf, exist_ok=True)
+    os.makedirs(out_docs, exist_ok=True)
+    df.round(5).to_csv(os.path.join(out_docs, "placements.csv"), index=False, lineterminator="\n")
+    lopo.round(5).to_csv(os.path.join(out_docs, "lopo.csv"), index=False, lineterminator="\n")
+
+    c = dict(zip(["c0"] + pm.LOS_FEATURES[best], los_model.coef))
+    link_sigma = v3["pair_bias_m"] / np.sqrt(2.0)  # a pair's field is the difference of two links' fields
+    tdoa_told = np.sqrt(v3["nugget_m"] ** 2 + v3["pair_bias_m"] ** 2 + 2 * off3_sd ** 2)
+    att_deg = np.degrees(imu2["slow_sd_mps2"] / G)
+    vals = [
+        ("sigma_tdoa_m", r5(v3["nugget_m"]), "TDoA3 flight: the variogram's nugget (per-pair noise at zero displacement)"),
+        ("err_tdoa_anchor_offset_sigma_m", r5(off3_sd),
+         f"TDoA3 flight: spread of the per-anchor offsets fitted to {off3_pairs} pair medians (TDoA2 flight: {off2_sd:.3f})"),
+        ("err_link_bias_sigma_m", r5(link_sigma),
+         f"TDoA3 flight: the variogram's sill {v3['pair_bias_m']:.3f} m per pair / sqrt 2 (TDoA2 LOS pairs: {v2['pair_bias_m']:.3f})"),
+        ("err_link_bias_corr_m", r5(v3["corr_m"]), f"TDoA3 flight: the variogram's length (TDoA2: {v2['corr_m']:.3f} m)"),
+        ("err_tdoa_sep_bias_m", r5(c.get("c0", 0.0)), f"static LOS: placement median = c0 + c1 sep ({best}, chosen by LOPO)"),
+        ("err_tdoa_sep_bias_per_m", r5(c.get("sep", 0.0)), "static LOS: c1"),
+        ("err_tdoa_sep_min_m", r5(float(los_sep.min())), "static LOS: the separations the fit saw"),
+        ("err_tdoa_sep_max_m", r5(float(los_sep.max())), "static LOS: the separations the fit saw"),
+        ("err_anchor_survey_sigma_m", "0.01",
+         "not in the data: a tape/laser survey of the anchors, 1 cm per axis (assumption, docs/errors.md)"),
+        ("err_twr_calibrated", "true", "the antenna delays calibrated, as in the MILUV ranges (range_m)"),
+        ("err_twr_delay_mean_m", r5(twr["raw_pair_mean_m"]), "MILUV inter-robot: raw (uncalibrated) range bias of a pair"),
+        ("err_twr_delay_sigma_m", r5(twr["raw_share_sd_m"]), "MILUV inter-robot: spread of the radios' raw shares"),
+        ("err_twr_delay_residual_m", r5(twr["calibrated_share_sd_m"]), "MILUV inter-robot: spread of the calibrated shares"),
+        ("accel_noise_sigma_mps2", r5(imu2["noise_mps2"]), "TDoA2 flight (Flowdeck vehicle) IMU at rest: per-sample noise"),
+        ("accel_bias_sigma_mps2", r5(imu2["bias_mps2"]), "TDoA2 flight: mean horizontal acceleration error airborne (rms of the axes)"),
+        ("accel_bias_walk_mps2_sqrt_s", r5(imu2["walk_bound"]),
+         "TDoA2 flight: bound from the Allan deviation at 8 s (no walk is visible below it)"),
+        ("err_attitude_sigma_deg", r5(att_deg), "TDoA2 flight: slow (2 Hz) horizontal acceleration error as a tilt, g tan(e)"),
+        ("err_attitude_tau_s", r5(imu2["slow_tau_s"]), "TDoA2 flight: its 1/e correlation time"),
+        ("err_flow_scale_mean", r5(flow["scale_mean"]), "TDoA2 flight: Flowdeck counts per radian against the model's 488"),
+        ("err_flow_scale_sigma", r5(flow["scale_sd"]), "TDoA2 flight: half the difference of the two axes' scales"),
+        ("err_flow_gyro_scale", r5(flow["gyro_left"]), "TDoA2 flight: rotation left after upstream's 1.25 x compensation"),
+        ("err_flow_gyro_bias_radps", r5(imu2["gyro_bias_radps"]), "TDoA2 flight: gyro mean at rest"),
+        ("err_tof_bias_m", r5(flow["tof_bias_m"]), "TDoA2 flight: ToF against Vicon, airborne"),
+        # What the filter is told: the same fitted values, once.
+        ("ekf_sigma_tdoa_m", r5(tdoa_told), "told: the TDOA error's whole spread (nugget, link fields, anchor offsets)"),
+        ("ekf_accel_noise_sigma_mps2", r5(imu2["noise_mps2"]), "told: the accelerometer noise"),
+        ("ekf_accel_bias_sigma_mps2", r5(imu2["bias_mps2"]), "told: the bias spread"),
+        ("ekf_bias_walk_mps2_sqrt_s", r5(max(imu2["walk_bound"], imu2["slow_sd_mps2"] * np.sqrt(2 / imu2["slow_tau_s"]))),
+         "told: the walk that covers the attitude error's process (sigma sqrt(2 / tau))"),
+        ("ekf_flow_sigma_counts", r5(np.sqrt(flow["fw_rms_counts"] ** 2 + FLOW_SHARED_FRAMES *
+                                             (flow["scale_mean"] * flow["typical_counts"]) ** 2)),
+         f"told: the firmware model's residual {flow['fw_rms_counts']:.2f} counts, and the scale error on the flight's "
+         f"typical {flow['typical_counts']:.2f} counts shared by {FLOW_SHARED_FRAMES} frames (1 s)"),
+        ("robust", FILTER["robust"], "told: heavy-tailed in-flight TDOA; Cauchy kernel, gate 5 sigma"),
+    ]
+    write_preset(os.path.join(out_conf, "measured.xml"), vals)
+
+    # --- report ---
+    L = ["# Errors that persist: the fit (issue 20)", "",
+         "Generated by `scripts/channel/fit_persistent.py` (`make channel-fit`); the model is in `docs/errors.md`.",
+         "Data: UTIL static dataset and two UTIL flights (W. Zhao, A. Goudar, X. Qiao, A. P. Schoellig, *UTIL: An",
+         "Ultra-wideband Time-difference-of-arrival Indoor Localization Dataset*, IJRR 2024); MILUV",
+         "(Shalaby et al., *MILUV: A Multi-UAV Indoor Localization dataset with UWB and Vision*, IJRR 2025).", "",
+         "## Leave-one-placement-out (the acceptance)", "",
+         "Each placement predicted by its group's model fitted without it: the median inside the predicted",
+         "2.5-97.5 % interval of the placement bias, the MAD-sigma within +-30 % of the predicted noise.",
+         "In sample: the same model fitted on all placements of the group.", "",
+         "| group | placements | median inside | MAD within 30 % | both | in-sample: median inside | MAD within 30 % |",
+         "|---|---|---|---|---|---|---|"]
+    for g in pm.group_order(df.group.unique()):
+        gd = df[df.group == g]
+        feats = pm.LOS_FEATURES[best] if g == "los" else []
+        r = lopo[lopo.group == g] if len(lopo) else lopo
+        if len(gd) < len(feats) + 3:
+            L.append(f"| {g} | {len(gd)} | — | — | — | — | — |")
+            continue
+        m = pm.GroupModel(gd, feats)
+        ins = [m.predict(row) for _, row in gd.iterrows()]
+        in_med = np.mean([p["bias_q025_m"] <= mm <= p["bias_q975_m"] for p, mm in zip(ins, gd.median_m)])
+        in_mad = np.mean([abs(md - p["noise_mad_m"]) <= 0.3 * p["noise_mad_m"] for p, md in zip(ins, gd.mad_m)])
+        L.append(f"| {g} | {len(r)} | {r.median_inside.mean():.0%} | {r.mad_within_30pct.mean():.0%} | "
+                 f"{r.both.mean():.0%} | {in_med:.0%} | {in_mad:.0%} |")
+    L += ["", f"All placements with a LOPO prediction: {len(lopo)}; median inside {lopo.median_inside.mean():.1%}, "
+          f"MAD within 30 % {lopo.mad_within_30pct.mean():.1%}, both {lopo.both.mean():.1%}. "
+          "A group of one placement (metal multipath) cannot be left out.", "",
+          "LOS feature sets (LOPO RMSE of the predicted median, m): " +
+          ", ".join(f"{k} {v:.4f}" for k, v in los_choice.items()) + f"; chosen: **{best}**, "
+          "coefficients " + ", ".join(f"{k} = {v:+.5f}" for k, v in c.items()) +
+          f" (sep in m; residual s = {los_model.s:.4f} m).", "",
+          "Placements that miss (LOPO):", "",
+          "| placement | median | MAD | predicted interval | predicted noise |", "|---|---|---|---|---|"]
+    for _, r in lopo[~lopo.both].iterrows():
+        L.append(f"| {r.placement} | {r.median_m:+.3f} | {r.mad_m:.3f} | [{r.bias_q025_m:+.3f}, {r.bias_q975_m:+.3f}] | "
+                 f"{r.noise_mad_m:.3f} |")
+    L += ["", "## Flights: the TDOA residual against Vicon", "",
+          f"Airborne (z > 0.3 m), physically possible values only (dropped: TDoA3 {t3_drop}, TDoA2 {t2_drop} rows).", "",
+          "| flight | rows | anchor offsets sd | pair residual after offsets | nugget | pair bias (sill) | correlation length |",
+          "|---|---|---|---|---|---|---|",
+          f"| 0426-traj15 (TDoA3) | {len(t3)} | {off3_sd:.3f} m | {off3_res:.3f} m | {v3['nugget_m']:.3f} m | "
+          f"{v3['pair_bias_m']:.3f} m | {v3['corr_m']:.3f} m |",
+          f"| const3 (TDoA2, LOS pairs) | {len(t2_los)} | {off2_sd:.3f} m | {off2_res:.3f} m | {v2['nugget_m']:.3f} m | "
+          f"{v2['pair_bias_m']:.3f} m | {v2['corr_m']:.3f} m |", "",
+          "Offsets (m, anchors 0..7): TDoA3 " + " ".join(f"{v:+.3f}" for v in off3) + "; TDoA2 " +
+          " ".join(f"{v:+.3f}" for v in off2) + ". TDoA2 pairs only consecutive anchors (a ring), so its offsets are",
+          "as many unknowns as pairs and fit exactly; TDoA3 has 56 ordered pairs for 8 offsets.", "",
+          "Variogram (robust: MAD of the differences squared / 2) against the tag's displacement h:", "",
+          "| h [m] | " + " | ".join(f"{h:.3f}" for h in v3["h"]) + " |", "|---|" + "---|" * len(v3["h"]),
+          "| TDoA3 sqrt(gamma) [m] | " + " | ".join(f"{np.sqrt(g):.3f}" for g in v3["gamma"]) + " |",
+          "| TDoA2 sqrt(gamma) [m] | " + " | ".join(f"{np.sqrt(g):.3f}" for g in v2["gamma"]) + " |", "",
+          "## Flights: IMU, flow, ToF; MILUV: TWR", "",
+          "| quantity | TDoA2 flight (Flowdeck) | TDoA3 flight |", "|---|---|---|",
+          f"| accelerometer noise at rest, per sample [m/s²] | {imu2['noise_mps2']:.4f} | {imu3['noise_mps2']:.4f} |",
+          f"| mean horizontal acceleration error airborne [m/s²] | {imu2['bias_mps2']:.3f} | {imu3['bias_mps2']:.3f} |",
+          f"| its slow (2 Hz) spread [m/s²] / 1/e time [s] | {imu2['slow_sd_mps2']:.3f} / {imu2['slow_tau_s']:.2f} | "
+          f"{imu3['slow_sd_mps2']:.3f} / {imu3['slow_tau_s']:.2f} |",
+          "| Allan deviation at 1, 2, 4, 8 s [m/s²] | " + ", ".join(f"{v:.4f}" for v in imu2["adev"].values()) + " | " +
+          ", ".join(f"{v:.4f}" for v in imu3["adev"].values()) + " |",
+          f"| bias-walk bound [m/s²/√s] | {imu2['walk_bound']:.4f} | {imu3['walk_bound']:.4f} |", "",
+          f"Flow (TDoA2 flight, {flow['n']} frames): counts per radian of translation x {flow['axes']['x']['counts_per_rad']:.1f}, "
+          f"y {flow['axes']['y']['counts_per_rad']:.1f} (model {MODEL_COUNTS_PER_RAD:.1f}: scale error {flow['scale_mean']:+.3f}); "
+          f"counts per radian of rotation x {flow['axes']['x']['gyro_counts_per_rad']:.1f}, y {flow['axes']['y']['gyro_counts_per_rad']:.1f} "
+          f"(upstream subtracts {UPSTREAM_OMEGA_FACTOR * MODEL_COUNTS_PER_RAD:.1f}: {flow['gyro_left']:+.3f} of the rotation is left); "
+          f"residual {flow['axes']['x']['res_counts']:.2f} / {flow['axes']['y']['res_counts']:.2f} counts. "
+          f"ToF: bias {flow['tof_bias_m']:+.4f} m, MAD {flow['tof_mad_m']:.4f} m.", "",
+          f"MILUV inter-robot TWR: raw (uncalibrated) pair bias {twr['raw_pair_mean_m']:+.3f} m, per-radio share spread "
+          f"{twr['raw_share_sd_m']:.3f} m; calibrated: median {twr['calibrated_median_m']:+.3f} m, MAD {twr['calibrated_mad_m']:.3f} m, "
+          f"sd {twr['calibrated_sd_m']:.3f} m, per-radio share spread {twr['calibrated_share_sd_m']:.3f} m.", ""]
+    with open(os.path.join(out_docs, "persistent_report.md"), "w") as f:
+        f.write("\n".join(L))
+    print(f"LOPO: {len(lopo)} placements, both criteria {lopo.both.mean():.1%}; LOS features: {best}")
+    for key, value, _ in vals:
+        print(f"  {key} = {value}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,119 @@
+// Errors that persist (issue 20): off draws nothing and changes no bit; each term is what its
+// preference says (link fields with the stated spread and correlation, anchor offsets in d_ij,
+// antenna delays in TWR); the preset applies its file and is deterministic in every engine.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "errors/persistent_errors.h"
+#include "radio/tdoa_measurement.h"
+#include "test_util.h"
+#include "uwbsim/error.h"
+#include "uwbsim/scenario.h"
+
+namespace uwbsim {
+namespace {
+
+TEST(PersistentErrors, OffBuildsNoModelAndChangesNoBit) {
+  EXPECT_EQ(test::scenario({})->errors, nullptr);
+  EXPECT_EQ(test::scenario({"errors=off"})->errors, nullptr);
+  // Knobs of terms that are off (a correlation length, an attitude time, calibration without residual) draw nothing.
+  Params a = test::params({"duration_s=10"});
+  Params b = test::params({"duration_s=10", "err_link_bias_corr_m=3", "err_attitude_tau_s=9", "err_twr_calibrated=true"});
+  EXPECT_EQ(test::run(a).trace_hash, test::run(b).trace_hash);
+}
+
+TEST(PersistentErrors, LinkFieldHasItsSpreadAndCorrelation) {
+  // Over many links: variance sigma^2 at one point, correlation exp(-(h/L)^2) between points h apart.
+  Params p = test::params({"err_link_bias_sigma_m=0.2", "err_link_bias_corr_m=0.5"});
+  const int n = 4000;
+  double s00 = 0, s01 = 0, s11 = 0, far = 0;
+  for (int k = 0; k < n; ++k) {
+    const errors::LinkField f = errors::draw_link_field(p, static_cast<uint64_t>(k), k % 8);
+    const double a = f.at(1.0, 2.0), b = f.at(1.5, 2.0), c = f.at(4.0, -3.0);
+    s00 += a * a;
+    s11 += b * b;
+    s01 += a * b;
+    far += a * c;
+  }
+  EXPECT_NEAR(std::sqrt(s00 / n), 0.2, 0.01);
+  EXPECT_NEAR(s01 / std::sqrt(s00 * s11), std::exp(-1.0), 0.05);  // h = L
+  EXPECT_NEAR(far / s00, 0.0, 0.06);
+  // One link's field is smooth: 1 cm apart, nearly the same value.
+  const errors::LinkField f = errors::draw_link_field(p, 3, 2);
+  EXPECT_NEAR(f.at(0.0, 0.0), f.at(0.01, 0.0), 0.01);
+}
+
+TEST(PersistentErrors, AnchorOffsetsAndPairBiasEnterTheTdoaDifference) {
+  // No noise, only offsets and the separation term: d_ij - truth = o_j - o_i + b(sep) (i < j), antisymmetric.
+  auto s = test::scenario({"sigma_tdoa_m=0", "err_tdoa_anchor_offset_sigma_m=0.1", "err_tdoa_sep_bias_m=0.15",
+                           "err_tdoa_sep_bias_per_m=-0.02", "err_tdoa_sep_min_m=2", "err_tdoa_sep_max_m=9"});
+  ASSERT_NE(s->errors, nullptr);
+  const errors::ErrorModel& e = *s->errors;
+  EXPECT_NE(e.anchor_offset_m(0), e.anchor_offset_m(1));
+  const std::vector<errors::LinkField> none;
+  const double sep01 = std::hypot(s->prefs.anchors[1].x_m - s->prefs.anchors[0].x_m, s->prefs.anchors[1].y_m - s->prefs.anchors[0].y_m);
+  const double b01 = 0.15 - 0.02 * std::min(9.0, std::max(2.0, sep01));
+  EXPECT_NEAR(errors::tdoa_persistent_m(e, none, 0, 1, 0, 0), e.anchor_offset_m(1) - e.anchor_offset_m(0) + b01, 1e-12);
+  EXPECT_NEAR(errors::tdoa_persistent_m(e, none, 1, 0, 0, 0), -errors::tdoa_persistent_m(e, none, 0, 1, 0, 0), 1e-12);
+  // Through the receiver: two packets of one frame at a known position.
+  TdoaReceiver rx(*s, 0);
+  const int64_t t = 0;
+  rx.receive(*s, {t, 0}, 8.0, 0.5, t);
+  rx.receive(*s, {t + 1, 1}, 8.0, 0.5, t + 1);
+  TdoaPair pr;
+  ASSERT_TRUE(rx.take(*s, pr));
+  const Point2 a0 = s->prefs.anchors[0], a1 = s->prefs.anchors[1];
+  const double truth = std::hypot(8.0 - a1.x_m, 0.5 - a1.y_m) - std::hypot(8.0 - a0.x_m, 0.5 - a0.y_m);
+  EXPECT_NEAR(pr.d_m - truth, errors::tdoa_persistent_m(e, none, 0, 1, 8.0, 0.5), 1e-9);
+}
+
+TEST(PersistentErrors, AntennaDelaysAndTheirCalibration) {
+  auto raw = test::scenario({"err_twr_delay_mean_m=-0.3", "err_twr_delay_sigma_m=0.02"});
+  auto cal = test::scenario({"err_twr_delay_mean_m=-0.3", "err_twr_delay_sigma_m=0.02", "err_twr_calibrated=true",
+                             "err_twr_delay_residual_m=0.01"});
+  double m_raw = 0, m_cal = 0;
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b)
+      if (a != b) {
+        m_raw += raw->errors->twr_bias_m(a, b) / 12;
+        m_cal += cal->errors->twr_bias_m(a, b) / 12;
+        EXPECT_EQ(raw->errors->twr_bias_m(a, b), raw->errors->twr_bias_m(b, a));
+      }
+  EXPECT_NEAR(m_raw, -0.3, 0.05);
+  EXPECT_NEAR(m_cal, 0.0, 0.03);
+}
+
+TEST(PersistentErrors, PresetAppliesItsFileAndLaterValuesWin) {
+  Params p = test::params({"errors=measured"});
+  EXPECT_EQ(p.errors, "measured");
+  EXPECT_GT(p.err_link_bias_sigma_m, 0);
+  EXPECT_GT(p.err_tdoa_anchor_offset_sigma_m, 0);
+  EXPECT_NE(p.where_of("err_link_bias_sigma_m", "").find("conf/errors/measured.xml:"), std::string::npos);
+  Params q = test::params({"errors=measured", "err_link_bias_sigma_m=0"});
+  EXPECT_EQ(q.err_link_bias_sigma_m, 0);
+  EXPECT_THROW(test::params({"errors=guessed"}), InputError);
+}
+
+TEST(PersistentErrors, MeasuredRunIsTheSameInEveryEngineAndDiffers) {
+  Params p = load_params_file("conf/cyberzoo.xml");
+  p.duration_s = 20;
+  apply_override(p, "errors=measured", "test");
+  p.engine = "serial";
+  const RunResult serial = test::run(p);
+  p.engine = "pool";
+  p.threads = 2;
+  const RunResult pool = test::run(p);
+  p.engine = "threads";
+  const RunResult threads = test::run(p);
+  EXPECT_EQ(serial.trace_hash, pool.trace_hash);
+  EXPECT_EQ(serial.trace_hash, threads.trace_hash);
+  Params off = load_params_file("conf/cyberzoo.xml");
+  off.duration_s = 20;
+  EXPECT_NE(serial.trace_hash, test::run(off).trace_hash);
+  EXPECT_TRUE(std::isfinite(serial.rmse_m));
+}
+
+}  // namespace
+}  // namespace uwbsim
