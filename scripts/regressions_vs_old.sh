@@ -23,6 +23,9 @@
 #   the rest of the file is built and each test runs in its own process.
 # Results: FAIL assert (an assertion failed, first message shown), FAIL build, FAIL absent (the file
 # or script the test needs does not exist in OLD), TIMEOUT (600 s), SKIP, PASS.
+# ONLY="24" (a list of issue blocks: 13 14 24) runs those blocks' rows alone, e.g. the issue 24 integrity
+# block against its own OLD: ONLY=24 TMP=/tmp/reg24 scripts/regressions_vs_old.sh 5332e24; the firmware
+# trees are then built only with REG_FIRMWARE=1.
 # Exit status: 0 when every row is as expected (fails on OLD, or passes there for a guard row; passes
 # on NEW) and every item has a test, 1 otherwise (the rows and the untested items say which), 2 on a
 # setup error.
@@ -39,6 +42,10 @@ PY=/usr/bin/python3
 [ -x $PY ] || PY=python3
 JOBS=${JOBS:-2}
 mkdir -p "$TMP"
+ONLY=${ONLY:-}
+want() { [ -z "$ONLY" ] || [[ " $ONLY " == *" $1 "* ]]; }  # is issue block $1 to run?
+FIRMWARE=1
+[ -z "$ONLY" ] || [ "${REG_FIRMWARE:-0}" = 1 ] || FIRMWARE=0
 log() { echo "regressions_vs_old: $*" >&2; }
 die() { log "$*"; exit 2; }
 
@@ -105,6 +112,7 @@ grep -q regtests "$OLD/CMakeLists.txt" ||
 # --- 2. builds ---------------------------------------------------------------------------------
 FW_TARGETS="test_uwb_deck_b test_uwb_deck_b_io2cs test_uwb_deck_b_unpatched test_uwb_deck_b_pins test_uwb_peer_twr
   test_uwb_schedule test_uwb_range_step test_uwb_range_step_f64 test_uwb_twr_frames"
+[ "$FIRMWARE" = 1 ] || FW_TARGETS=""
 configure() {  # src build
   [ -f "$2/build.ninja" ] || cmake -S "$1" -B "$2" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$2.cfg.log" 2>&1 ||
     die "configure $1 failed: $2.cfg.log"
@@ -120,6 +128,8 @@ nice cmake --build "$OLD/build" -j "$JOBS" --target swarmulator swarmulator-batc
 [ -x "$OLD/build/swarmulator" ] || die "no $OLD/build/swarmulator"
 
 # OLD's firmware with NEW's tests/firmware (tests and fakes): a tree of its own.
+FAKES_SHA=$NEW_SHA
+if [ "$FIRMWARE" = 1 ]; then
 rm -rf "$FWO" && mkdir -p "$FWO/tests" && cp -r "$OLD/firmware" "$FWO/firmware" && cp -r "$NEW/tests/firmware" "$FWO/tests/firmware"
 # The fakes are the platform, not the code under test, while they compile against OLD's headers. From
 # dd99869 on, SimAgent holds pairwise factors (uwb_pw_link_t, issue 11, after OLD): then the fakes
@@ -171,6 +181,7 @@ link_libraries(compat_old)
 add_subdirectory(firmware)
 EOF
 cmake -S "$FWO" -B "$FWO/build" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$FWO/cfg.log" 2>&1 || die "configure $FWO failed: $FWO/cfg.log"
+fi  # FIRMWARE
 
 # Builds a target; while it fails to compile, cuts the TEST blocks holding the errors out of its main
 # file (recorded in $CUT as binary<TAB>Suite.Test<TAB>first error). A failure outside any TEST
@@ -329,6 +340,7 @@ py() {  # item folder module.Class.method [env for both...]
     "$(pytest "$NEW/tests/$folder" "$name" UWBSIM_REPO="$NEW" SWARMULATOR_BATCH="$NEW/build/swarmulator-batch" "$@")"
 }
 
+if want 14; then
 # Issue 14
 cli "14.1 disk full" Cli.WriteErrorExitsWithStatus3AndLeavesNothing
 cli "14.1 disk full" Cli.DiskFullOnASmallFileSystem
@@ -389,7 +401,9 @@ fi
 py "14.17 plot_sweep" batch test_plots.Plots.test_bad_table_exits_2
 py "14.17 plot_sweep" batch test_plots.Plots.test_one_scheme_one_coverage_and_nearest_slices
 py "14.17 plot_sweep" batch test_plots.Plots.test_surface_suptitle_clears_the_panel_titles
+fi  # issue 14
 
+if want 13; then
 # Issue 13, item 2 (and the fakes of item 3 they run on)
 fw "13 pinout (thesis default)" test_uwb_deck_b DeckB.InitUsesThePinoutsPinsAndInterruptLine
 fw "13 pinout (IO2-CS option)" test_uwb_deck_b_io2cs DeckB.InitUsesThePinoutsPinsAndInterruptLine
@@ -417,6 +431,28 @@ cal_new() {
 }
 row "13 antenna-delay calibration" "crazyflie/test_ground_tools (calibration)" "$(absent $CAL || echo 'present: not run')" "$(cal_new)"
 fw "13 PARAM_ADD + doc comments" test_uwb_deck_b DeckBSource.EveryParamAndLogHasADocCommentAndNoCoreParams
+fi  # issue 13
+
+# Issue 24 item 4: the integrity defects found by the attack work (OLD = 5332e24, main when issue 24
+# was taken up: ONLY=24 scripts/regressions_vs_old.sh 5332e24). The CLI rows run NEW's tests on OLD's
+# binary, the Python rows NEW's tests on OLD's scripts and swarmulator-batch; the transaction's unit
+# test needs a class OLD lacks (FAIL build). The tmpfs rows need root (SKIP otherwise).
+if want 24; then
+cli "24.4a failed run keeps older outputs (--log, .params.xml, --flight-log, --replay --log)" Integrity24.AFailedRunLeavesOlderOutputsAsTheyWere
+simunit "24.4a one output transaction (rollback of a failed rename)" test_outputs OutputTransaction.CommitsEveryOutputOrNoneAndKeepsOlderFiles
+cli "24.4b inputs never outputs (channel file, --lcm file://, replay inputs, FILE.tmp siblings)" Integrity24.AnOutputIsNeverAnInputOrAnotherOutputsTemporary
+cli "24.4c .params.xml with a material containing ':'" Integrity24.SavedPreferencesReadBackWithAnyObstacleMaterial
+cli "24.4d central/oracle size limit" Integrity24.JointFiltersRefuseWhatWillNotFit
+py "24.4e batch write error: exit 3, path, errno" batch test_sweep_cli.Integrity24.test_batch_write_error_is_exit_3_with_the_path_and_reason
+py "24.4e sweep.sh/merge.py write errors: exit 3, no .lock" batch test_sweep_cli.Integrity24.test_sweep_and_merge_write_errors_are_exit_3_and_leave_no_lock
+py "24.4e no .lock after a sweep" batch test_sweep_cli.Integrity24.test_a_finished_sweep_leaves_no_lock
+py "24.4f non-UTF-8, 131,072+ field, meta list, axes 5" batch test_sweep_cli.Integrity24.test_broken_tables_and_descriptions_are_messages_not_tracebacks
+cli "24.4g replay bounds (acc 1e300, init 1e300, dt, t)" Integrity24.ReplayRefusesAbsurdFiniteInputs
+cli "24.4h channel law bounds (scale_m 1e200)" Integrity24.ChannelLawsAreBounded
+cli "24.4h unique temporaries, stale ones cleaned after kill -9" Integrity24.TemporariesAreUniqueAndStaleOnesCleaned
+simunit "24.4h stale temporaries: only dead processes' of this host" test_outputs OutputTransaction.TemporariesAreUniqueAndOnlyDeadProcessesOnesAreRemoved
+py "24.4h merge.py --out never replaced silently" batch test_sweep_cli.Integrity24.test_merge_never_replaces_a_table_silently
+fi  # issue 24
 
 # --- 5. the table ------------------------------------------------------------------------------
 {
@@ -429,6 +465,7 @@ fw "13 PARAM_ADD + doc comments" test_uwb_deck_b DeckBSource.EveryParamAndLogHas
 }
 # Items with no test in NEW at all (looked up in NEW's tests, so the list shrinks as tests land).
 untested=()
+if want 14 || want 13; then
 has Paths.RunsFromAnyWorkingDirectoryWithTheSameResult || untested+=("14.16 (binary from any working directory)")
 grep -rqs -- "exit-at-end" "$NEW/tests" || untested+=("14.18 (--exit-at-end / non-interactive display)")
 grep -rqs "cload" "$NEW/tests" || untested+=("14.17 (make -C firmware cload without CRAZYFLIE_BASE)")
@@ -436,6 +473,7 @@ grep -rqs "listed by --help" "$NEW/tests" || untested+=("14.17 ('(expected see -
 grep -rqs "group of 1 agent" "$NEW/tests" || untested+=("14.17 ('(group of 1 agents)')")
 grep -rqs "ctest --test-dir" "$NEW/tests" || untested+=("14.17 (firmware/README.md's ctest line)")
 grep -qsw dwIdle "$NEW"/tests/firmware/test_*.cpp || untested+=("13 (redundant dwIdle calls on the critical path)")
+fi
 echo
 if [ ${#untested[@]} -gt 0 ]; then
   echo "No test in NEW for: $(printf '%s; ' "${untested[@]}" | sed 's/; $//')"

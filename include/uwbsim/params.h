@@ -177,7 +177,9 @@ std::vector<bool> parse_disabled_anchors(const Params& p, const std::string& whe
 std::vector<std::pair<std::string, std::vector<int>>> parse_groups(const Params& p, const std::string& where);
 /// Text value of a preference as it would be written in the XML.
 std::string param_value_text(const Params& p, const std::string& key);
-/// Writes the fully resolved preferences as a loadable XML file.
+/// The fully resolved preferences as a loadable XML file's text (path preferences made absolute).
+std::string resolved_params_xml(const Params& p);
+/// Writes resolved_params_xml(p) to `path` (a temporary, checked, renamed).
 void write_resolved_params(const Params& p, const std::string& path);
 
 }  // namespace uwbsim

@@ -39,6 +39,13 @@ struct AgentPlan {
   double offset_s = 0;
 };
 
+/// The most agents one joint filter takes (scheme=central, oracle=on: the centralised EKF and the
+/// PCRB over the stacked states). Its covariance is (6n)^2 doubles (288 n^2 bytes: 19 MB at 256,
+/// 4.8 GB at 4,096, one per filter) and every update costs O(n^2), so a simulated second costs
+/// O(n^3): measured 17 s per simulated second at n = 128 (README "Size limits"). Beyond it the
+/// scenario is refused (exit 2) instead of running for hours or ending in std::bad_alloc.
+constexpr int kMaxJointAgents = 256;
+
 struct Scenario {
   Params prefs;  // validated; plug-in choices resolved ("default" replaced by the build flag's name)
   Coverage coverage = Coverage::kLimited;

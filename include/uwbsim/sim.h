@@ -100,9 +100,15 @@ class Observer {
   virtual bool paces() const { return false; }
 };
 
+class OutputTransaction;  // src/io/outputs.h
+
 struct RunOptions {
   std::string log_path;               // CSV log, empty = none
   std::string flight_log_path;        // flight-log CSV for --replay (src/io/flight_log.h), empty = none
+  /// Where the log, its preferences copy and the flight log go: given, they join the caller's
+  /// transaction, which commits them with its other outputs (the summary); null, run_scenario
+  /// commits them itself at the end of the run. Not owned.
+  OutputTransaction* outputs = nullptr;
   std::vector<Observer*> observers;   // not owned
   /// Pacing (real_time_factor > 0): called after each epoch with the wall time, in seconds after the
   /// run's start, that the epoch's end is due; empty = sleep until then. Tests record it instead.

@@ -12,4 +12,5 @@ cd "${UWBSIM_REPO:-${SLURM_SUBMIT_DIR:-$PWD}}"
 shards=()
 for ((k = 1; k <= n; ++k)); do shards+=("$outdir/shard_${k}_of_${n}.csv"); done
 if [[ -x /usr/bin/python3 ]]; then py=/usr/bin/python3; else py=python3; fi
-exec "$py" scripts/sweep/merge.py --out "$outdir/results.csv" "${shards[@]}"
+# --force: results.csv is made from the shards alone, so a merge run again (shards resumed) replaces it.
+exec "$py" scripts/sweep/merge.py --force --out "$outdir/results.csv" "${shards[@]}"

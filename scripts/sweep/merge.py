@@ -1,11 +1,13 @@
 """Merge shard tables of one grid into one sorted results table (docs/sweeps.md).
 
-  merge.py --out MERGED.csv SHARD.csv [SHARD.csv ...] [--partial]
+  merge.py --out MERGED.csv SHARD.csv [SHARD.csv ...] [--partial] [--force]
 
 Checks that the shards come from the same grid (their .meta.json), that every
 row is valid (result fields, status, row_crc), that no run appears twice and,
 unless --partial, that every run of the grid is there. Writes MERGED.csv (grid order) and its .meta.json atomically.
-Bad input: a message and exit status 2, nothing written.
+An existing MERGED.csv is refused (exit 2) unless --force.
+Bad input: a message and exit status 2, nothing written. A file that cannot be
+written (disk full, I/O error): exit status 3, the older MERGED.csv as it was.
 """
 import argparse
 import os
@@ -15,7 +17,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import sweeplib as sl  # noqa: E402
 
 
-def merge(out, shards, partial=False):
+def merge(out, shards, partial=False, force=False):
+    if os.path.isdir(out):
+        raise sl.SweepError(f"--out {out}: is a directory (expected a file name)")
+    if os.path.exists(out) and not force:
+        raise sl.SweepError(f"--out {out}: the table exists (expected a new file name, or --force to replace it)")
     header, grid, meta0, rows = None, None, None, {}
     for path in shards:
         if not os.path.exists(path):
@@ -78,13 +84,17 @@ def main(argv):
     ap = argparse.ArgumentParser(prog="merge.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True)
     ap.add_argument("--partial", action="store_true", help="allow missing runs")
+    ap.add_argument("--force", action="store_true", help="replace an existing --out table")
     ap.add_argument("shards", nargs="+")
     a = ap.parse_args(argv)
     try:
-        n = merge(a.out, a.shards, a.partial)
+        n = merge(a.out, a.shards, a.partial, a.force)
     except sl.SweepError as e:
         print(f"merge: {e}", file=sys.stderr)
-        return 2
+        return sl.EXIT_BAD_INPUT
+    except sl.SweepWriteError as e:
+        print(f"merge: {e}", file=sys.stderr)
+        return sl.EXIT_WRITE_ERROR
     print(f"merge: {n} runs from {len(a.shards)} table(s) -> {a.out}", file=sys.stderr)
     return 0
 

@@ -3,7 +3,9 @@
 Expands the grid, takes this shard's slice, skips what the table already holds
 (--resume), checks every run's preferences, then hands the remaining runs to
 swarmulator-batch, which runs them on J threads and appends one row per run.
-Bad input: a message and exit status 2, the results table untouched.
+Bad input: a message and exit status 2, the results table untouched. A table or
+description that cannot be written (disk full, I/O error): exit status 3. Either way
+the lock file is removed.
 """
 import argparse
 import csv
@@ -138,7 +140,10 @@ def main(argv):
             raise sl.SweepError(f"--out {a.out}: the table exists; pass --resume to complete it or choose another file")
         if a.out and not a.print_jobs:
             if os.path.dirname(a.out):
-                os.makedirs(os.path.dirname(a.out), exist_ok=True)
+                try:
+                    os.makedirs(os.path.dirname(a.out), exist_ok=True)
+                except OSError as e:
+                    die(f"--out {a.out}: cannot make the folder {os.path.dirname(a.out)} ({e.strerror})", sl.EXIT_WRITE_ERROR)
             lock = sl.TableLock(a.out)  # held from before the table is read until the runner ends
 
         done, truncate_at, keep = set(), None, None
@@ -188,11 +193,15 @@ def main(argv):
             return 0
     except sl.SweepError as e:
         if lock:
-            lock.abandon()
+            lock.release()
         die(str(e))
     except subprocess.CalledProcessError as e:
+        if lock:
+            lock.release()
         die(f"{e.cmd[0]} failed: {e.stderr.strip()}", 1)
-    except OSError as e:
+    except OSError as e:  # reading an input (the table, an input file to hash)
+        if lock:
+            lock.release()
         die(f"{e.filename or a.out}: {e.strerror}")
 
     # From here on the input is valid: repair a torn last row, describe the grid, run.
@@ -210,11 +219,17 @@ def main(argv):
             if not os.path.exists(a.out) or os.path.getsize(a.out) == 0:
                 sl.write_text_atomic(a.out, sl.table_csv(grid.header, []))
             print(f"sweep: all {len(mine)} runs already in {a.out}", file=sys.stderr)
+            lock.release()
             return 0
+    except sl.SweepWriteError as e:
+        lock.release()
+        die(str(e), sl.EXIT_WRITE_ERROR)
     except sl.SweepError as e:
+        lock.release()
         die(str(e))
     except OSError as e:
-        die(f"--out {a.out}: cannot write ({e.strerror})")
+        lock.release()
+        die(f"--out {a.out}: cannot write ({e.strerror})", sl.EXIT_WRITE_ERROR)
     if done:
         print(f"sweep: resuming {a.out}: {len(done)} of {len(mine)} runs done", file=sys.stderr)
     threads = a.jobs or int(os.environ.get("SLURM_CPUS_PER_TASK", 0) or 0) or os.cpu_count() or 1
@@ -227,7 +242,7 @@ def main(argv):
     tmp.flush()
     tmp.seek(0)
     os.dup2(tmp.fileno(), 0)
-    lock.keep_across_exec()
+    args += lock.keep_across_exec()  # the runner removes the lock file when it ends
     sys.stdout.flush()
     sys.stderr.flush()
     os.execv(batch, args)

@@ -1,7 +1,9 @@
 """Grids, shards and results tables of scripts/sweep.sh (docs/sweeps.md).
 
 Standard library only. Every user mistake raises SweepError, which the command
-line tools turn into a message and exit status 2 before anything is written.
+line tools turn into a message and exit status 2 before anything is written; a
+file that cannot be written (disk full, I/O error) raises SweepWriteError, exit
+status 3.
 """
 import csv
 import difflib
@@ -14,6 +16,7 @@ import json
 import math
 import os
 import re
+import tempfile
 import zlib
 
 # status: ok, or diverged (a run whose state stopped being finite: no result fields);
@@ -34,6 +37,16 @@ META_VERSION = 2
 
 class SweepError(Exception):
     """Bad input: reported as 'sweep: <message>' with exit status 2."""
+
+
+class SweepWriteError(Exception):
+    """An output that could not be written (disk full, I/O error): exit status 3."""
+
+
+EXIT_BAD_INPUT = 2
+EXIT_WRITE_ERROR = 3
+# The longest field a table may hold (Python's csv default limit): a longer one is no results row.
+MAX_FIELD_CHARS = 131072
 
 
 _INT = r"[+-]?\d+"
@@ -261,12 +274,31 @@ def jobs_csv(columns, jobs):
 def read_table(path):
     """-> (header, rows, complete_bytes): rows as lists of text; a last line without
     its line break (a run killed while writing) is left out and complete_bytes
-    tells where the complete lines end."""
-    with open(path, "rb") as f:
-        data = f.read()
+    tells where the complete lines end. A table that is not UTF-8 text or not CSV
+    (an unterminated quote, a field over MAX_FIELD_CHARS) raises SweepError naming the line."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise SweepError(f"{path}: cannot read the table ({e.strerror})")
     end = data.rfind(b"\n") + 1
-    text = data[:end].decode("utf-8")
-    rows = list(csv.reader(io.StringIO(text)))
+    try:
+        text = data[:end].decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[:e.start].count(b"\n") + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise SweepError(f"{path}:{line}: byte 0x{data[e.start]:02x} at column {col} is not UTF-8 text "
+                         f"(expected a results table written by swarmulator-batch)")
+    reader = csv.reader(io.StringIO(text))
+    rows = []
+    try:
+        for r in reader:
+            if any(len(v) > MAX_FIELD_CHARS for v in r):
+                raise csv.Error(f"field larger than field limit ({MAX_FIELD_CHARS})")
+            rows.append(r)
+    except csv.Error as e:
+        raise SweepError(f"{path}:{reader.line_num}: not a CSV row ({e}; expected fields of at most "
+                         f"{MAX_FIELD_CHARS:,} characters, quotes closed)")
     rows = [r for r in rows if r]
     if not rows:
         return None, [], end
@@ -274,19 +306,63 @@ def read_table(path):
 
 
 def write_text_atomic(path, text):
-    tmp = f"{path}.tmp.{os.getpid()}"
+    """`path` replaced by `text` at once, or left as it was: written under a new unique
+    name in the same folder (mkstemp: never an existing file, so two writers or a file
+    called PATH.tmp are never overwritten), synced, renamed. Killed before the rename, the
+    temporary `PATH.tmp.<random>` is left and harmless (the next write makes another)."""
+    d = os.path.dirname(os.path.abspath(path))
+    tmp = None
     try:
-        with open(tmp, "w", encoding="utf-8", newline="") as f:
+        fd, tmp = tempfile.mkstemp(prefix=os.path.basename(path) + ".tmp.", dir=d)
+        os.fchmod(fd, 0o666 & ~_umask())
+        with open(fd, "w", encoding="utf-8", newline="") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except OSError as e:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise SweepError(f"{path}: cannot write ({e.strerror})")
+        if tmp:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        raise SweepWriteError(f"{path}: cannot write ({e.strerror})")
+
+
+def _umask():
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+def _meta_problem(m):
+    """Why a parsed grid description is not one (None if it is): its shape, key by key."""
+    if not isinstance(m, dict):
+        return f"a JSON {type(m).__name__}, not an object"
+
+    def strings(v):
+        return isinstance(v, list) and all(isinstance(x, str) for x in v)
+
+    if "axes" not in m or "seeds" not in m:
+        return "no 'axes' or no 'seeds'"
+    axes = m["axes"]
+    if not (isinstance(axes, list) and all(isinstance(a, list) and len(a) == 2 and isinstance(a[0], str) and strings(a[1])
+                                           for a in axes)):
+        return f"'axes' is {json.dumps(axes)[:60]} (expected a list of [key, [values...]] pairs)"
+    if not strings(m["seeds"]):
+        return f"'seeds' is {json.dumps(m['seeds'])[:60]} (expected a list of seed texts)"
+    for k in ("set", "results"):
+        if m.get(k) is not None and not strings(m[k]):
+            return f"'{k}' is {json.dumps(m[k])[:60]} (expected a list of texts)"
+    inputs = m.get("inputs")
+    if inputs is not None and not (isinstance(inputs, dict) and all(isinstance(v, str) for v in inputs.values())):
+        return f"'inputs' is {json.dumps(inputs)[:60]} (expected an object of path: sha256)"
+    for k in ("conf", "conf_sha256", "shard", "build"):
+        if m.get(k) is not None and not isinstance(m[k], str):
+            return f"'{k}' is {json.dumps(m[k])[:60]} (expected a text or null)"
+    if "version" in m and not isinstance(m["version"], int):
+        return f"'version' is {json.dumps(m['version'])[:60]} (expected an integer)"
+    return None
 
 
 def read_meta(table_path):
@@ -295,9 +371,13 @@ def read_meta(table_path):
         return None
     try:
         with open(p, encoding="utf-8") as f:
-            return json.load(f)
+            m = json.load(f)
     except (OSError, ValueError) as e:
         raise SweepError(f"{p}: unreadable grid description ({e})")
+    problem = _meta_problem(m)
+    if problem:
+        raise SweepError(f"{p}: not a grid description: {problem}")
+    return m
 
 
 def write_meta(table_path, meta):
@@ -379,35 +459,47 @@ def row_problem(header, row):
 
 class TableLock:
     """An exclusive lock on a results table (flock on TABLE.lock), held by this process and
-    by the runner it becomes (the descriptor survives exec), released when both are gone."""
+    by the runner it becomes (the descriptor survives exec; swarmulator-batch --lock-fd/--lock-file
+    removes the file when it ends). Whoever holds the lock removes the file before releasing it, so
+    a lock taken on a file that was removed meanwhile is no lock: it is taken again on the new file."""
 
     def __init__(self, table_path):
         self.path = table_path + LOCK_SUFFIX
-        self.created = not os.path.exists(self.path)
-        try:
-            self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-        except OSError as e:
-            raise SweepError(f"--out {table_path}: cannot create the lock file {self.path} ({e.strerror})")
-        try:
-            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError as e:
-            os.close(self.fd)
-            if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
-                raise SweepError(f"--out {table_path}: cannot lock {self.path} ({e.strerror})")
-            raise SweepError(f"--out {table_path}: another sweep is writing this table (it holds {self.path}); "
-                             f"expected one sweep per table: wait for it to end or choose another --out")
+        for _ in range(100):
+            try:
+                self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as e:
+                raise SweepError(f"--out {table_path}: cannot create the lock file {self.path} ({e.strerror})")
+            try:
+                fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as e:
+                os.close(self.fd)
+                if e.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
+                    raise SweepError(f"--out {table_path}: cannot lock {self.path} ({e.strerror})")
+                raise SweepError(f"--out {table_path}: another sweep is writing this table (it holds {self.path}); "
+                                 f"expected one sweep per table: wait for it to end or choose another --out")
+            try:
+                st, mine = os.stat(self.path), os.fstat(self.fd)
+                if (st.st_dev, st.st_ino) == (mine.st_dev, mine.st_ino):
+                    return
+            except FileNotFoundError:
+                pass
+            os.close(self.fd)  # the previous holder removed it between our open and our lock
+        raise SweepError(f"--out {table_path}: cannot lock {self.path} (it keeps being removed)")
 
     def keep_across_exec(self):
         os.set_inheritable(self.fd, True)
+        return ["--lock-fd", str(self.fd), "--lock-file", self.path]
 
-    def abandon(self):
-        """Bad input found under the lock: leave the folder as it was."""
-        if self.created:
-            try:
-                os.unlink(self.path)
-            except OSError:
-                pass
+    def release(self):
+        """The sweep ends here (bad input, a write error, nothing to run): remove the file, then unlock."""
+        try:
+            os.unlink(self.path)
+        except OSError:
+            pass
         os.close(self.fd)
+
+    abandon = release
 
 
 def natural_key(row, ncols):

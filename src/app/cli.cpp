@@ -116,6 +116,33 @@ void check_readable(const Params& p, const std::string& key, const std::string& 
                    "on the command line to the working directory");
 }
 
+// Every file a run reads, named by the option or preference that gives it: no output may be one of
+// them (a simulated run and a replay read the same: the scenario compiles the trajectories in both).
+std::vector<NamedPath> run_inputs(const std::string& conf, const Params& p) {
+  std::vector<NamedPath> in{{"--conf", conf}, {"trajectory_file", p.trajectory_file}};
+  for (int k = 0; k < p.agents; ++k) {
+    const std::string t = agent_trajectory_path(p.trajectory_file, k);
+    if (t != p.trajectory_file) in.push_back({"trajectory_file (agent " + std::to_string(k) + ")", t});
+  }
+  if (p.channel == "fitted") in.push_back({"channel_file", p.channel_file});
+  return in;
+}
+
+// The file an LCM URL writes (`file://PATH[?options]`, the lcm-logger format): an output like the
+// others; "" for the network and memory providers.
+std::string lcm_file_target(const std::string& url) {
+  const std::string scheme = "file://";
+  if (url.compare(0, scheme.size(), scheme) != 0) return "";
+  return url.substr(scheme.size(), url.find('?') == std::string::npos ? std::string::npos : url.find('?') - scheme.size());
+}
+
+// Checks every output before anything runs: each can be created, none is an input or another output.
+void check_outputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
+  for (const NamedPath& o : outputs)
+    if (o.first != "--lcm") check_output_path(o.second, o.first);  // LCM opens its own file and says why it cannot
+  check_outputs_distinct(outputs, inputs);
+}
+
 }  // namespace
 
 int cli_main(int argc, char** argv) {
@@ -216,21 +243,16 @@ int cli_main(int argc, char** argv) {
       if (!flight_log.empty())
         throw InputError(where, "--flight-log", "given with --replay", "--flight-log for a simulated run only");
       check_replayable(*scenario, where);
-      std::vector<NamedPath> outs, ins{{"--conf", conf}, {"--replay", replay}};
+      std::vector<NamedPath> outs, ins = run_inputs(conf, p);
+      ins.push_back({"--replay", replay});
       if (!summary.empty()) outs.push_back({"--summary", summary});
       if (!log.empty()) outs.push_back({"--log", log});
-      for (const NamedPath& o : outs) check_output_path(o.second, o.first);
-      check_outputs_distinct(outs, ins);
+      check_outputs(outs, ins);
       const ReplayResult rr = replay_flight_log(*scenario, replay);
-      if (!log.empty()) write_file_atomically(log, replay_csv(rr));
-      if (!summary.empty()) {
-        try {
-          write_file_atomically(summary, replay_summary_json(rr));
-        } catch (...) {
-          if (!log.empty()) std::remove(log.c_str());  // all or nothing
-          throw;
-        }
-      }
+      OutputTransaction files;  // all or nothing; older files untouched on failure
+      if (!log.empty()) files.text(log, replay_csv(rr));
+      if (!summary.empty()) files.text(summary, replay_summary_json(rr));
+      files.commit();
       if (!quiet) std::fputs(replay_table(rr).c_str(), stdout);
       return 0;
     }
@@ -240,45 +262,29 @@ int cli_main(int argc, char** argv) {
       throw InputError(where, "--screenshot", "no time given", "--at T with --screenshot");
     // Every output is checked before the run (folder exists and is writable, not a directory,
     // not an input, not another output), so a run is never lost to a path found bad at its end.
-    std::vector<NamedPath> outputs, inputs{{"--conf", conf}};
+    std::vector<NamedPath> outputs;
     if (!summary.empty()) outputs.push_back({"--summary", summary});
     if (!log.empty()) {
       outputs.push_back({"--log", log});
       outputs.push_back({"--log preferences copy", CsvLog::params_path(log)});
     }
     if (!flight_log.empty()) outputs.push_back({"--flight-log", flight_log});
-    for (const NamedPath& o : outputs) check_output_path(o.second, o.first);
-    inputs.push_back({"trajectory_file", p.trajectory_file});
-    for (int k = 0; k < p.agents; ++k) {
-      const std::string t = agent_trajectory_path(p.trajectory_file, k);
-      if (t != p.trajectory_file) inputs.push_back({"trajectory_file (agent " + std::to_string(k) + ")", t});
-    }
-    check_outputs_distinct(outputs, inputs);
+    if (const std::string lcm = lcm_file_target(view.lcm_url); !lcm.empty()) outputs.push_back({"--lcm", lcm});
+    check_outputs(outputs, run_inputs(conf, p));
     std::vector<std::unique_ptr<Observer>> observers = make_observers(view, *scenario);
+    // All or nothing: the log, its preferences, the flight log and the summary are written under
+    // temporary names and committed together at the end; on any failure older files stay as they were.
+    OutputTransaction files;
     RunOptions opt;
     opt.log_path = log;
     opt.flight_log_path = flight_log;
+    opt.outputs = &files;
     for (auto& o : observers) opt.observers.push_back(o.get());
-    RunResult r;
-    bool log_in_place = false;  // renamed into place by run_scenario at the end of the run
-    bool flight_in_place = false;  // the same for --flight-log
-    try {
-      r = run_scenario(*scenario, opt);
-      log_in_place = !log.empty();
-      flight_in_place = !flight_log.empty();
-      if (!finite_result(r))
-        throw RunDiverged("the run diverged: a result is not a finite number (check the gains, e.g. att_kp, att_kd, pos_kp, pos_kd)");
-      if (!summary.empty()) write_summary(r, summary);
-    } catch (...) {
-      // All or nothing: the log and its preferences were renamed into place at the end of the
-      // run; a run that fails after that (a summary that cannot be written) takes them back.
-      if (log_in_place) {
-        std::remove(log.c_str());
-        std::remove(CsvLog::params_path(log).c_str());
-      }
-      if (flight_in_place) std::remove(flight_log.c_str());
-      throw;
-    }
+    const RunResult r = run_scenario(*scenario, opt);
+    if (!finite_result(r))
+      throw RunDiverged("the run diverged: a result is not a finite number (check the gains, e.g. att_kp, att_kd, pos_kp, pos_kd)");
+    if (!summary.empty()) files.text(summary, summary_json(r));
+    files.commit();
     if (!quiet) print_table(r, stdout);
     return 0;
   } catch (const InputError& e) {

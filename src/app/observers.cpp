@@ -1,13 +1,8 @@
 #include "observers.h"
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
-#include <fstream>
-#include <sstream>
-#include <unistd.h>
 
 #include "uwbsim/error.h"
 
@@ -19,29 +14,6 @@
 #endif
 
 namespace uwbsim {
-namespace {
-
-#ifdef UWBSIM_LCM
-// The resolved preferences exactly as --log writes them beside the CSV (write_resolved_params
-// only writes files), so that an LCM log carries them and lcm_to_csv.py can reproduce both files.
-std::string resolved_params_text(const Params& p) {
-  const char* tmpdir = std::getenv("TMPDIR");
-  std::string tmpl = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/uwbsim-params-XXXXXX";
-  std::vector<char> name(tmpl.begin(), tmpl.end());
-  name.push_back('\0');
-  const int fd = mkstemp(name.data());
-  if (fd < 0) throw InputError(tmpl, "--lcm", std::string("cannot make a temporary file: ") + std::strerror(errno), "a writable TMPDIR");
-  close(fd);
-  write_resolved_params(p, name.data());
-  std::ifstream in(name.data());
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::remove(name.data());
-  return ss.str();
-}
-#endif
-
-}  // namespace
 
 bool animation_available() {
 #ifdef UWBSIM_ANIMATION
@@ -66,7 +38,7 @@ std::vector<std::unique_ptr<Observer>> make_observers(const ViewOptions& v, cons
   if (v.lcm_hz != 0 && v.lcm_url.empty()) throw InputError(where, "--lcm-hz", "given without --lcm", "--lcm URL --lcm-hz HZ");
 #ifdef UWBSIM_LCM
   // Telemetry first: it is opened before the window so that a bad URL fails before anything appears.
-  if (!v.lcm_url.empty()) obs.push_back(telemetry::make_lcm_observer(v.lcm_url, {v.lcm_hz, resolved_params_text(p)}, p));
+  if (!v.lcm_url.empty()) obs.push_back(telemetry::make_lcm_observer(v.lcm_url, {v.lcm_hz, resolved_params_xml(p)}, p));
 #else
   if (!v.lcm_url.empty())
     throw InputError(where, "--lcm", "this build has no LCM telemetry", "a build with LCM (apt-get install liblcm-dev liblcm-bin)");

@@ -1,6 +1,10 @@
 #include "batch.h"
 
+#include "../io/outputs.h"
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <atomic>
 #include <chrono>
 #include <cinttypes>
@@ -206,7 +210,11 @@ size_t run_jobs(const Params& base, const JobTable& t, const RunnerOptions& opt,
         }
         const std::string line = result_row(t.rows[row], r, t.oracle) + "\n";
         std::lock_guard<std::mutex> lock(mu);
-        if (std::fputs(line.c_str(), out) < 0 || std::fflush(out) != 0) throw std::runtime_error("cannot write the results table");
+        errno = 0;
+        if (std::fputs(line.c_str(), out) < 0 || std::fflush(out) != 0) {
+          const int e = errno ? errno : EIO;
+          throw OutputError(opt.out_name, std::string("cannot write the results table: ") + std::strerror(e));
+        }
         ++written;
         done_cost += t.cost[row];
         draw(false);

@@ -62,11 +62,13 @@ struct RunnerOptions {
   bool progress = false;      // draw a progress bar with ETA
   bool progress_tty = false;  // redraw in place (else one line every ~10 s)
   size_t done_before = 0;     // runs of the grid already in the table (resume), for the bar
+  std::string out_name = "standard output";  // the results table, as messages name it
 };
 
 /// Runs every job on `threads` workers, heaviest first, appending each finished
 /// row to `out` (fflush per row). Stops at the first failing run and rethrows its
-/// error after the running ones finished. Returns the number of rows written.
+/// error after the running ones finished; a row that cannot be written is an OutputError naming
+/// opt.out_name and the system's reason (exit status 3). Returns the number of rows written.
 size_t run_jobs(const Params& base, const JobTable& t, const RunnerOptions& opt, std::FILE* out, std::FILE* progress);
 
 }  // namespace uwbsim::batch

@@ -1,7 +1,10 @@
 // swarmulator-batch: the in-process runner behind scripts/sweep.sh (docs/sweeps.md).
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -11,6 +14,7 @@
 
 #include "batch.h"
 #include "csv.h"
+#include "../io/outputs.h"
 #include "../io/paths.h"
 #include "uwbsim/error.h"
 
@@ -43,6 +47,8 @@ const char* kUsage =
     "  --list-inputs       with --check: then print every file the runs read (preferences,\n"
     "                      trajectories), one per line (after the header with --list-columns)\n"
     "  --list-keys         print every preference key, one per line\n"
+    "  --lock-fd N --lock-file FILE   (scripts/sweep.sh) descriptor N holds the flock on FILE, the\n"
+    "                      table's lock: FILE is removed when the runner ends, if it is still that file\n"
     "  --help              this text\n";
 
 using uwbsim::InputError;
@@ -55,9 +61,25 @@ long parse_count(const std::string& v, const char* opt, long min) {
   return x;
 }
 
+// The sweep's lock file (scripts/sweep/sweeplib.py TableLock), inherited locked across exec: removed
+// when the runner ends, whatever the outcome, while the lock is still held and only if the path is still
+// the locked file (a sweep that then opens the removed file sees that and locks the new one).
+struct InheritedLock {
+  long fd = -1;
+  std::string path;
+  ~InheritedLock() {
+    if (fd < 0 || path.empty()) return;
+    struct stat held, named;
+    if (::fstat(static_cast<int>(fd), &held) == 0 && ::stat(path.c_str(), &named) == 0 && held.st_dev == named.st_dev &&
+        held.st_ino == named.st_ino)
+      ::unlink(path.c_str());
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  InheritedLock lock;
   try {
     uwbsim::batch::BaseConfig base;
     bool conf_given = false;
@@ -96,6 +118,10 @@ int main(int argc, char** argv) {
         done_before = parse_count(value(i, "--done-before"), "--done-before", 0);
       } else if (a == "--name") {
         name = value(i, "--name");
+      } else if (a == "--lock-fd") {
+        lock.fd = parse_count(value(i, "--lock-fd"), "--lock-fd", 0);
+      } else if (a == "--lock-file") {
+        lock.path = value(i, "--lock-file");
       } else if (a == "--check") {
         check = true;
       } else if (a == "--list-inputs") {
@@ -141,6 +167,7 @@ int main(int argc, char** argv) {
 
     std::FILE* out = stdout;
     if (out_path != "-") {
+      uwbsim::check_output_path(out_path, "--out");  // the simulator's check: a folder, no folder, not writable
       // Appending: check what is there first, so a mismatch leaves the table untouched.
       std::ifstream old(out_path, std::ios::binary);
       if (old) {
@@ -155,26 +182,34 @@ int main(int argc, char** argv) {
         if (content.empty()) old.close();
       }
       out = std::fopen(out_path.c_str(), "a");
-      if (!out) throw InputError(out_path, "", "cannot open the results table for appending", "a writable path");
-      if (std::ftell(out) == 0) {
-        std::fprintf(out, "%s\n", header_line.c_str());
-        std::fflush(out);
-      }
-    } else {
-      std::printf("%s\n", header_line.c_str());
-      std::fflush(stdout);
+      if (!out)
+        throw InputError(out_path, "", std::string("cannot open the results table for appending: ") + std::strerror(errno),
+                         "a writable path");
+    }
+    const std::string out_name = out_path == "-" ? "standard output" : out_path;
+    if (out == stdout || std::ftell(out) == 0) {
+      errno = 0;
+      if (std::fprintf(out, "%s\n", header_line.c_str()) < 0 || std::fflush(out) != 0)
+        throw uwbsim::OutputError(out_name, std::string("cannot write the results table: ") + std::strerror(errno ? errno : EIO));
     }
     uwbsim::batch::RunnerOptions opt;
     opt.threads = static_cast<int>(threads);
     opt.progress_tty = isatty(2) != 0;
     opt.progress = progress == "on" || (progress == "auto" && opt.progress_tty);
     opt.done_before = static_cast<size_t>(done_before);
+    opt.out_name = out_name;
     uwbsim::batch::run_jobs(p, t, opt, out, stderr);
-    if (out != stdout && std::fclose(out) != 0) throw std::runtime_error("cannot close the results table");
+    errno = 0;
+    if (out != stdout && std::fclose(out) != 0)
+      throw uwbsim::OutputError(out_name, std::string("cannot close the results table: ") + std::strerror(errno ? errno : EIO));
     return 0;
   } catch (const InputError& e) {
     std::fprintf(stderr, "swarmulator-batch: %s\n", e.what());
     return uwbsim::kExitBadInput;
+  } catch (const uwbsim::OutputError& e) {
+    // The rows before the failure are complete lines; a torn last one is what sweep.sh --resume repairs.
+    std::fprintf(stderr, "swarmulator-batch: %s\n", e.what());
+    return uwbsim::kExitWriteError;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "swarmulator-batch: error: %s\n", e.what());
     return 1;

@@ -626,8 +626,7 @@ std::string param_value_text(const Params& p, const std::string& key) {
   return e ? e->get(p) : std::string();
 }
 
-void write_resolved_params(const Params& p, const std::string& path) {
-  // Built in memory and written through a temporary name, every write checked (OutputError).
+std::string resolved_params_xml(const Params& p) {
   std::ostringstream out;
   out << "<?xml version=\"1.0\"?>\n<!-- fully resolved preferences of a run; load with --conf -->\n<parameters>\n";
   for (const Entry& e : table()) {
@@ -636,10 +635,19 @@ void write_resolved_params(const Params& p, const std::string& path) {
     // read against its own folder).
     std::error_code cwd_ec;
     if (e.info.type == "path" && !v.empty()) v = resolve_against(v, std::filesystem::current_path(cwd_ec).string());
+    if (e.info.key == "obstacles" && !p.obstacles.empty()) {  // the XML form: any material reads back the same
+      out << "  <obstacles>\n" << channel::obstacles_xml(p.obstacles, "    ") << "  </obstacles>\n";
+      continue;
+    }
     out << "  <" << e.info.key << ">" << xml_escape(v) << "</" << e.info.key << ">\n";
   }
   out << "</parameters>\n";
-  write_file_atomically(path, out.str());
+  return out.str();
+}
+
+void write_resolved_params(const Params& p, const std::string& path) {
+  // Built in memory and written through a temporary name, every write checked (OutputError).
+  write_file_atomically(path, resolved_params_xml(p));
 }
 
 }  // namespace uwbsim

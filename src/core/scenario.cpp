@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "../errors/persistent_errors.h"
 #include "../estimator/robust.h"
@@ -39,6 +40,19 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
   auto sch = reg.schemes.find(q.scheme);
   if (sch == reg.schemes.end())
     throw InputError(p.where_of("scheme", where), "scheme", "'" + q.scheme + "' is not compiled in", plugin_names("beacons"));
+  const bool joint = sch->second.joint, oracle = q.oracle == "on";
+  if ((joint || oracle) && q.agents > kMaxJointAgents) {
+    const double mb = 288.0 * q.agents * q.agents / 1e6 * (joint && oracle ? 3 : oracle ? 2 : 1);
+    char why[320];
+    std::snprintf(why, sizeof why,
+                  "%d agents with %s: the joint filter's covariance alone needs %.0f MB and each update costs "
+                  "O(agents^2), so a simulated second costs O(agents^3) (README \"Size limits\")",
+                  q.agents, joint && oracle ? "scheme=central and oracle=on" : joint ? "scheme=central" : "oracle=on", mb);
+    throw InputError(p.where_of("agents", where),
+                     "agents", why,
+                     "at most " + std::to_string(kMaxJointAgents) + " agents with scheme=central or oracle=on (a decentralised "
+                     "scheme with oracle=off has no such limit)");
+  }
   s->make_vehicle = veh->second;
   s->make_controller = ctl->second;
   s->scheme = &sch->second;

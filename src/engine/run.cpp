@@ -5,6 +5,7 @@
 
 #include "../io/flight_log.h"
 #include "../io/log_csv.h"
+#include "../io/outputs.h"
 #include "engine.h"
 
 namespace uwbsim {
@@ -18,13 +19,20 @@ RunResult run_scenario(const Scenario& s, const RunOptions& opt) {
   std::unique_ptr<World> w = make_world(s, !opt.log_path.empty() || want_samples);
   w->input.record_events = !opt.observers.empty();
   std::vector<Observer*> watching = opt.observers;
+  // The run's files: in the caller's transaction (committed with its summary), else in one of its own.
+  std::unique_ptr<OutputTransaction> own_outputs;
+  OutputTransaction* outputs = opt.outputs;
+  if (!outputs && (!opt.log_path.empty() || !opt.flight_log_path.empty())) {
+    own_outputs = std::make_unique<OutputTransaction>();
+    outputs = own_outputs.get();
+  }
   std::unique_ptr<CsvLog> log;
-  if (!opt.log_path.empty()) log = std::make_unique<CsvLog>(opt.log_path, p);
+  if (!opt.log_path.empty()) log = std::make_unique<CsvLog>(outputs->file(opt.log_path), p);
   std::unique_ptr<FlightLog> flight;  // --flight-log: every agent's EKF steps (off: nothing recorded)
   if (!opt.flight_log_path.empty()) {
     std::vector<Ekf> initial;
     for (const AgentSim& a : w->agents) initial.push_back(a.ekf);
-    flight = std::make_unique<FlightLog>(opt.flight_log_path, s, initial);
+    flight = std::make_unique<FlightLog>(outputs->file(opt.flight_log_path), s, initial);
     w->input.flight_log = true;
   }
   const int64_t flush_every = std::max<int64_t>(1, p.sim_hz / s.epoch_ticks);  // about once per simulated second
@@ -59,11 +67,8 @@ RunResult run_scenario(const Scenario& s, const RunOptions& opt) {
   };
   run_engine(*w, between);
   RunResult r = world_results(*w);
-  if (flight) flight->close();
-  if (log) {
-    log->close();
-    write_resolved_params(p, CsvLog::params_path(opt.log_path));
-  }
+  if (log) outputs->text(CsvLog::params_path(opt.log_path), resolved_params_xml(p));
+  if (own_outputs) own_outputs->commit();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   for (Observer* o : opt.observers) o->on_finish(r);
   return r;

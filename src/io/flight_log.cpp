@@ -20,8 +20,17 @@ const std::vector<std::string>& flight_log_columns() {
 }
 
 FlightLog::FlightLog(const std::string& path, const Scenario& s, const std::vector<Ekf>& initial)
-    : s_(s), initial_(initial), started_(initial.size(), false), f_(std::make_unique<CheckedFile>(path)) {
-  const Params& p = s.prefs;
+    : s_(s), initial_(initial), started_(initial.size(), false), own_(std::make_unique<CheckedFile>(path)), f_(own_.get()) {
+  header();
+}
+
+FlightLog::FlightLog(CheckedFile& file, const Scenario& s, const std::vector<Ekf>& initial)
+    : s_(s), initial_(initial), started_(initial.size(), false), f_(&file) {
+  header();
+}
+
+void FlightLog::header() {
+  const Params& p = s_.prefs;
   f_->printf("# uwbsim flight log (ground-tool format + replay inputs): seed=%llu agents=%d scheme=%s\n",
              static_cast<unsigned long long>(p.seed), p.agents, p.scheme.c_str());
   std::string h;
@@ -77,6 +86,8 @@ void FlightLog::row(int id, const FlightStep& r) {
   }
 }
 
-void FlightLog::close() { f_->finish(); }
+void FlightLog::close() {
+  if (own_) own_->finish();
+}
 
 }  // namespace uwbsim

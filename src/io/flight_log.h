@@ -20,11 +20,13 @@ const std::vector<std::string>& flight_log_columns();
 /// The number of the replay columns at the end of flight_log_columns().
 constexpr int kFlightLogReplayColumns = 9;
 
-/// Writes to `<path>.tmp` through CheckedFile and renames on close(), so a failed run leaves no file.
+/// Writes to a unique temporary through CheckedFile, so a failed run leaves no file: alone, close()
+/// renames it into place; as one output of a run's transaction, the transaction's commit does.
 class FlightLog {
  public:
   /// `initial`: every agent's filter as agent_init left it (its state goes on the agent's first row).
   FlightLog(const std::string& path, const Scenario& s, const std::vector<Ekf>& initial);
+  FlightLog(CheckedFile& file, const Scenario& s, const std::vector<Ekf>& initial);
   /// One epoch's steps, per_agent[id] in tick order each; written in (tick, id) order. Never throws:
   /// a write error is reported by close().
   void write(const std::vector<const std::vector<FlightStep>*>& per_agent);
@@ -35,7 +37,9 @@ class FlightLog {
   const Scenario& s_;
   std::vector<Ekf> initial_;
   std::vector<bool> started_;
-  std::unique_ptr<CheckedFile> f_;
+  std::unique_ptr<CheckedFile> own_;
+  CheckedFile* f_;
+  void header();
   void row(int id, const FlightStep& r);
 };
 

@@ -8,7 +8,13 @@ std::string CsvLog::params_path(const std::string& log_path) {
   return stem + ".params.xml";
 }
 
-CsvLog::CsvLog(const std::string& path, const Params& p) : f_(std::make_unique<CheckedFile>(path)) {
+CsvLog::CsvLog(const std::string& path, const Params& p) : own_(std::make_unique<CheckedFile>(path)), f_(own_.get()) {
+  header(path, p);
+}
+
+CsvLog::CsvLog(CheckedFile& file, const Params& p) : f_(&file) { header(file.path(), p); }
+
+void CsvLog::header(const std::string& path, const Params& p) {
   f_->printf("# uwbsim log: seed=%llu agents=%d scheme=%s coverage=%s ranging_hz=%g; preferences in %s\n",
              static_cast<unsigned long long>(p.seed), p.agents, p.scheme.c_str(), p.coverage.c_str(),
              p.ranging_hz, params_path(path).c_str());
@@ -26,6 +32,8 @@ void CsvLog::write(const std::vector<SampleView>& rows, double sim_hz) {
   }
 }
 
-void CsvLog::close() { f_->finish(); }
+void CsvLog::close() {
+  if (own_) own_->finish();
+}
 
 }  // namespace uwbsim

@@ -57,6 +57,29 @@ std::vector<std::string> split(const std::string& line) {
   }
 }
 
+// What a flight log's numbers may be (finite is not enough: one acc_x_mps2 of 1e300 replayed to a
+// position of 4e297 m with exit 0). Positions within the preferences' own bound on coordinates
+// (zone_center_x_m: 1,000 km); speeds to 1 km/s; accelerations to 10^4 m/s^2 (about 1,000 g: a
+// Crazyflie's accelerometer saturates at 24 g, the simulator's noise sigma is at most 100 m/s^2); a
+// prediction step to 10 s; variances to 10^12 m^2 (1,000 km sigma); times in the trajectories' 0 .. 10^6 s.
+struct Bound {
+  double lo, hi;
+};
+constexpr double kPosM = 1e6, kVelMps = 1e3, kAccMps2 = 1e4, kVarM2 = 1e12;
+Bound column_bound(const std::string& c) {
+  static const std::map<std::string, Bound> b = {
+      {"t_s", {0, 1e6}},          {"true_x_m", {-kPosM, kPosM}},    {"true_y_m", {-kPosM, kPosM}},
+      {"est_x_m", {-kPosM, kPosM}}, {"est_y_m", {-kPosM, kPosM}},   {"est_vx_mps", {-kVelMps, kVelMps}},
+      {"est_vy_mps", {-kVelMps, kVelMps}}, {"pxx_m2", {0, kVarM2}}, {"pxy_m2", {-kVarM2, kVarM2}},
+      {"pyy_m2", {0, kVarM2}},    {"acc_x_mps2", {-kAccMps2, kAccMps2}}, {"acc_y_mps2", {-kAccMps2, kAccMps2}},
+      {"pred_dt_s", {0, 10}},     {"tdoa_d_m", {-kPosM, kPosM}},    {"init_x_m", {-kPosM, kPosM}},
+      {"init_y_m", {-kPosM, kPosM}}, {"init_vx_mps", {-kVelMps, kVelMps}}, {"init_vy_mps", {-kVelMps, kVelMps}}};
+  const auto it = b.find(c);
+  return it == b.end() ? Bound{-1e300, 1e300} : it->second;
+}
+// The fields of one `twr` item after the sender: range_m, peer_x_m, peer_y_m, peer_pxx, peer_pxy, peer_pyy.
+constexpr Bound kTwrBounds[6] = {{0, kPosM}, {-kPosM, kPosM}, {-kPosM, kPosM}, {0, kVarM2}, {-kVarM2, kVarM2}, {0, kVarM2}};
+
 class Reader {
  public:
   Reader(std::string file, int64_t line, const std::vector<std::string>& fields, const std::map<std::string, size_t>& col)
@@ -64,15 +87,20 @@ class Reader {
   std::string where() const { return file_ + ":" + std::to_string(line_); }
   const std::string& text(const char* c) const { return f_[col_.at(c)]; }
   bool empty(const char* c) const { return text(c).empty(); }
-  double number(const char* c, const std::string& t) const {
+  double number(const char* c, const std::string& t, Bound b, const char* field = nullptr) const {
     char* end = nullptr;
     errno = 0;
     const double v = std::strtod(t.c_str(), &end);
     if (t.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
       throw InputError(where(), c, "'" + t + "' is not a number", "a finite decimal number");
+    if (v < b.lo || v > b.hi) {
+      char e[96];
+      std::snprintf(e, sizeof e, "a number in %g .. %g", b.lo, b.hi);
+      throw InputError(where(), c, (field ? std::string(field) + " " : std::string()) + "'" + t + "' is out of range", e);
+    }
     return v;
   }
-  double number(const char* c) const { return number(c, text(c)); }
+  double number(const char* c) const { return number(c, text(c), column_bound(c)); }
   std::optional<double> maybe(const char* c) const {
     if (empty(c)) return std::nullopt;
     return number(c);
@@ -118,12 +146,9 @@ std::vector<FlightTwr> parse_twr(const Reader& rd, int n_agents, int self) {
     FlightTwr w;
     w.sender = rd.integer("twr", v[0], 0, n_agents - 1, "a sender agent of this flight");
     if (w.sender == self) throw InputError(rd.where(), "twr", "a range from the agent itself", "another agent's id");
-    w.range_m = rd.number("twr", v[1]);
-    w.peer_x_m = rd.number("twr", v[2]);
-    w.peer_y_m = rd.number("twr", v[3]);
-    w.peer_pxx = rd.number("twr", v[4]);
-    w.peer_pxy = rd.number("twr", v[5]);
-    w.peer_pyy = rd.number("twr", v[6]);
+    static const char* kField[6] = {"range_m", "peer_x_m", "peer_y_m", "peer_pxx", "peer_pxy", "peer_pyy"};
+    double* dst[6] = {&w.range_m, &w.peer_x_m, &w.peer_y_m, &w.peer_pxx, &w.peer_pxy, &w.peer_pyy};
+    for (int k = 0; k < 6; ++k) *dst[k] = rd.number("twr", v[static_cast<size_t>(k) + 1], kTwrBounds[k], kField[k]);
     out.push_back(w);
     if (e == std::string::npos) return out;
     b = e + 1;

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <vector>
 #include <algorithm>
+#include <dirent.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -16,6 +17,16 @@ namespace {
 bool exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
+}
+
+// True if folder d holds a file named `name` followed by '.' and more: a temporary of that output.
+bool temporary_of(const std::string& d, const std::string& name) {
+  bool found = false;
+  if (DIR* dir = ::opendir(d.c_str())) {
+    while (const dirent* e = ::readdir(dir)) found = found || std::string(e->d_name).rfind(name + ".", 0) == 0;
+    ::closedir(dir);
+  }
+  return found;
 }
 
 TEST(Cli, RunWritesSummaryLogAndResolvedPreferences) {
@@ -35,7 +46,8 @@ TEST(Cli, RunWritesSummaryLogAndResolvedPreferences) {
   const std::string prefs = test::slurp(d + "/run.params.xml");
   EXPECT_NE(prefs.find("<seed>4</seed>"), std::string::npos);
   EXPECT_NE(prefs.find("<agents>3</agents>"), std::string::npos);
-  EXPECT_FALSE(exists(d + "/run.csv.tmp"));
+  EXPECT_FALSE(temporary_of(d, "run.csv"));
+  EXPECT_FALSE(temporary_of(d, "s.json"));
 }
 
 TEST(Cli, BadInputExitsWithStatus2AndWritesNothing) {
@@ -67,7 +79,7 @@ TEST(Cli, BadInputExitsWithStatus2AndWritesNothing) {
     EXPECT_NE(r.out.find(message), std::string::npos) << args << "\n" << r.out;
     EXPECT_FALSE(exists(d + "/s.json")) << args;
     EXPECT_FALSE(exists(d + "/l.csv")) << args;
-    EXPECT_FALSE(exists(d + "/l.csv.tmp")) << args;
+    EXPECT_FALSE(temporary_of(d, "l.csv")) << args;
   }
 }
 
@@ -81,7 +93,7 @@ test::Proc run_with(const std::string& prefix, const std::string& args) {
 void expect_nothing_in(const std::string& d, const std::vector<std::string>& names) {
   for (const std::string& n : names) {
     EXPECT_FALSE(exists(d + "/" + n)) << n;
-    EXPECT_FALSE(exists(d + "/" + n + ".tmp")) << n << ".tmp";
+    EXPECT_FALSE(temporary_of(d, n)) << n << ": a temporary left";
   }
 }
 

@@ -303,6 +303,122 @@ class Integrity(SweepTest):
             subprocess.run(["umount", ro])
 
 
+class Integrity24(SweepTest):
+    """Issue 24 item 4: write errors are exit 3 naming the file and the system's reason, and leave no
+    lock file; a table or description that is not one is a message naming the file and line (exit 2),
+    never a traceback; merge.py does not replace a table silently."""
+    GRID = ["--axis", "agents=1..2", "--seeds", "2", "--set", "duration_s=1"]
+
+    def full_disk(self):
+        """A 64 KB tmpfs filled to the last block (root only: skipped otherwise)."""
+        d = self.path("full")
+        os.mkdir(d)
+        if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", d]).returncode != 0:
+            self.skipTest("cannot mount a tmpfs (not root)")
+        self.addCleanup(subprocess.run, ["umount", d])
+        subprocess.run(["dd", "if=/dev/zero", f"of={d}/fill", "bs=1k", "count=200"], capture_output=True)
+        return d
+
+    def test_batch_write_error_is_exit_3_with_the_path_and_reason(self):
+        batch = os.environ.get("SWARMULATOR_BATCH")
+        if not batch:
+            self.skipTest("SWARMULATOR_BATCH not set (ctest sets it)")
+        jobs = self.path("jobs.csv")
+        with open(jobs, "w") as f:
+            f.write("agents,seed,duration_s\n" + "".join(f"1,{s},0.05\n" for s in range(1, 41)))
+        out = self.path("r.csv")
+
+        def limit():  # a file-size limit fails write() with EFBIG exactly as a full disk fails with ENOSPC
+            import resource
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (1500, resource.RLIM_INFINITY))
+
+        r = subprocess.run([batch, "--jobs", jobs, "--out", out, "--threads", "1"], capture_output=True, text=True,
+                           timeout=120, preexec_fn=limit)
+        self.assertEqual(r.returncode, 3, r.stderr)
+        self.assertIn(out, r.stderr)
+        self.assertIn("File too large", r.stderr)
+        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+
+    def test_sweep_and_merge_write_errors_are_exit_3_and_leave_no_lock(self):
+        shard = self.path("s.csv")
+        self.assertEqual(sweep(*self.GRID, "--out", shard).returncode, 0)
+        full = self.full_disk()
+        t = os.path.join(full, "t.csv")
+        r = sweep(*self.GRID, "--out", t)
+        self.assertEqual(r.returncode, 3, r.stderr)
+        self.assertIn(t, r.stderr)
+        self.assertNotIn("Traceback", r.stderr)
+        self.assertEqual(sorted(os.listdir(full)), ["fill"])  # no table, no description, no lock, no temporary
+        m = os.path.join(full, "m.csv")
+        r = run([PY, MERGE, "--out", m, shard])
+        self.assertEqual(r.returncode, 3, r.stderr)
+        self.assertIn(m, r.stderr)
+        self.assertEqual(sorted(os.listdir(full)), ["fill"])
+
+    def test_a_finished_sweep_leaves_no_lock(self):
+        out = self.path("t.csv")
+        self.assertEqual(sweep(*self.GRID, "--out", out).returncode, 0)
+        self.assertFalse(os.path.exists(out + ".lock"))
+        r = sweep(*self.GRID, "--out", out, "--resume")  # nothing to do
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertFalse(os.path.exists(out + ".lock"))
+        self.assertEqual(sorted(os.listdir(self.dir)), ["t.csv", "t.csv.meta.json"])
+
+    def test_broken_tables_and_descriptions_are_messages_not_tracebacks(self):
+        good = self.path("good.csv")
+        self.assertEqual(sweep(*self.GRID, "--out", good).returncode, 0)
+        with open(good, "rb") as f:
+            lines = f.read().splitlines(keepends=True)
+        with open(good + ".meta.json") as f:
+            meta = json.load(f)
+
+        def table(name, body, meta_text=None):
+            p = self.path(name)
+            with open(p, "wb") as f:
+                f.write(body)
+            with open(p + ".meta.json", "w") as f:
+                f.write(meta_text if meta_text is not None else json.dumps(meta))
+            return p
+
+        latin1 = table("latin1.csv", b"".join(lines[:2] + [lines[2].replace(b",ok,", b",ok\xe9,")] + lines[3:]))
+        huge = table("huge.csv", b"".join(lines) + b"1," + b"9" * 140000 + b",x\n")
+        listed = table("list.csv", b"".join(lines), "[1, 2]\n")
+        axes5 = table("axes5.csv", b"".join(lines), json.dumps(dict(meta, axes=5)))
+        cases = [(latin1, f"{latin1}:3"), (huge, f"{huge}:{len(lines) + 1}"),
+                 (listed, f"{listed}.meta.json"), (axes5, f"{axes5}.meta.json")]
+        for path, where in cases:
+            before = digest(path)
+            for cmd in ([PY, MERGE, "--out", self.path("m.csv"), path], [PY, COMPARE, path, good],
+                        [SWEEP, "--quiet", *self.GRID, "--out", path, "--resume"]):
+                if cmd[1] == COMPARE and path in (listed, axes5):
+                    continue  # compare reads no description
+                r = run(cmd)
+                self.assertEqual(r.returncode, 2, f"{cmd}: {r.stderr}")
+                self.assertNotIn("Traceback", r.stderr, cmd)
+                self.assertIn(where, r.stderr, cmd)
+                self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+                self.assertFalse(os.path.exists(self.path("m.csv")))
+                self.assertEqual(digest(path), before)
+                self.assertFalse(os.path.exists(path + ".lock"))
+
+    def test_merge_never_replaces_a_table_silently(self):
+        shard = self.path("s.csv")
+        self.assertEqual(sweep(*self.GRID, "--out", shard).returncode, 0)
+        out = self.path("m.csv")
+        with open(out, "w") as f:
+            f.write("my notes\n")
+        r = run([PY, MERGE, "--out", out, shard])
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("--force", r.stderr)
+        with open(out) as f:
+            self.assertEqual(f.read(), "my notes\n")
+        r = run([PY, MERGE, "--force", "--out", out, shard])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertSame(out, shard)
+        self.assertEqual(sorted(os.listdir(self.dir)), ["m.csv", "m.csv.meta.json", "s.csv", "s.csv.meta.json"])
+
+
 class Shards(SweepTest):
     def test_merged_shards_equal_one_run(self):
         one = self.path("one.csv")

@@ -5,8 +5,13 @@
 
 #include <csignal>
 #include <set>
+#include <dirent.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
 
 #include "io/log_csv.h"
 #include "io/outputs.h"
@@ -20,6 +25,17 @@ namespace {
 bool exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
+}
+
+// Every name in folder d (temporaries included: they are unique, so the test cannot guess them).
+std::set<std::string> files_in(const std::string& d) {
+  std::set<std::string> out;
+  if (DIR* dir = ::opendir(d.c_str())) {
+    while (const dirent* e = ::readdir(dir))
+      if (std::string(e->d_name) != "." && std::string(e->d_name) != "..") out.insert(e->d_name);
+    ::closedir(dir);
+  }
+  return out;
 }
 
 // The row type CsvLog::write takes (whatever the engine names it).
@@ -53,7 +69,7 @@ TEST(Outputs, AWriteThatFailsThrowsAndLeavesNothing) {
     EXPECT_THROW(f.finish(), OutputError);
   }
   EXPECT_FALSE(exists(path));
-  EXPECT_FALSE(exists(temp_path(path)));
+  EXPECT_EQ(files_in(d), std::set<std::string>{});
 }
 
 TEST(Outputs, AFailureSeenOnlyAtTheFlushIsCaught) {
@@ -65,14 +81,14 @@ TEST(Outputs, AFailureSeenOnlyAtTheFlushIsCaught) {
     EXPECT_THROW(write_file_atomically(path, std::string(1000, 'x')), OutputError);
   }
   EXPECT_FALSE(exists(path));
-  EXPECT_FALSE(exists(temp_path(path)));
+  EXPECT_EQ(files_in(d), std::set<std::string>{});
 }
 
 TEST(Outputs, SuccessRenamesIntoPlace) {
   const std::string d = test::temp_dir("outputs_ok");
   write_file_atomically(d + "/a.txt", "hello\n");
   EXPECT_EQ(test::slurp(d + "/a.txt"), "hello\n");
-  EXPECT_FALSE(exists(temp_path(d + "/a.txt")));
+  EXPECT_EQ(files_in(d), std::set<std::string>{"a.txt"});
 }
 
 TEST(Outputs, LogAndResolvedPreferencesReportAFullDevice) {
@@ -87,9 +103,81 @@ TEST(Outputs, LogAndResolvedPreferencesReportAFullDevice) {
     EXPECT_THROW(write_resolved_params(p, d + "/l.params.xml"), OutputError);
   }
   EXPECT_FALSE(exists(d + "/l.csv"));
-  EXPECT_FALSE(exists(d + "/l.csv.tmp"));
   EXPECT_FALSE(exists(d + "/l.params.xml"));
-  EXPECT_FALSE(exists(d + "/l.params.xml.tmp"));
+  EXPECT_EQ(files_in(d), std::set<std::string>{});
+}
+
+// Issue 24 item 4: one transaction for a run's outputs, older files untouched unless all succeed.
+TEST(OutputTransaction, CommitsEveryOutputOrNoneAndKeepsOlderFiles) {
+  const std::string d = test::temp_dir("outputs_tx");
+  std::ofstream(d + "/a.txt") << "old a\n";
+  {
+    OutputTransaction tx;
+    tx.text(d + "/a.txt", "new a\n");
+    tx.text(d + "/b.txt", "new b\n");
+    EXPECT_EQ(test::slurp(d + "/a.txt"), "old a\n");  // nothing visible before the commit
+    tx.commit();
+  }
+  EXPECT_EQ(test::slurp(d + "/a.txt"), "new a\n");
+  EXPECT_EQ(test::slurp(d + "/b.txt"), "new b\n");
+  EXPECT_EQ(files_in(d), (std::set<std::string>{"a.txt", "b.txt"}));
+  {  // not committed (an exception on the way): temporaries gone, older files as they were
+    OutputTransaction tx;
+    tx.text(d + "/a.txt", "newer a\n");
+    tx.file(d + "/c.txt").write("c\n");
+  }
+  EXPECT_EQ(test::slurp(d + "/a.txt"), "new a\n");
+  EXPECT_EQ(files_in(d), (std::set<std::string>{"a.txt", "b.txt"}));
+  // The third output's destination became a folder after the checks: the commit fails there, and
+  // the two outputs already in place are taken back (a.txt's older file restored, new.txt removed).
+  ASSERT_EQ(::mkdir((d + "/z").c_str(), 0755), 0);
+  std::ofstream(d + "/z/inside") << "x";
+  {
+    OutputTransaction tx;
+    tx.text(d + "/a.txt", "newest a\n");
+    tx.text(d + "/new.txt", "new\n");
+    tx.text(d + "/z", "cannot replace a folder\n");
+    EXPECT_THROW(tx.commit(), OutputError);
+  }
+  EXPECT_EQ(test::slurp(d + "/a.txt"), "new a\n");
+  EXPECT_EQ(files_in(d), (std::set<std::string>{"a.txt", "b.txt", "z"}));
+  // A write that fails (file-size limit): nothing renamed at all.
+  {
+    FileSizeLimit limit(100);
+    OutputTransaction tx;
+    tx.text(d + "/a.txt", "short\n");
+    tx.text(d + "/b.txt", std::string(5000, 'x'));
+    EXPECT_THROW(tx.commit(), OutputError);
+  }
+  EXPECT_EQ(test::slurp(d + "/a.txt"), "new a\n");
+  EXPECT_EQ(test::slurp(d + "/b.txt"), "new b\n");
+  EXPECT_EQ(files_in(d), (std::set<std::string>{"a.txt", "b.txt", "z"}));
+}
+
+TEST(OutputTransaction, TemporariesAreUniqueAndOnlyDeadProcessesOnesAreRemoved) {
+  const std::string d = test::temp_dir("outputs_stale");
+  const std::string prefix = temp_prefix(d + "/o.csv");
+  EXPECT_EQ(prefix.rfind(d + "/o.csv.tmp.", 0), 0u) << prefix;  // <path>.tmp.<host>.
+  EXPECT_EQ(prefix.back(), '.');
+  EXPECT_GT(prefix.size(), d.size() + 12);
+  // A process that is gone (a child that exited) and one that lives (this one's parent).
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ASSERT_GT(child, 0);
+  int st = 0;
+  ::waitpid(child, &st, 0);
+  const std::string dead = prefix + std::to_string(child) + ".AbC123";
+  const std::string alive = prefix + std::to_string(::getppid()) + ".XyZ789";
+  const std::string other_host = d + "/o.csv.tmp.elsewhere." + std::to_string(child) + ".QwE456";
+  for (const std::string& f : {dead, alive, other_host, d + "/o.csv.tmp"}) std::ofstream(f) << "x";
+  EXPECT_EQ(remove_stale_temporaries(d + "/o.csv"), 1);
+  EXPECT_FALSE(exists(dead));
+  EXPECT_TRUE(exists(alive));
+  EXPECT_TRUE(exists(other_host));
+  EXPECT_TRUE(exists(d + "/o.csv.tmp"));  // not a temporary of ours: someone's file
+  CheckedFile a(d + "/o.csv"), b(d + "/o.csv");
+  EXPECT_NE(a.temp(), b.temp());
+  EXPECT_EQ(a.temp().rfind(prefix + std::to_string(::getpid()) + ".", 0), 0u) << a.temp();
 }
 
 TEST(Outputs, OutputPathsAreCheckedBeforeTheRun) {

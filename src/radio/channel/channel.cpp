@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
@@ -28,7 +29,11 @@ std::string ChannelLaws::names() const {
 
 namespace {
 
-double attr_real(const pugi::xml_node& n, const char* key, const std::string& where, bool required, double fallback) {
+// Every law parameter is bounded, not only finite: a scale of 1e200 m would be accepted and surface
+// as a diverged run (exit 4) instead of as the bad input it is. 100 m is the simulator's own bound on
+// the noise (sigma_tdoa_m, sigma_twr_m); gross errors may reach 1 km.
+double attr_real(const pugi::xml_node& n, const char* key, const std::string& where, bool required, double fallback,
+                 double lo, double hi) {
   const pugi::xml_attribute a = n.attribute(key);
   if (!a) {
     if (required) throw InputError(where, key, "missing attribute", std::string("a number ") + key + "=\"...\"");
@@ -40,8 +45,15 @@ double attr_real(const pugi::xml_node& n, const char* key, const std::string& wh
   const double v = std::strtod(text.c_str(), &end);
   if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
     throw InputError(where, key, "'" + text + "' is not a number", "a finite real number");
+  if (v < lo || v > hi) {
+    char b[96];
+    std::snprintf(b, sizeof b, "a number in %g .. %g", lo, hi);
+    throw InputError(where, key, "'" + text + "' is out of range", b);
+  }
   return v;
 }
+
+constexpr double kMaxBodyM = 100, kMaxGrossM = 1000, kMaxShape = 1e6;
 
 void require(bool ok, const std::string& where, const char* key, const std::string& wrong, const char* expected) {
   if (!ok) throw InputError(where, key, wrong, expected);
@@ -56,28 +68,28 @@ ErrorLaw parse_law(const pugi::xml_node& n, const std::string& where) {
                                    "gross_lo_m", "gross_hi_m", "gross_pos_frac"};
   switch (law.family) {
     case Family::kNormal:
-      law.loc_m = attr_real(n, "mu_m", where, true, 0);
-      law.scale_m = attr_real(n, "sigma_m", where, true, 0);
+      law.loc_m = attr_real(n, "mu_m", where, true, 0, -kMaxBodyM, kMaxBodyM);
+      law.scale_m = attr_real(n, "sigma_m", where, true, 0, 0, kMaxBodyM);
       allowed.insert({"mu_m", "sigma_m"});
       break;
     case Family::kStudentT:
-      law.loc_m = attr_real(n, "loc_m", where, true, 0);
-      law.scale_m = attr_real(n, "scale_m", where, true, 0);
-      law.shape = attr_real(n, "dof", where, true, 0);
+      law.loc_m = attr_real(n, "loc_m", where, true, 0, -kMaxBodyM, kMaxBodyM);
+      law.scale_m = attr_real(n, "scale_m", where, true, 0, 0, kMaxBodyM);
+      law.shape = attr_real(n, "dof", where, true, 0, 0, kMaxShape);
       require(law.shape > 0, where, "dof", "degrees of freedom must be positive", "dof > 0");
       allowed.insert({"loc_m", "scale_m", "dof"});
       break;
     case Family::kExGauss:
-      law.loc_m = attr_real(n, "mu_m", where, true, 0);
-      law.scale_m = attr_real(n, "sigma_m", where, true, 0);
-      law.tau_m = attr_real(n, "tau_m", where, true, 0);
+      law.loc_m = attr_real(n, "mu_m", where, true, 0, -kMaxBodyM, kMaxBodyM);
+      law.scale_m = attr_real(n, "sigma_m", where, true, 0, 0, kMaxBodyM);
+      law.tau_m = attr_real(n, "tau_m", where, true, 0, 0, kMaxBodyM);
       require(law.tau_m >= 0, where, "tau_m", "negative exponential mean", "tau_m >= 0");
       allowed.insert({"mu_m", "sigma_m", "tau_m"});
       break;
     case Family::kSkewNormal:
-      law.loc_m = attr_real(n, "loc_m", where, true, 0);
-      law.scale_m = attr_real(n, "scale_m", where, true, 0);
-      law.shape = attr_real(n, "alpha", where, true, 0);
+      law.loc_m = attr_real(n, "loc_m", where, true, 0, -kMaxBodyM, kMaxBodyM);
+      law.scale_m = attr_real(n, "scale_m", where, true, 0, 0, kMaxBodyM);
+      law.shape = attr_real(n, "alpha", where, true, 0, -kMaxShape, kMaxShape);
       allowed.insert({"loc_m", "scale_m", "alpha"});
       break;
   }
@@ -86,11 +98,11 @@ ErrorLaw parse_law(const pugi::xml_node& n, const std::string& where) {
   for (const pugi::xml_attribute& a : n.attributes())
     if (!allowed.count(a.name()))
       throw InputError(where, a.name(), "unknown attribute for family " + fam, "only the attributes of that family");
-  law.gross_rate = attr_real(n, "gross_rate", where, false, 0);
-  law.gross_median_m = attr_real(n, "gross_median_m", where, false, 0);
-  law.gross_lo_m = attr_real(n, "gross_lo_m", where, false, 0);
-  law.gross_hi_m = attr_real(n, "gross_hi_m", where, false, 0);
-  law.gross_pos_frac = attr_real(n, "gross_pos_frac", where, false, 0);
+  law.gross_rate = attr_real(n, "gross_rate", where, false, 0, 0, 1);
+  law.gross_median_m = attr_real(n, "gross_median_m", where, false, 0, -kMaxGrossM, kMaxGrossM);
+  law.gross_lo_m = attr_real(n, "gross_lo_m", where, false, 0, 0, kMaxGrossM);
+  law.gross_hi_m = attr_real(n, "gross_hi_m", where, false, 0, 0, kMaxGrossM);
+  law.gross_pos_frac = attr_real(n, "gross_pos_frac", where, false, 0, 0, 1);
   require(law.gross_rate >= 0 && law.gross_rate <= 1, where, "gross_rate", "not a probability", "a value in [0, 1]");
   require(law.gross_pos_frac >= 0 && law.gross_pos_frac <= 1, where, "gross_pos_frac", "not a probability",
           "a value in [0, 1]");

@@ -96,7 +96,7 @@ std::vector<Obstacle> parse_obstacles_text(const std::string& text, const std::s
   while (std::getline(ss, item, '|')) {
     item = trim(item);
     if (item.empty()) continue;
-    const size_t colon = item.find(':');
+    const size_t colon = item.rfind(':');  // the last one: a point has none, a material may (e.g. "a:b")
     if (colon == std::string::npos || trim(item.substr(0, colon)).empty())
       throw InputError(where, "obstacles", "'" + item + "' has no material",
                        "'material: x,y; ...; x,y' items separated by '|'");
@@ -120,9 +120,24 @@ std::string obstacles_text(const std::vector<Obstacle>& obstacles) {
 }
 
 std::string obstacles_xml(const std::vector<Obstacle>& obstacles, const std::string& indent) {
+  // The attribute escaped so any material reads back the same (XML normalises raw blanks in attributes).
+  auto attr = [](const std::string& v) {
+    std::string o;
+    for (char c : v) {
+      if (c == '&') o += "&amp;";
+      else if (c == '<') o += "&lt;";
+      else if (c == '>') o += "&gt;";
+      else if (c == '"') o += "&quot;";
+      else if (c == '\t') o += "&#9;";
+      else if (c == '\n') o += "&#10;";
+      else if (c == '\r') o += "&#13;";
+      else o += c;
+    }
+    return o;
+  };
   std::string s;
   for (const Obstacle& o : obstacles) {
-    s += indent + "<obstacle material=\"" + o.material + "\">";
+    s += indent + "<obstacle material=\"" + attr(o.material) + "\">";
     for (size_t k = 0; k < o.ring.size(); ++k) s += (k ? "; " : "") + fmt(o.ring[k].x_m) + "," + fmt(o.ring[k].y_m);
     s += "</obstacle>\n";
   }

@@ -26,7 +26,9 @@ std::vector<Obstacle> parse_obstacles(const pugi::xml_node& node, const std::fun
 /// The obstacles as the XML body of <obstacles>.
 std::string obstacles_xml(const std::vector<Obstacle>& obstacles, const std::string& indent);
 
-/// Text form, for --set and the saved preferences: "material: x,y; ...; x,y | material: ..." (empty = none).
+/// Text form, for --set: "material: x,y; ...; x,y | material: ..." (empty = none); the material is what
+/// comes before the item's last ':'. A material with '|' has only the XML form, which the saved
+/// preferences use (write_resolved_params).
 std::vector<Obstacle> parse_obstacles_text(const std::string& text, const std::string& where);
 std::string obstacles_text(const std::vector<Obstacle>& obstacles);
 
