@@ -26,7 +26,7 @@ CMAKE_FLAGS := -DCONTROLLER=$(CONTROLLER) -DAGENT=$(AGENT) -DBEACON=$(BEACON) -D
 
 FULL ?=
 
-.PHONY: build-tests channel-fit sweep figures all build run test test-sanitize test-asan test-tsan firmware-check firmware-image bench deps deps-test clean help
+.PHONY: build-tests channel-fit sweep figures all build run test test-sanitize test-asan test-tsan firmware-check firmware-image firmware-stack bench deps deps-test clean help
 
 all: build
 
@@ -37,6 +37,7 @@ help:
 	@echo "make test-sanitize   the tests under ASan+UBSan and under TSan"
 	@echo "make firmware-check  compile the firmware for the Crazyflie's Cortex-M4F"
 	@echo "make firmware-image  build the real cf2.bin against the crazyflie-firmware fixture, check its size"
+	@echo "make firmware-stack  worst-case stack of our tasks and interrupt handlers in that image (margin >= 25 %)"
 	@echo "make bench      engine speed benchmark (scripts/bench.sh)"
 	@echo "make channel-fit     refit the UWB channel and the persistent errors to the shared data (conf/channel/util.xml, conf/errors/measured.xml, docs/channel/)"
 
@@ -91,6 +92,10 @@ firmware-check: deps-test
 # The real cf2 image against ../shared/fixtures (firmware/README.md, "Building").
 firmware-image: deps-test
 	firmware/tools/build_image.sh
+
+# Stack of our tasks and IRQ handlers in that image (firmware/README.md, "Stack budget").
+firmware-stack: deps-test
+	firmware/tools/stack_check.sh
 
 bench: build
 	scripts/bench.sh
