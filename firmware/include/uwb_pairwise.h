@@ -208,6 +208,34 @@ uwb_pw_status_t uwb_pw_respond(uwb_pw_agent_t *a, const uwb_pw_request_t *req, u
 uwb_pw_status_t uwb_pw_finish(uwb_pw_agent_t *a, const uwb_pw_report_t *rep, uwb_real sigma_twr_m, const uwb_real *P,
                               uwb_pw_scalar_t *upd);
 
+/* The same two calls with the commit held back until the host knows its half
+ * reached its filter (on the Crazyflie upstream's estimator queue may be full):
+ * on OK, *st holds everything uwb_pw_respond / uwb_pw_finish would change
+ * beyond what is certain without our half, and nothing of it is applied yet.
+ * uwb_pw_commit(a, st, out) then applies it (out: the responder's report,
+ * made a commit; NULL for the requester). Not committing means:
+ *   responder: nothing changed, `out` stays a refusal (NAK carrying our gen),
+ *              so the requester does not apply its half either;
+ *   requester: the peer applied its half and we did not: our factor toward it
+ *              and the pair's gen are those of a committed peer (already set,
+ *              as uwb_pw_finish does when our half cannot be formed), and the
+ *              other factors are left as they were (our error did not change).
+ * uwb_pw_respond and uwb_pw_finish are these calls with the commit made at
+ * once, operation for operation. The staged data is the caller's storage. */
+typedef struct {
+  uint8_t valid;
+  uint8_t responder;  /* 1: from uwb_pw_respond_staged, 0: from uwb_pw_finish_staged */
+  uint16_t peer;      /* index into peers */
+  uwb_real c[UWB_PW_N], w[UWB_PW_N], s; /* the own rank-1 correction (I - c w^T / s) of the other factors */
+  uwb_real omega;
+  uwb_real cross[UWB_PW_NN];            /* responder: Sigma_ab+, its new factor toward the requester */
+} uwb_pw_staged_t;
+uwb_pw_status_t uwb_pw_respond_staged(uwb_pw_agent_t *a, const uwb_pw_request_t *req, uwb_real range_m,
+                                      uwb_real sigma_twr_m, const uwb_real *x, const uwb_real *P,
+                                      uwb_pw_report_t *out, uwb_pw_scalar_t *upd, uwb_pw_staged_t *st);
+uwb_pw_status_t uwb_pw_finish_staged(uwb_pw_agent_t *a, const uwb_pw_report_t *rep, uwb_real sigma_twr_m,
+                                     const uwb_real *P, uwb_pw_scalar_t *upd, uwb_pw_staged_t *st);
+void uwb_pw_commit(uwb_pw_agent_t *a, uwb_pw_staged_t *st, uwb_pw_report_t *out);
 /* Standard scalar update of (x, P) with *u (Joseph form with the optimal gain),
  * for hosts without their own. 0 ok, -1 degenerate. */
 int uwb_pw_apply_scalar(const uwb_pw_scalar_t *u, uwb_real *x, uwb_real *P);

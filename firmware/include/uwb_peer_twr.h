@@ -80,6 +80,7 @@ extern "C" {
 #ifndef UWB_PW_MAX_AGENTS
 #define UWB_PW_MAX_AGENTS 8u
 #endif
+#define UWB_TWR_RX_BUF_BYTES 128u       /* longest frame accepted */
 #define UWB_REPORT_TIMEOUT_US 3000u    /* Final sent -> Report must have arrived */
 #define UWB_REPORT_TX_TIMEOUT_US 2000u /* Report programmed -> its sent interrupt */
 
@@ -88,7 +89,16 @@ typedef struct {
   bool (*get_estimate)(void *ctx, uwb_pos_estimate_t *est, float *z_m);
   /* Hand one measurement to the estimator (estimatorEnqueueDistance on the Crazyflie). */
   void (*enqueue_distance)(void *ctx, const distanceMeasurement_t *m);
+  /* Pairwise: hand one own half to the estimator; false if it was not queued
+   * (upstream's queue full), and then the scheme does not commit it. `rel`
+   * carries the virtual anchor relative to the estimate the half was computed
+   * on (x, y, z = a - p_read; the estimator adds its own position when it
+   * applies it: README, "Hand-off ... applied later"), `abs` the same
+   * measurement with the absolute anchor for an estimator that cannot.
+   * NULL: enqueue_distance(abs), taken as queued. */
+  bool (*enqueue_pairwise)(void *ctx, const distanceMeasurement_t *rel, const distanceMeasurement_t *abs);
 } uwb_peer_twr_ops_t;
+#define UWB_PEER_TWR_OPS_HAS_ENQUEUE_PAIRWISE 1
 
 typedef struct {
   uint8_t enabled;      /* 0: radio idle, nothing sent or fused */
@@ -146,6 +156,7 @@ typedef struct {
   uint32_t resets;        /* pairs re-synchronised after a gen mismatch (a peer restarted) */
   uint32_t plain;         /* exchanges without the pairwise messages (no own estimate, or a peer on another scheme) */
   uint32_t contractions;  /* factor corrections for the estimator's own updates between exchanges (pw_untold) */
+  uint32_t handoff_drops; /* own halves the estimator's queue refused: not committed (responder: NAK sent) */
 } uwb_pw_link_counters_t;
 
 /* All pairwise state of one agent: the factors toward up to
@@ -164,6 +175,15 @@ typedef struct {
   uwb_pw_req_b_msg_t final_msg; /* requester: its REQ_B, timestamps filled at the Answer */
   uwb_pw_req_a_msg_t req_a;     /* responder: the requester's REQ_A */
   uwb_pw_link_counters_t cnt;
+  /* Working storage of one exchange step (static with the link, not on the
+   * deck task's stack: firmware/README.md, "Stack budget"). */
+  uwb_pw_staged_t staged;       /* the joint update held until our half is queued */
+  uwb_pw_request_t rq;          /* responder: REQ_A + REQ_B */
+  uwb_pw_report_t rep;          /* responder: the Report; requester: the one received */
+  uwb_pw_report_msg_t rep_msg;
+  uwb_pw_scalar_t half;         /* our half of the joint update */
+  uwb_real x[UWB_PW_N], P[UWB_PW_NN]; /* the prior of our estimate */
+  uint8_t tx[UWB_PW_REPORT_BYTES];
 } uwb_pw_link_t;
 
 typedef struct {
@@ -189,6 +209,7 @@ typedef struct {
   uint64_t t_rx_poll, t_tx_answer;             /* responder's DW ticks */
   /* results */
   uwb_peer_stats_t peers[UWB_MAX_AGENTS];
+  uint8_t rx_buf[UWB_TWR_RX_BUF_BYTES]; /* the frame being decoded */
   uwb_peer_twr_counters_t cnt;
   uwb_pw_link_t *pw; /* NULL: scheme 4 (pairwise) is refused as invalid */
 } uwb_peer_twr_t;

@@ -66,6 +66,7 @@ INDIRECT_TARGETS = {
     # The engine's estimator hooks (uwb_peer_twr_ops_t; deck B's twrOpsB in uwb_deck_b.c).
     "uwb_peer_twr.c:get_estimate": ["uwb_deck_b.c:getEstimate"],
     "uwb_peer_twr.c:enqueue_distance": ["uwb_deck_b.c:enqueueDistance"],
+    "uwb_peer_twr.c:enqueue_pairwise": ["uwb_deck_b.c:enqueuePairwise"],
     # The scheme's one operation on every own matrix (uwb_pairwise.c: row_op_fn).
     "uwb_pairwise.c:op": ["uwb_pairwise.c:op_cvb", "uwb_pairwise.c:op_left", "uwb_pairwise.c:op_rank1"],
     # upstream's console: DEBUG_PRINT -> consolePrintf -> evprintf(consolePutchar, ...).

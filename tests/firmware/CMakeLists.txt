@@ -85,6 +85,6 @@ uwb_fw_test(test_uwb_deck_b SOURCES ${UWB_DECK_B_SRC} ${UWB_FAKES_DIR}/fake_kalm
 uwb_fw_test(test_uwb_deck_b_io2cs MAIN test_uwb_deck_b.cpp
             SOURCES ${UWB_DECK_B_SRC} ${UWB_FAKES_DIR}/fake_kalman_patched.c LIBS uwb_fw_twr uwb_fw_fakes
             DEFS ${UWB_DECK_B_DEFS} UWB_DECK_B_PINOUT=2 CONFIG_DECK_LOCO_SPI_SPEED_12MHZ=1)
-uwb_fw_test(test_uwb_deck_b_unpatched SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes)
+uwb_fw_test(test_uwb_deck_b_unpatched SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes DEFS FAKE_ESTIMATOR_UNPATCHED)
 uwb_fw_test(test_uwb_deck_b_pins SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes
             DEFS UWB_DECK_B_NO_RESET_PIN)

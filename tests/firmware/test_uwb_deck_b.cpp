@@ -86,10 +86,20 @@ class DeckB : public ::testing::Test {
     EXPECT_TRUE(fake::ReadLog("uwbB", name, &v)) << name;
     return v;
   }
+  // Every distance queued, pairwise halves (anchor relative to the state at
+  // apply time on a patched tree) made absolute at the fake Kalman's position.
   static std::vector<distanceMeasurement_t> Distances() {
     std::vector<distanceMeasurement_t> out;
-    for (const auto &m : Platform::Get().measurements)
+    for (const auto &m : Platform::Get().measurements) {
       if (m.type == MeasurementTypeDistance) out.push_back(m.data.distance);
+      if (m.type == MeasurementTypeDistanceRelative) {
+        distanceMeasurement_t d = m.data.distance;
+        d.x += fakeKalman.x;
+        d.y += fakeKalman.y;
+        d.z += fakeKalman.z;
+        out.push_back(d);
+      }
+    }
     return out;
   }
   static bool Said(const std::string &what) {

@@ -18,6 +18,7 @@
 #include "libdw1000.h"
 #include "log.h"
 #include "param.h"
+#include "static_mem.h"
 #include "system.h"
 #include "usec_time.h"
 
@@ -29,7 +30,11 @@
 
 #define DECK_B_TASK_NAME "UWBB"
 #define DECK_B_TASK_PRI 3 /* same as upstream's LPS deck task */
-#define DECK_B_STACK_WORDS (3 * configMINIMAL_STACK_SIZE)
+/* The task's stack, static (upstream's STATIC_MEM_TASK_ALLOC, not the heap):
+ * `make firmware-stack` measures the worst path (pairwise Report, 1,544 B
+ * with the switch-out frame at this commit, firmware/README.md "Stack budget")
+ * and fails below a 25 % margin. 500 words = 2,000 B. */
+#define DECK_B_STACK_WORDS 500
 #define DECK_B_LOGGED_PEERS 8u
 
 /* Provided by firmware/patches/0001-*.patch; weak so an unpatched tree still
@@ -44,6 +49,7 @@ static uwb_peer_twr_t twrB;
 static uwb_pw_link_t pwB;
 static TaskHandle_t deckBTaskHandle;
 static bool isInit;
+STATIC_MEM_TASK_ALLOC(deckBTask, DECK_B_STACK_WORDS);
 
 /* Parameters (group uwbB), read by the deck task every iteration; all
  * persistent (stored with cflib's persistent_store, loaded before deck init).
@@ -203,7 +209,26 @@ static void enqueueDistance(void *ctx, const distanceMeasurement_t *m) {
   estimatorEnqueueDistance(m);
 }
 
-static const uwb_peer_twr_ops_t twrOpsB = {.get_estimate = getEstimate, .enqueue_distance = enqueueDistance};
+/* Pairwise own half: false when upstream's queue refused it (the scheme then
+ * does not commit). The patched estimator (firmware/patches) says whether it
+ * queued and takes the anchor relative to its position at apply time. */
+static bool enqueuePairwise(void *ctx, const distanceMeasurement_t *rel, const distanceMeasurement_t *abs) {
+  (void)ctx;
+#ifdef ESTIMATOR_HAS_DISTANCE_RELATIVE
+  (void)abs;
+  measurement_t m;
+  m.type = MeasurementTypeDistanceRelative;
+  m.data.distance = *rel;
+  return estimatorEnqueue(&m);
+#else
+  (void)rel; /* unpatched: absolute anchor, and no way to know about a drop */
+  estimatorEnqueueDistance(abs);
+  return true;
+#endif
+}
+
+static const uwb_peer_twr_ops_t twrOpsB = {
+    .get_estimate = getEstimate, .enqueue_distance = enqueueDistance, .enqueue_pairwise = enqueuePairwise};
 
 static uwb_peer_twr_config_t paramsToConfig(void) {
   const uwb_peer_twr_config_t c = {
@@ -340,7 +365,12 @@ static void deckBInit(DeckInfo *info) {
   uwb_peer_twr_init_pw(&twrB, &dwmB, &twrOpsB, NULL, &cfg, usecTimestamp(), &pwB);
   lastProbeUs = usecTimestamp();
 
-  xTaskCreate(deckBTask, DECK_B_TASK_NAME, DECK_B_STACK_WORDS, NULL, DECK_B_TASK_PRI, &deckBTaskHandle);
+  deckBTaskHandle = STATIC_MEM_TASK_CREATE(deckBTask, deckBTask, DECK_B_TASK_NAME, NULL, DECK_B_TASK_PRI);
+  if (deckBTaskHandle == NULL) { /* never isInit on a task that does not run */
+    health = UWB_DECK_B_NOT_INIT;
+    DEBUG_PRINT("uwbB: task creation failed\n");
+    return;
+  }
 
   EXTI_InitTypeDef exti;
   SYSCFG_EXTILineConfig(UWB_DECK_B_IRQ_PORT_SOURCE, UWB_DECK_B_IRQ_PIN_SOURCE);

@@ -247,8 +247,10 @@ static uwb_pw_status_t joint_terms(const uwb_real *xa, const uwb_real *Pa, const
  * the host's standard update gives P H^T = c and H P H^T + R = S, i.e. exactly
  * K = c / S. Then the factors toward everybody else, skip_peer excepted:
  * Luft: sigma_ak <- Sigma_aa+ Sigma_aa^{-1} sigma_ak = (I - c w^T / S) sigma_ak. */
-static uwb_pw_status_t own_half(uwb_pw_agent_t *a, const uwb_real *c, const uwb_real *w, uwb_real s, uwb_real nu,
-                                int skip_peer, uwb_pw_scalar_t *upd) {
+/* Our half as a scalar measurement; the correction of the other factors it
+ * implies (I - c w^T / s) is staged, applied by uwb_pw_commit. */
+static uwb_pw_status_t own_half(const uwb_real *c, const uwb_real *w, uwb_real s, uwb_real nu, int skip_peer,
+                                uwb_pw_scalar_t *upd, uwb_pw_staged_t *st) {
   uwb_real cw = ZERO;
   for (int i = 0; i < N; i++) cw += c[i] * w[i];
   const uwb_real r = s - cw;
@@ -256,8 +258,10 @@ static uwb_pw_status_t own_half(uwb_pw_agent_t *a, const uwb_real *c, const uwb_
   upd->innovation = nu;
   for (int i = 0; i < N; i++) upd->h[i] = w[i];
   upd->r = r;
-  const rank1_t r1 = {c, w, ONE / s};
-  for_each_own_matrix(a, op_rank1, &r1, skip_peer);
+  memcpy(st->c, c, sizeof st->c);
+  memcpy(st->w, w, sizeof st->w);
+  st->s = s;
+  st->peer = (uint16_t)skip_peer;
   return UWB_PW_OK;
 }
 
@@ -363,10 +367,11 @@ static void fill_report_header(const uwb_pw_agent_t *a, const uwb_pw_peer_t *p, 
   }
 }
 
-uwb_pw_status_t uwb_pw_respond(uwb_pw_agent_t *a, const uwb_pw_request_t *req, uwb_real range_m,
-                               uwb_real sigma_twr_m, const uwb_real *x, const uwb_real *P, uwb_pw_report_t *out,
-                               uwb_pw_scalar_t *upd) {
-  if (a == NULL || req == NULL || out == NULL) return UWB_PW_BAD_ARG;
+uwb_pw_status_t uwb_pw_respond_staged(uwb_pw_agent_t *a, const uwb_pw_request_t *req, uwb_real range_m,
+                                      uwb_real sigma_twr_m, const uwb_real *x, const uwb_real *P,
+                                      uwb_pw_report_t *out, uwb_pw_scalar_t *upd, uwb_pw_staged_t *stg) {
+  if (a == NULL || req == NULL || out == NULL || stg == NULL) return UWB_PW_BAD_ARG;
+  stg->valid = 0;
   flush(a);
   const int j = uwb_pw_find_peer(a, req->sender_id);
   uwb_pw_peer_t *p = j >= 0 ? &a->peers[j] : NULL;
@@ -411,7 +416,8 @@ uwb_pw_status_t uwb_pw_respond(uwb_pw_agent_t *a, const uwb_pw_request_t *req, u
 
   /* Luft relative update, cross term: Sigma_ab+ = Sigma_ab - c_a c_b^T / S, with
    * c_b = Cov(e_b, nu) = -P_b[:,pos] u + sigma_b (sigma_a[pos,:]^T u) (b's view, u_b = -u). */
-  uwb_real ga[N], cb[N], cross[NN];
+  uwb_real ga[N], cb[N];
+  uwb_real *cross = stg->cross; /* staged: the caller's storage, not this frame */
   for (int k = 0; k < N; k++) ga[k] = p->sigma[0 * N + k] * t.u[0] + p->sigma[1 * N + k] * t.u[1];
   for (int m = 0; m < N; m++) {
     uwb_real sg = ZERO;
@@ -431,26 +437,54 @@ uwb_pw_status_t uwb_pw_respond(uwb_pw_agent_t *a, const uwb_pw_request_t *req, u
       return UWB_PW_SKIP_NONFINITE;
     }
   }
-  /* Commit: own marginal (by the host), the other peers' factors, then this
-   * pair's factor. Luft: the responder keeps the full cross-covariance
-   * (sigma_ab <- Sigma_ab+), the requester resets its factor to the identity. */
-  st = own_half(a, t.c, w, t.s, t.nu, j, upd);
+  /* Staged for uwb_pw_commit: own marginal (by the host), the other peers'
+   * factors, then this pair's factor. Luft: the responder keeps the full
+   * cross-covariance (sigma_ab <- Sigma_ab+), the requester resets its factor
+   * to the identity. */
+  st = own_half(t.c, w, t.s, t.nu, j, upd, stg);
   if (st != UWB_PW_OK) {
     a->count.refused++;
     return st;
   }
-  memcpy(p->sigma, cross, sizeof cross);
-  p->gen = (uint8_t)(p->gen + 1u);
-  out->flags = UWB_PW_FLAG_COMMITTED;
-  out->omega = omega; /* the requester's half must use the same S */
-  a->since_s = ZERO;
-  a->count.committed_as_responder++;
+  stg->omega = omega;
+  stg->responder = 1;
+  stg->valid = 1;
   return UWB_PW_OK;
 }
 
-uwb_pw_status_t uwb_pw_finish(uwb_pw_agent_t *a, const uwb_pw_report_t *rep, uwb_real sigma_twr_m, const uwb_real *P,
-                              uwb_pw_scalar_t *upd) {
-  if (a == NULL || rep == NULL || P == NULL || upd == NULL || !(sigma_twr_m > ZERO)) return UWB_PW_BAD_ARG;
+void uwb_pw_commit(uwb_pw_agent_t *a, uwb_pw_staged_t *stg, uwb_pw_report_t *out) {
+  if (a == NULL || stg == NULL || !stg->valid || stg->peer >= a->n_peers) return;
+  stg->valid = 0;
+  const rank1_t r1 = {stg->c, stg->w, ONE / stg->s};
+  for_each_own_matrix(a, op_rank1, &r1, (int)stg->peer);
+  a->since_s = ZERO;
+  if (stg->responder) {
+    uwb_pw_peer_t *p = &a->peers[stg->peer];
+    memcpy(p->sigma, stg->cross, sizeof p->sigma);
+    p->gen = (uint8_t)(p->gen + 1u);
+    if (out != NULL) {
+      out->flags = UWB_PW_FLAG_COMMITTED;
+      out->omega = stg->omega; /* the requester's half must use the same S */
+    }
+    a->count.committed_as_responder++;
+  } else {
+    a->count.committed_as_requester++;
+  }
+}
+
+uwb_pw_status_t uwb_pw_respond(uwb_pw_agent_t *a, const uwb_pw_request_t *req, uwb_real range_m,
+                               uwb_real sigma_twr_m, const uwb_real *x, const uwb_real *P, uwb_pw_report_t *out,
+                               uwb_pw_scalar_t *upd) {
+  uwb_pw_staged_t st;
+  const uwb_pw_status_t rc = uwb_pw_respond_staged(a, req, range_m, sigma_twr_m, x, P, out, upd, &st);
+  if (rc == UWB_PW_OK) uwb_pw_commit(a, &st, out);
+  return rc;
+}
+
+uwb_pw_status_t uwb_pw_finish_staged(uwb_pw_agent_t *a, const uwb_pw_report_t *rep, uwb_real sigma_twr_m,
+                                     const uwb_real *P, uwb_pw_scalar_t *upd, uwb_pw_staged_t *stg) {
+  if (a == NULL || rep == NULL || P == NULL || upd == NULL || stg == NULL || !(sigma_twr_m > ZERO)) return UWB_PW_BAD_ARG;
+  stg->valid = 0;
   uwb_pw_pending_t *pd = &a->pending;
   if (!pd->active) return UWB_PW_STALE;
   flush(a);
@@ -489,17 +523,26 @@ uwb_pw_status_t uwb_pw_finish(uwb_pw_agent_t *a, const uwb_pw_report_t *rep, uwb
     }
     if (chol_solve(P, c_now, w) != 0) st = UWB_PW_SKIP_NONFINITE;
   }
-  if (st == UWB_PW_OK) st = own_half(a, c_now, w, t.s, t.nu, (int)pd->peer, upd);
-  /* Whether or not we could apply our half, the peer applied its own: the
+  if (st == UWB_PW_OK) st = own_half(c_now, w, t.s, t.nu, (int)pd->peer, upd, stg);
+  /* Whether or not we apply our half, the peer applied its own: the
    * cross-covariance is Sigma_ab+ (the same either way), held by the peer. */
   memcpy(p->sigma, pd->T, sizeof p->sigma);
   p->gen = (uint8_t)(p->gen + 1u);
   pd->active = 0;
   if (st == UWB_PW_OK) {
-    a->count.committed_as_requester++;
-    a->since_s = ZERO;
+    stg->responder = 0;
+    stg->omega = rep->omega;
+    stg->valid = 1;
   }
   return st;
+}
+
+uwb_pw_status_t uwb_pw_finish(uwb_pw_agent_t *a, const uwb_pw_report_t *rep, uwb_real sigma_twr_m, const uwb_real *P,
+                              uwb_pw_scalar_t *upd) {
+  uwb_pw_staged_t st;
+  const uwb_pw_status_t rc = uwb_pw_finish_staged(a, rep, sigma_twr_m, P, upd, &st);
+  if (rc == UWB_PW_OK) uwb_pw_commit(a, &st, NULL);
+  return rc;
 }
 
 void uwb_pw_abort(uwb_pw_agent_t *a, int final_sent) {

@@ -11,7 +11,6 @@
 
 /* Delayed transmissions ignore the low 9 bits of the programmed time. */
 #define DW_DELAYED_TX_MASK (~(uint64_t)0x1FF)
-#define RX_BUF_BYTES 128u
 /* 1 tick = 1/63.8976 us; ticks -> us as ticks * 5 / 319488 (integers, no soft double). */
 static uint64_t ticks_to_us(uint64_t ticks) { return ticks * 5u / 319488u; }
 
@@ -219,22 +218,39 @@ static void pw_end_exchange(uwb_peer_twr_t *t) {
   if (t->pw != NULL) t->pw->have_req_a = 0;
 }
 
-/* One own half into upstream's estimator through the distance hand-off. */
-static void pw_hand_off(uwb_peer_twr_t *t, const uwb_pw_scalar_t *u, const uwb_pos_estimate_t *self, float z_m,
+/* One own half into upstream's estimator through the distance hand-off.
+ * true: queued (or nothing to apply), the caller commits the staged update;
+ * false: not queued, nothing may be committed (counted). */
+static bool pw_hand_off(uwb_peer_twr_t *t, const uwb_pw_scalar_t *u, const uwb_pos_estimate_t *self, float z_m,
                         uint8_t peer) {
   distanceMeasurement_t dist;
   uwb_range_meas_t meas;
   const uwb_step_result_t r = uwb_range_step_pairwise(u, self, z_m, peer, &dist, &meas);
   if (r == UWB_STEP_SCHEME_OFF) { /* no own correction: applied by doing nothing */
     t->pw->cnt.applied++;
-    return;
+    return true;
   }
-  if (r != UWB_STEP_FUSED) {
-    /* The scheme already counts this update as applied: say so loudly. */
+  if (r != UWB_STEP_FUSED) { /* the hand-off cannot express it: not committed */
     t->pw->cnt.handoff_fail++;
     t->cnt.scheme_skips++;
     if (r == UWB_STEP_NOT_FINITE) t->cnt.not_finite++;
-    return;
+    return false;
+  }
+  /* The anchor relative to the estimate the half was computed on: applied at
+   * the estimator's position then, the correction is the one computed now. */
+  distanceMeasurement_t rel = dist;
+  rel.x = dist.x - (float)self->x_m;
+  rel.y = dist.y - (float)self->y_m;
+  rel.z = 0.0f; /* the anchor's z is the own height (the message is 2-D) */
+  bool queued = true;
+  if (t->ops != NULL && t->ops->enqueue_pairwise != NULL) {
+    queued = t->ops->enqueue_pairwise(t->ops_ctx, &rel, &dist);
+  } else if (t->ops != NULL && t->ops->enqueue_distance != NULL) {
+    t->ops->enqueue_distance(t->ops_ctx, &dist);
+  }
+  if (!queued) {
+    t->pw->cnt.handoff_drops++;
+    return false;
   }
   uwb_peer_stats_t *ps = &t->peers[peer];
   ps->z_m = (float)meas.z_m;
@@ -242,7 +258,7 @@ static void pw_hand_off(uwb_peer_twr_t *t, const uwb_pw_scalar_t *u, const uwb_p
   ps->fused++;
   t->pw->cnt.applied++;
   pw_after_update(t->pw, self, u);
-  if (t->ops != NULL && t->ops->enqueue_distance != NULL) t->ops->enqueue_distance(t->ops_ctx, &dist);
+  return true;
 }
 
 /* Own slot of round t->round. */
@@ -396,7 +412,10 @@ static void on_answer(uwb_peer_twr_t *t, const uwb_answer_frame_t *a, const uwb_
   dwSetData(t->dev, buf, (unsigned int)len);
   const dwTime_t at = {.full = programmed};
   dwSetTxRxTime(t->dev, at);
-  dwWaitForResponse(t->dev, false);
+  /* Pairwise: the chip turns its receiver on as the Final leaves (as
+   * upstream's TWR tag does), so the Report is heard however late this task
+   * services the TX-done interrupt (deck A or the Flow deck on the bus). */
+  dwWaitForResponse(t->dev, pw_final);
   /* Last moment to give up cleanly: what is left is dwStartTransmit's own SPI. */
   if (lead_ticks(t, programmed) < us_to_ticks(UWB_FINAL_MIN_LEAD_US)) {
     pw_end_request(t); /* no Final went out: the peer cannot have applied anything */
@@ -612,8 +631,7 @@ static void on_req_b(uwb_peer_twr_t *t, const uwb_pw_req_b_msg_t *b, uint64_t t_
     return;
   }
   l->have_req_a = 0;
-  uwb_pw_request_t rq;
-  if (uwb_pw_request_from_wire(&l->req_a, b, &rq) != 0) { /* REQ_A and REQ_B of different requests */
+  if (uwb_pw_request_from_wire(&l->req_a, b, &l->rq) != 0) { /* REQ_A and REQ_B of different requests */
     t->cnt.bad_frames++;
     go_listen(t);
     return;
@@ -624,31 +642,34 @@ static void on_req_b(uwb_peer_twr_t *t, const uwb_pw_req_b_msg_t *b, uint64_t t_
   uwb_pos_estimate_t self;
   float z_m;
   const bool have_self = read_estimate(t, &self, &z_m);
-  uwb_real x[UWB_PW_N], P[UWB_PW_NN];
-  if (have_self) uwb_pw_prior_from_estimate(&self, x, P);
-  uwb_pw_report_t rep;
-  uwb_pw_scalar_t u;
-  memset(&rep, 0, sizeof rep);
+  if (have_self) uwb_pw_prior_from_estimate(&self, l->x, l->P);
+  memset(&l->rep, 0, sizeof l->rep);
   pw_clock(t);
   if (have_self) pw_untold(t, &self);
-  const uwb_pw_status_t st = uwb_pw_respond(&l->agent, &rq, (uwb_real)range_m, (uwb_real)t->cfg.sigma_twr_m,
-                                            have_self ? x : NULL, have_self ? P : NULL, &rep, &u);
+  const uwb_pw_status_t st =
+      uwb_pw_respond_staged(&l->agent, &l->rq, (uwb_real)range_m, (uwb_real)t->cfg.sigma_twr_m,
+                            have_self ? l->x : NULL, have_self ? l->P : NULL, &l->rep, &l->half, &l->staged);
   if (st == UWB_PW_OK) {
-    pw_hand_off(t, &u, &self, z_m, b->h.sender_id);
+    /* Committed only once our half is in the estimator's queue; if it is not,
+     * the Report stays a refusal and the requester applies nothing either. */
+    if (pw_hand_off(t, &l->half, &self, z_m, b->h.sender_id)) {
+      uwb_pw_commit(&l->agent, &l->staged, &l->rep);
+    } else {
+      l->staged.valid = 0;
+      l->agent.count.refused++;
+    }
   } else {
     t->cnt.scheme_skips++;
   }
-  uwb_pw_report_msg_t m;
-  uwb_pw_report_to_wire(&rep, &m);
-  uint8_t buf[UWB_PW_REPORT_BYTES];
-  const int len = uwb_pw_report_encode(&m, buf, sizeof buf);
+  uwb_pw_report_to_wire(&l->rep, &l->rep_msg);
+  const int len = uwb_pw_report_encode(&l->rep_msg, l->tx, sizeof l->tx);
   if (len < 0) { /* the requester times out: the pair becomes unresolved, settled by gen later */
     go_listen(t);
     return;
   }
   t->phase = UWB_TWR_SEND_REPORT;
   t->deadline_us = t->now_us + UWB_REPORT_TX_TIMEOUT_US;
-  transmit(t, buf, len, false);
+  transmit(t, l->tx, len, false);
 }
 
 /* Pairwise requester: the Report of our exchange; our half of the update. */
@@ -660,8 +681,8 @@ static void on_report(uwb_peer_twr_t *t, const uwb_pw_report_msg_t *m) {
     start_listen(t);
     return;
   }
-  uwb_pw_report_t rep;
-  uwb_pw_report_from_wire(m, &rep);
+  uwb_pw_report_t *rep = &l->rep;
+  uwb_pw_report_from_wire(m, rep);
   const int idx = uwb_pw_find_peer(&l->agent, m->h.sender_id);
   const uint8_t gen_before = idx >= 0 ? l->agent.peers[idx].gen : 0u;
   const uint8_t unresolved_before = idx >= 0 ? l->agent.peers[idx].unresolved : 0u;
@@ -678,24 +699,28 @@ static void on_report(uwb_peer_twr_t *t, const uwb_pw_report_msg_t *m) {
     go_listen(t);
     return;
   }
-  uwb_real x[UWB_PW_N], P[UWB_PW_NN];
-  uwb_pw_prior_from_estimate(&self, x, P);
+  uwb_pw_prior_from_estimate(&self, l->x, l->P);
   l->pending = 0;
   pw_clock(t);
   pw_untold(t, &self);
-  uwb_pw_scalar_t u;
-  const uwb_pw_status_t st = uwb_pw_finish(&l->agent, &rep, (uwb_real)t->cfg.sigma_twr_m, P, &u);
+  const uwb_pw_status_t st = uwb_pw_finish_staged(&l->agent, rep, (uwb_real)t->cfg.sigma_twr_m, l->P, &l->half, &l->staged);
   if (st == UWB_PW_OK) {
-    pw_hand_off(t, &u, &self, z_m, m->h.sender_id);
+    /* The peer applied its half. Ours corrects the other factors only once it
+     * is queued; if not, the factors stay those of a filter without it. */
+    if (pw_hand_off(t, &l->half, &self, z_m, m->h.sender_id)) {
+      uwb_pw_commit(&l->agent, &l->staged, NULL);
+    } else {
+      l->staged.valid = 0;
+    }
   } else if (st == UWB_PW_NAK) {
     l->cnt.naks++;
     /* A refusal with a count that no lost frame explains: the peer's factors
      * restarted (reboot, reconfiguration). Its new estimate is independent of
      * ours, so zeroing our factor (Sigma = sigma_ij sigma_ji^T = 0) and taking
      * its count re-synchronises the pair. */
-    if (idx >= 0 && !unresolved_before && rep.gen != gen_before && !l->agent.peers[idx].unresolved) {
+    if (idx >= 0 && !unresolved_before && rep->gen != gen_before && !l->agent.peers[idx].unresolved) {
       memset(l->agent.peers[idx].sigma, 0, sizeof l->agent.peers[idx].sigma);
-      l->agent.peers[idx].gen = rep.gen;
+      l->agent.peers[idx].gen = rep->gen;
       l->cnt.resets++;
     }
   } else {
@@ -709,13 +734,13 @@ static void on_report(uwb_peer_twr_t *t, const uwb_pw_report_msg_t *m) {
 static void handle_sent(dwDevice_t *dev) {
   uwb_peer_twr_t *t = (uwb_peer_twr_t *)dwGetUserdata(dev);
   if (t == NULL) return;
-  /* Poll and Answer leave the receiver on (wait-for-response); after Final we
-   * listen again (pairwise: for the Report), after a Report too. */
+  /* Poll, Answer and the pairwise Final leave the receiver on
+   * (wait-for-response: restarting it here could cut off a Report already
+   * arriving); after a plain Final or a Report we listen again. */
   if (t->phase == UWB_TWR_SEND_FINAL && t->pw != NULL && t->pw->pending == 1u) {
     t->pw->pending = 2; /* the Final is out: the peer may apply the range */
     t->phase = UWB_TWR_WAIT_REPORT;
     t->deadline_us = t->now_us + UWB_REPORT_TIMEOUT_US;
-    start_listen(t);
   } else if (t->phase == UWB_TWR_SEND_FINAL || t->phase == UWB_TWR_SEND_REPORT) {
     go_listen(t);
   }
@@ -745,8 +770,8 @@ static void handle_received(dwDevice_t *dev) {
   uwb_peer_twr_t *t = (uwb_peer_twr_t *)dwGetUserdata(dev);
   if (t == NULL || t->phase == UWB_TWR_DISABLED) return;
   const unsigned int len = dwGetDataLength(dev);
-  uint8_t buf[RX_BUF_BYTES];
-  if (len == 0u || len > sizeof buf) {
+  uint8_t *buf = t->rx_buf; /* the instance's, not the deck task's stack */
+  if (len == 0u || len > sizeof t->rx_buf) {
     t->cnt.bad_frames++;
     start_listen(t);
     return;

@@ -42,6 +42,9 @@ void Platform::Reset() {
   exti_sources.clear();
   exti_lines.clear();
   measurements.clear();
+  accept = nullptr;
+  measurements_dropped = 0;
+  fail_task_create = false;
   debug_lines.clear();
 }
 
@@ -240,7 +243,15 @@ unsigned int logGetUint(logVarId_t id) {
 }
 
 // ---- estimator queue ----
-void estimatorEnqueue(const measurement_t *m) { Platform::Get().measurements.push_back(*m); }
+bool estimatorEnqueue(const measurement_t *m) {
+  auto &p = Platform::Get();
+  if (p.accept && !p.accept(*m)) {
+    p.measurements_dropped++;
+    return false;
+  }
+  p.measurements.push_back(*m);
+  return true;
+}
 
 // ---- time and FreeRTOS ----
 uint64_t usecTimestamp(void) { return fake::Air::Get().NowUs(); }
@@ -250,9 +261,18 @@ void systemWaitStart(void) {}
 BaseType_t xTaskCreate(TaskFunction_t fn, const char *name, uint16_t stackDepth, void *, UBaseType_t prio,
                        TaskHandle_t *handle) {
   auto &p = Platform::Get();
+  if (p.fail_task_create) return -1;  // errCOULD_NOT_ALLOCATE_REQUIRED_MEMORY
   p.tasks.push_back({name, fn, prio, stackDepth});
   if (handle) *handle = reinterpret_cast<TaskHandle_t>(static_cast<uintptr_t>(p.tasks.size()));
   return pdPASS;
+}
+
+TaskHandle_t xTaskCreateStatic(TaskFunction_t fn, const char *name, uint32_t stackDepth, void *, UBaseType_t prio,
+                               StackType_t *stack, StaticTask_t *tcb) {
+  auto &p = Platform::Get();
+  if (p.fail_task_create || stack == nullptr || tcb == nullptr) return nullptr;
+  p.tasks.push_back({name, fn, prio, static_cast<uint16_t>(stackDepth)});
+  return reinterpret_cast<TaskHandle_t>(static_cast<uintptr_t>(p.tasks.size()));
 }
 
 void vTaskDelay(const TickType_t ticks) {

@@ -71,8 +71,12 @@ struct Platform {
   // EXTI
   std::vector<std::pair<uint8_t, uint8_t>> exti_sources;
   std::vector<uint32_t> exti_lines;
-  // estimator queue
+  // estimator queue: accept (if set) decides whether estimatorEnqueue queues
+  // (false: upstream's queue full, the measurement is dropped and counted)
   std::vector<measurement_t> measurements;
+  std::function<bool(const measurement_t &)> accept;
+  uint32_t measurements_dropped = 0;
+  bool fail_task_create = false;  // xTaskCreate / xTaskCreateStatic fail (no memory)
   // debug prints
   std::vector<std::string> debug_lines;
 };

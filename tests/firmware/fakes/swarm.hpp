@@ -38,6 +38,14 @@ struct SimAgent : Actor {
   // and where fused measurements go, instead of `est` / `fused` alone.
   std::function<bool(uwb_pos_estimate_t *, float *)> estimate_fn;
   std::function<void(const distanceMeasurement_t &)> on_fused;
+  // The estimator's queue (upstream: 20 entries, dropped silently when full):
+  // queue_full (if set) says it is full now; drops are counted here.
+  std::function<bool()> queue_full;
+  uint32_t queue_drops = 0;
+  // Pairwise own halves with the anchor relative to the estimate (rel) and
+  // absolute (abs); if set, takes them instead of on_fused (e.g. to apply
+  // them later, as upstream's next filter iteration does).
+  std::function<void(const distanceMeasurement_t &rel, const distanceMeasurement_t &abs)> on_pairwise;
 
   static bool GetEstimate(void *ctx, uwb_pos_estimate_t *e, float *z) {
     auto *a = static_cast<SimAgent *>(ctx);
@@ -51,11 +59,34 @@ struct SimAgent : Actor {
   }
   static void Enqueue(void *ctx, const distanceMeasurement_t *m) {
     auto *a = static_cast<SimAgent *>(ctx);
+    if (a->queue_full && a->queue_full()) {  // upstream drops it; the caller is not told
+      a->queue_drops++;
+      return;
+    }
     a->fused.push_back(*m);
     if (a->on_fused) a->on_fused(*m);
   }
+  static bool EnqueuePairwise(void *ctx, const distanceMeasurement_t *rel, const distanceMeasurement_t *abs) {
+    auto *a = static_cast<SimAgent *>(ctx);
+    if (a->queue_full && a->queue_full()) {
+      a->queue_drops++;
+      return false;
+    }
+    if (!a->on_pairwise) {
+      a->fused.push_back(*abs);
+      if (a->on_fused) a->on_fused(*abs);  // applied at once: relative and absolute agree
+      return true;
+    }
+    a->fused.push_back(*abs);
+    a->on_pairwise(*rel, *abs);
+    return true;
+  }
   static const uwb_peer_twr_ops_t *Ops() {
+#ifdef UWB_PEER_TWR_OPS_HAS_ENQUEUE_PAIRWISE
+    static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue, &SimAgent::EnqueuePairwise};
+#else  // an engine before the pairwise hook (scripts/regressions_vs_old.sh): every half through Enqueue
     static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue};
+#endif
     return &ops;
   }
 

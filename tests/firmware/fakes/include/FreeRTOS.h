@@ -15,4 +15,8 @@ typedef uint32_t TickType_t;
 #define portYIELD() ((void)0)
 #define M2T(X) ((unsigned int)(X))
 #define T2M(X) ((unsigned int)(X))
+typedef uint32_t StackType_t; /* the Cortex-M4 port's */
+typedef struct {
+  void *dummy[24];
+} StaticTask_t;
 #endif

@@ -1,19 +1,30 @@
 /* Host fake of upstream's estimator queue API (same names). */
 #ifndef FAKE_ESTIMATOR_H
 #define FAKE_ESTIMATOR_H
+#include <stdbool.h>
 #include "stabilizer_types.h"
 #ifdef __cplusplus
 extern "C" {
 #endif
 typedef enum { StateEstimatorTypeAutoSelect = 0, StateEstimatorTypeComplementary, StateEstimatorTypeKalman } StateEstimatorType;
-typedef enum { MeasurementTypeTDOA, MeasurementTypePosition, MeasurementTypePose, MeasurementTypeDistance } MeasurementType;
+/* As firmware/patches makes upstream's (FAKE_ESTIMATOR_UNPATCHED: upstream's own). */
+typedef enum {
+  MeasurementTypeTDOA,
+  MeasurementTypePosition,
+  MeasurementTypePose,
+  MeasurementTypeDistance,
+  MeasurementTypeDistanceRelative /* anchor relative to the state when applied */
+} MeasurementType;
+#ifndef FAKE_ESTIMATOR_UNPATCHED
+#define ESTIMATOR_HAS_DISTANCE_RELATIVE 1
+#endif
 typedef struct {
   MeasurementType type;
   union {
     distanceMeasurement_t distance;
   } data;
 } measurement_t;
-void estimatorEnqueue(const measurement_t *measurement);
+bool estimatorEnqueue(const measurement_t *measurement); /* false: dropped (queue full) */
 static inline void estimatorEnqueueDistance(const distanceMeasurement_t *distance) {
   measurement_t m;
   m.type = MeasurementTypeDistance;
