@@ -264,6 +264,55 @@ TEST_F(DeckB, PairwiseSchemeRunsThroughTheDriver) {
   EXPECT_GT(uwbDeckBEngine()->pw->agent.count.committed_as_requester, 5u);
 }
 
+// Issue 22: the pairwise Final waits for the Report in hardware. Deck A's LPS
+// task (TDoA3: a packet read and its processing, 700 us about every 2.7 ms, same
+// priority) and the Flow deck (a motion burst, 400 us every 10 ms) hold the
+// bus, so deck B's task often services the Final's TX-done interrupt after the
+// peer's Report has begun: restarting the receiver then (dwWaitForResponse
+// false, RX re-enabled in software) lost it; with the receiver left on, no
+// Report is lost.
+TEST_F(DeckB, ReportsSurviveADelayedTaskOnASharedBus) {
+  for (int i = 0; i < kPeers; i++) (*swarm)[i].cfg.scheme = UWB_TWR_SCHEME_PAIRWISE;
+  ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_TWR_SCHEME_PAIRWISE), 0);
+  Boot();
+  Platform::Get().bus_wait_runs_peers = true;  // the peers answer while deck B waits
+  Platform::Get().bus_busy_until = [](uint64_t now_us) -> uint64_t {
+    // periods prime to the 1 ms tick, so the holds fall on every phase of the exchange
+    uint64_t until = 0;
+    const uint64_t a = now_us / 2737 * 2737, f = now_us / 9973 * 9973 + 1700;
+    if (now_us >= a && now_us < a + 700) until = a + 700;                      // deck A
+    if (now_us >= f && now_us < f + 400 && f + 400 > until) until = f + 400;  // Flow deck
+    return until;
+  };
+  RunTaskMs(4000);
+  EXPECT_GT(Platform::Get().spi_wait_us, 20000u) << "the task really waited for the bus";
+  const auto *pw = uwbDeckBEngine()->pw;
+  EXPECT_GT(pw->agent.count.committed_as_requester, 10u) << "deck B's own requests completed";
+  std::printf("delayed task: waited %llu us for the bus, %u requests committed, %g Reports lost, %g timeouts, %g late\n",
+              static_cast<unsigned long long>(Platform::Get().spi_wait_us), pw->agent.count.committed_as_requester,
+              Log("nPwLost"), Log("nTimeout"), Log("nLateTx"));
+  EXPECT_EQ(Log("nPwLost"), 0) << "no Report lost";
+  for (int i = 0; i < kPeers; i++) EXPECT_EQ((*swarm)[i].pw.agent.count.desync, 0u);
+}
+
+// Issue 22: a task that cannot be created (no memory) leaves the deck
+// uninitialised: never isInit with no task running.
+TEST_F(DeckB, TaskCreationFailureLeavesTheDeckUninitialised) {
+  ASSERT_EQ(fake::SetParam("uwbB", "agentId", kPeers), 0);
+  ASSERT_EQ(fake::SetParam("uwbB", "nAgents", kPeers + 1), 0);
+  fake::PersistentLoadAtBoot();
+  Platform::Get().fail_task_create = true;
+  const DeckDriver *d = fake::FindDriver(UWB_DECK_B_NAME);
+  ASSERT_NE(d, nullptr);
+  DeckInfo info{};
+  d->init(&info);
+  EXPECT_FALSE(d->test()) << "the deck test must fail";
+  EXPECT_FALSE(uwbDeckBIsInit());
+  double v = 1;
+  ASSERT_TRUE(fake::GetParam("deck", "uwbPeerB", &v));
+  EXPECT_EQ(v, 0.0) << "deck.uwbPeerB";
+}
+
 // The factors are sized for UWB_PW_MAX_AGENTS: a larger swarm with scheme 4
 // is refused (ranging stops with the console message), other schemes run.
 TEST_F(DeckB, PairwiseRefusedAboveItsSwarmSize) {

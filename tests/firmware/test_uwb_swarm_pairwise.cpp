@@ -9,7 +9,9 @@
 // (c) for two drones the result is the centralised filter's on the same ranges.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -584,3 +586,103 @@ TEST(UwbSwarmPairwise, TwoDronesMatchTheCentralisedFilter) {
 }
 
 }  // namespace
+
+// Issue 22: upstream's estimator queue refuses measurements when full. A
+// pairwise half it refuses must not be counted as applied, and the pair's
+// factors must not move as if it were: the responder then sends a refusal
+// (neither end applies the range) and the requester keeps the factors of a
+// filter without its half. 30 % of every drone's hand-offs refused: every half
+// the scheme counts reached the filter, the pairs' counts agree, nothing
+// desynchronises and the filters stay consistent.
+TEST(UwbSwarmPairwise, AFullEstimatorQueueNeverDesynchronisesTheFactors) {
+  for (int n : {2, 4}) {
+    NeesStats st;
+    uint32_t drops = 0, applied = 0;
+    const int trials = kTrials;
+    for (int k = 0; k < trials; k++) {
+      TrialSpec spec{n, 700u + static_cast<uint64_t>(k)};
+      Swarm s(n, UWB_SCHEME_CU, spec.rate_hz, 3.0, spec.seed);
+      auto rng = std::make_shared<std::mt19937_64>(spec.seed * 31u + 5u);
+      for (int i = 0; i < n; i++) {
+        s[i].queue_full = [rng] { return std::uniform_real_distribution<double>(0.0, 1.0)(*rng) < 0.3; };
+      }
+      TrialResult r;
+      RunTrial(s, spec, r);
+      st.end += r.nees_end / trials;
+      for (int i = 0; i < n; i++) {
+        const auto &a = s[i];
+        drops += a.queue_drops;
+        applied += a.pw.cnt.applied;
+        ASSERT_EQ(r.kf[static_cast<size_t>(i)].distance_updates, a.pw.cnt.applied)
+            << "n=" << n << " trial " << k << " drone " << i << ": a half counted as applied never reached the filter";
+        ASSERT_EQ(a.pw.agent.count.desync, 0u) << "n=" << n << " trial " << k << " drone " << i;
+      }
+      for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++) {
+          const auto &pi = s[i].pw.agent.peers[uwb_pw_find_peer(&s[i].pw.agent, static_cast<uint8_t>(j))];
+          const auto &pj = s[j].pw.agent.peers[uwb_pw_find_peer(&s[j].pw.agent, static_cast<uint8_t>(i))];
+          if (!pi.unresolved && !pj.unresolved && !s[i].pw.agent.pending.active && !s[j].pw.agent.pending.active) {
+            EXPECT_EQ(pi.gen, pj.gen) << "trial " << k << " pair " << i << "-" << j;
+          }
+        }
+    }
+    std::printf("full queue n=%d: %u halves refused by the queue, %u applied, mean NEES %.3f at 3 s\n", n, drops,
+                applied, st.end);
+    EXPECT_GT(drops, 100u) << "the queue really was full";
+    EXPECT_GE(st.end, BandLo());
+    EXPECT_LE(st.end, n == 2 ? BandHi() : kAcceptNees);
+  }
+}
+
+// Issue 22: the virtual anchor of a pairwise half is built at the estimate read
+// at the exchange and applied by upstream's filter at its next iteration, after
+// the state moved (prediction, deck A's TDoA, the flow deck). An absolute anchor
+// makes the filter's innovation d - |p_apply - a|, which cancels the motion
+// along the range (about K * 1 cm at 1 m/s over a 10 ms loop); the anchor
+// relative to the state at apply time gives exactly the correction computed at
+// read time. Here drone 0's filter moves 1 cm between every hand-off and its
+// application.
+TEST(UwbSwarmPairwise, MotionBetweenReadAndApplyDoesNotCancelTheCorrection) {
+  const int n = 2;
+  Swarm s(n, UWB_SCHEME_CU, 10.0f, 3.0, 41);
+  KalmanXY kf0, kf1;
+  for (int i = 0; i < n; i++) {
+    auto &rc = Air::Get().Config(&s[i].dev);
+    KalmanXY &kf = i == 0 ? kf0 : kf1;
+    kf.x = rc.x_m + (i == 0 ? 0.3 : -0.2);
+    kf.y = rc.y_m + (i == 0 ? -0.25 : 0.15);
+    kf.pxx = kf.pyy = 0.25;
+    s[i].cfg.scheme = UWB_TWR_SCHEME_PAIRWISE;
+    KalmanXY *kfp = &kf;
+    s[i].estimate_fn = [kfp](uwb_pos_estimate_t *e, float *z) { return kfp->Estimate(e, z); };
+  }
+  s[1].on_fused = [&kf1](const distanceMeasurement_t &m) { kf1.UpdateWithDistance(m); };
+  const double dx = 0.008, dy = 0.006;  // 1 cm of motion between read and apply
+  std::vector<double> diff_m;
+  auto check = [&](const distanceMeasurement_t &read_form, const distanceMeasurement_t &apply_form, bool relative) {
+    KalmanXY at_read = kf0;  // the correction the scheme computed: applied at the read-time state
+    at_read.UpdateWithDistance(read_form);
+    const double want_x = at_read.x - kf0.x, want_y = at_read.y - kf0.y;
+    kf0.x += dx;  // the filter moves before it applies the queued measurement
+    kf0.y += dy;
+    const double x0 = kf0.x, y0 = kf0.y;
+    distanceMeasurement_t m = apply_form;
+    if (relative) {
+      m.x += static_cast<float>(kf0.x);
+      m.y += static_cast<float>(kf0.y);
+      m.z += static_cast<float>(kf0.z);
+    }
+    kf0.UpdateWithDistance(m);
+    diff_m.push_back(std::hypot(kf0.x - x0 - want_x, kf0.y - y0 - want_y));
+  };
+  // A host that takes the relative form applies it at its own position; one
+  // that only gets absolute distances (an engine without the hook) applies those.
+  s[0].on_pairwise = [&](const distanceMeasurement_t &rel, const distanceMeasurement_t &abs) { check(abs, rel, true); };
+  s[0].on_fused = [&](const distanceMeasurement_t &m) { check(m, m, false); };
+  s.StartAll();
+  s.RunForMs(3000);
+  ASSERT_GT(diff_m.size(), 10u);
+  const double worst = *std::max_element(diff_m.begin(), diff_m.end());
+  std::printf("read-to-apply motion 1 cm: %zu halves, worst change of the correction %.2e m\n", diff_m.size(), worst);
+  EXPECT_LT(worst, 2e-5) << "the correction applied must be the one computed at read time";
+}

@@ -301,7 +301,9 @@ void Air::RunUntil(int64_t t_end, const std::function<bool()> &stop) {
     if (next > t_end) break;
     now_ = std::max(now_, next);
     if (who != nullptr) {
+      in_actor_ = true;
       who->Run(now_);
+      in_actor_ = false;
     } else {
       Event e = events_.top();
       events_.pop();

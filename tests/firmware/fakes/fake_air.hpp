@@ -110,6 +110,7 @@ class Air {
   // the event) once stop() is true after an event.
   void RunUntil(int64_t t_end, const std::function<bool()> &stop = nullptr);
   uint32_t TotalFrames() const { return total_frames_; }
+  bool InActor() const { return in_actor_; }  // inside an actor's Run (RunUntil must not re-enter)
 
   // libdw1000 entry points (called from the extern "C" shims)
   Radio *R(dwDevice_t *dev);
@@ -136,6 +137,7 @@ class Air {
 
   int64_t now_ = 0;
   uint64_t seq_ = 0;
+  bool in_actor_ = false;
   uint32_t total_frames_ = 0;
   std::priority_queue<Event, std::vector<Event>, Later> events_;
   std::map<dwDevice_t *, std::unique_ptr<Radio>> radios_;

@@ -37,6 +37,7 @@ void Platform::Reset() {
   spi_errors = 0;
   spi_log.clear();
   bus_busy_until = nullptr;
+  bus_wait_runs_peers = false;
   spi_wait_us = 0;
   dw1000_cs_pins.clear();
   exti_sources.clear();
@@ -352,7 +353,11 @@ void spiBeginTransaction(uint16_t prescaler) {
       const uint64_t free_us = p.bus_busy_until(air.NowUs());
       if (free_us <= air.NowUs()) break;
       p.spi_wait_us += free_us - air.NowUs();
-      air.AdvanceAirOnly(fake::UsToTicks(free_us));
+      if (p.bus_wait_runs_peers && !air.InActor()) {
+        air.RunUntil(fake::UsToTicks(free_us));  // the other drones carry on meanwhile
+      } else {
+        air.AdvanceAirOnly(fake::UsToTicks(free_us));
+      }
     }
   }
 }

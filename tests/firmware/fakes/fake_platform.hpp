@@ -66,6 +66,9 @@ struct Platform {
   // Deck A sharing the bus: returns when the bus is free again if it is
   // taken at now_us (0 or <= now_us: free). spiBeginTransaction waits for it.
   std::function<uint64_t(uint64_t now_us)> bus_busy_until;
+  // While deck B waits for the bus the simulated peers (actors) run too, as
+  // the other drones do (false: only the air advances, the older model).
+  bool bus_wait_runs_peers = false;
   uint64_t spi_wait_us = 0;  // total time deck B waited for the bus
   std::vector<int> dw1000_cs_pins;  // chip selects with a DW1000 behind them
   // EXTI
