@@ -25,7 +25,9 @@
 # or script the test needs does not exist in OLD), TIMEOUT (600 s), SKIP, PASS.
 # ONLY="24" (a list of issue blocks: 13 14 24) runs those blocks' rows alone, e.g. the issue 24 integrity
 # block against its own OLD: ONLY=24 TMP=/tmp/reg24 scripts/regressions_vs_old.sh 5332e24; the firmware
-# trees are then built only with REG_FIRMWARE=1.
+# trees are then built only with REG_FIRMWARE=1. The issue 22 block (firmware that survives first flight,
+# OLD 5332e24): ONLY=22 REG_FIRMWARE=1 TMP=/tmp/reg22 scripts/regressions_vs_old.sh 5332e24; REG_STACK=1
+# adds its `make firmware-stack` row (builds the cf2 image of both trees against ../shared/fixtures: slow).
 # Exit status: 0 when every row is as expected (fails on OLD, or passes there for a guard row; passes
 # on NEW) and every item has a test, 1 otherwise (the rows and the untested items say which), 2 on a
 # setup error.
@@ -112,6 +114,8 @@ grep -q regtests "$OLD/CMakeLists.txt" ||
 # --- 2. builds ---------------------------------------------------------------------------------
 FW_TARGETS="test_uwb_deck_b test_uwb_deck_b_io2cs test_uwb_deck_b_unpatched test_uwb_deck_b_pins test_uwb_peer_twr
   test_uwb_schedule test_uwb_range_step test_uwb_range_step_f64 test_uwb_twr_frames"
+OLD_PW=0  # OLD has the pairwise scheme (issue 11): its tests are built against OLD too
+[ -f "$OLD/firmware/src/schemes/uwb_pairwise.c" ] && OLD_PW=1 && FW_TARGETS="$FW_TARGETS test_uwb_swarm_pairwise"
 [ "$FIRMWARE" = 1 ] || FW_TARGETS=""
 configure() {  # src build
   [ -f "$2/build.ninja" ] || cmake -S "$1" -B "$2" -G Ninja -DCMAKE_BUILD_TYPE=Release >"$2.cfg.log" 2>&1 ||
@@ -143,8 +147,9 @@ if grep -qsw uwb_pw_link_t "$NEW/tests/firmware/fakes/swarm.hpp" && ! grep -rqsw
   log "fakes from $FAKES_SHA (NEW's need uwb_pw_link_t, which OLD lacks)"
 fi
 # The pairwise scheme (issue 11) came after OLD: its sources and tests are left out.
-sed -i -e 's#[$]{UWB_FW_DIR}/src/schemes/uwb_pairwise.c##' -e '/^uwb_fw_test(test_uwb_pairwise/d' -e '/^uwb_fw_test(test_uwb_swarm_pairwise/d' \
-  "$FWO/tests/firmware/CMakeLists.txt"
+[ "$OLD_PW" = 1 ] ||
+  sed -i -e 's#[$]{UWB_FW_DIR}/src/schemes/uwb_pairwise.c##' -e '/^uwb_fw_test(test_uwb_pairwise/d' -e '/^uwb_fw_test(test_uwb_swarm_pairwise/d' \
+    "$FWO/tests/firmware/CMakeLists.txt"
 {
   echo "/* Written by scripts/regressions_vs_old.sh: names NEW's tests use that OLD's firmware lacks (values"
   echo " * as in NEW's headers). Only names: no behaviour. */"
@@ -453,6 +458,37 @@ cli "24.4h unique temporaries, stale ones cleaned after kill -9" Integrity24.Tem
 simunit "24.4h stale temporaries: only dead processes' of this host" test_outputs OutputTransaction.TemporariesAreUniqueAndOnlyDeadProcessesOnesAreRemoved
 py "24.4h merge.py --out never replaced silently" batch test_sweep_cli.Integrity24.test_merge_never_replaces_a_table_silently
 fi  # issue 24
+
+# Issue 22: firmware that survives first flight (OLD = 5332e24, main when issue 22 was taken up; needs
+# REG_FIRMWARE=1 with ONLY and an OLD with the pairwise scheme). NEW's tests and fakes on OLD's firmware;
+# the stack row runs NEW's tool on both trees' cf2 images (REG_STACK=1).
+if want 22 && [ "$FIRMWARE" = 1 ] && [ "$OLD_PW" = 1 ]; then
+fw "22.2 task creation checked" test_uwb_deck_b DeckB.TaskCreationFailureLeavesTheDeckUninitialised
+fw "22.3 hand-off drops (full estimator queue)" test_uwb_swarm_pairwise UwbSwarmPairwise.AFullEstimatorQueueNeverDesynchronisesTheFactors
+fw "22.4 lost Reports (delayed task, shared bus)" test_uwb_deck_b DeckB.ReportsSurviveADelayedTaskOnASharedBus
+fw "22.4 lost Reports (IO2-CS build)" test_uwb_deck_b_io2cs DeckB.ReportsSurviveADelayedTaskOnASharedBus
+fw "22.5 incremental virtual anchor" test_uwb_swarm_pairwise UwbSwarmPairwise.MotionBetweenReadAndApplyDoesNotCancelTheCorrection
+row "22.7 tdoa_d_m sign (firmware/README.md vs a flight log)" tests/app/test_flight_log_doc.sh \
+  "$(shtest "$NEW/tests/app/test_flight_log_doc.sh" "$OLD" SWARMULATOR_BIN="$OLD/build/swarmulator")" \
+  "$(shtest "$NEW/tests/app/test_flight_log_doc.sh" "$NEW" SWARMULATOR_BIN="$NEW/build/swarmulator")"
+if [ "${REG_STACK:-0}" = 1 ]; then
+  stack_row() {  # tree -> PASS, or FAIL with the deck task's line (NEW's tool: OLD has none)
+    local out st
+    cp "$NEW/firmware/tools/stack_usage.py" "$NEW/firmware/tools/stack_check.sh" "$1/firmware/tools/"
+    out=$(cd "$1" && OUT="$1/build/firmware-image" FIXTURE="${FIXTURE:-$REPO/../shared/fixtures/crazyflie-firmware-2a18fc29-min.tar.gz}" \
+      timeout 3600 bash firmware/tools/stack_check.sh 2>&1)
+    st=$?
+    [ $st -eq 0 ] && { echo PASS; return; }
+    echo "FAIL assert (exit $st): $(grep -m1 '^task ' <<<"$out" | squeeze 120)"
+  }
+  row "22.1 deck-B stack (make firmware-stack)" firmware/tools/stack_check.sh "$(stack_row "$OLD")" "$(stack_row "$NEW")"
+else
+  row "22.1 deck-B stack (make firmware-stack)" "firmware/tools/stack_check.sh (not run: REG_STACK=1 builds both cf2 images)" \
+    "$(absent firmware/tools/stack_usage.py || echo 'OLD has the tool: not run')" "NOT RUN (needs REG_STACK=1)"
+fi
+elif want 22; then
+  log "issue 22 rows need REG_FIRMWARE=1 (with ONLY) and an OLD with the pairwise scheme (5332e24)"
+fi  # issue 22
 
 # --- 5. the table ------------------------------------------------------------------------------
 {

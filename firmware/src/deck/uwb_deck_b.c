@@ -558,6 +558,8 @@ LOG_ADD(LOG_UINT32, nPwOk, &pwB.cnt.applied)
 LOG_ADD(LOG_UINT32, nPwLost, &pwB.cnt.reports_lost)
 /** @brief Pairwise: refusals received (NAK Reports) */
 LOG_ADD(LOG_UINT32, nPwNak, &pwB.cnt.naks)
+/** @brief Pairwise: own halves the estimator queue refused (full): not committed */
+LOG_ADD(LOG_UINT32, nPwDrop, &pwB.cnt.handoff_drops)
 /** @brief Engine state: 0 disabled, 1 listening, 2-6 in an exchange */
 LOG_ADD(LOG_UINT8, phase, &logPhase)
 /** @brief Deck health: 0 ok, 1 no DW1000 at init, 2 SPI dead, 3 config lost (reconfiguring), 4 unconfigured */
