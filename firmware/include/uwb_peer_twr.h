@@ -178,11 +178,11 @@ typedef struct {
   /* Working storage of one exchange step (static with the link, not on the
    * deck task's stack: firmware/README.md, "Stack budget"). */
   uwb_pw_staged_t staged;       /* the joint update held until our half is queued */
-  uwb_pw_request_t rq;          /* responder: REQ_A + REQ_B */
+  uwb_pw_request_t rq;          /* responder: REQ_A + REQ_B; requester: the request being made */
   uwb_pw_report_t rep;          /* responder: the Report; requester: the one received */
   uwb_pw_report_msg_t rep_msg;
   uwb_pw_scalar_t half;         /* our half of the joint update */
-  uwb_real x[UWB_PW_N], P[UWB_PW_NN]; /* the prior of our estimate */
+  uwb_real x[UWB_PW_N], P[UWB_PW_NN]; /* the prior of our estimate (either role) */
   uint8_t tx[UWB_PW_REPORT_BYTES];
 } uwb_pw_link_t;
 

@@ -24,10 +24,14 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # pairwise code and the v2 frames (~10.4 KB flash) and keeps its factors in
 # static RAM (292 B per peer x 7 + ~0.8 KB, UWB_PW_MAX_AGENTS = 8): measured
 # 328,980 / 97,272 / 20,597 / 4,041 (firmware/README.md, "Pairwise on the drone").
+# Raised again for issue 22: deck B's task stack is static (STATIC_MEM_TASK_ALLOC, 2,000 B) instead
+# of 1,800 B of upstream's FreeRTOS heap (which is .bss either way: the heap's free space grew by
+# 1,800 B), and the pairwise exchange's working storage moved from that stack into static state:
+# measured 100,272 / 7,041 (+ 96 B of CCM for the task's control block).
 FLASH_BUDGET=${FLASH_BUDGET:-344064}        # 336 KiB of the 1008 KiB upstream gives the app
-RAM_BUDGET=${RAM_BUDGET:-100352}            # 98 KiB of 128 KiB: the rest is main stack / ISR headroom
+RAM_BUDGET=${RAM_BUDGET:-102400}            # 100 KiB of 128 KiB: the rest is main stack / ISR headroom
 APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-24576} # our code, params, logs, constants, the shared scheme code
-APP_RAM_BUDGET=${APP_RAM_BUDGET:-4608}      # our .data + .bss (engine state, SPI buffers, pairwise factors)
+APP_RAM_BUDGET=${APP_RAM_BUDGET:-7680}      # our .data + .bss (engine state, SPI buffers, pairwise factors, deck-B stack)
 
 die() { echo "firmware-image: $*" >&2; exit 2; }
 [[ -f $fixture ]] || die "fixture not found: $fixture (expected ../shared/fixtures/ beside the repository, or pass the tarball)"

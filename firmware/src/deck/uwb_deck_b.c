@@ -31,9 +31,10 @@
 #define DECK_B_TASK_NAME "UWBB"
 #define DECK_B_TASK_PRI 3 /* same as upstream's LPS deck task */
 /* The task's stack, static (upstream's STATIC_MEM_TASK_ALLOC, not the heap):
- * `make firmware-stack` measures the worst path (pairwise Report, 1,544 B
- * with the switch-out frame at this commit, firmware/README.md "Stack budget")
- * and fails below a 25 % margin. 500 words = 2,000 B. */
+ * `make firmware-stack` measures the worst path (a pairwise REQ_B handed off
+ * into a full queue's event path: 1,476 B with the switch-out frame when this
+ * was set, firmware/README.md "Stack budget") and fails below a 25 % margin.
+ * 500 words = 2,000 B (35 %). */
 #define DECK_B_STACK_WORDS 500
 #define DECK_B_LOGGED_PEERS 8u
 

@@ -309,17 +309,17 @@ static int pw_request(uwb_peer_twr_t *t, uint8_t target, uint8_t *buf, size_t ca
     l->cnt.plain++;
     return 0;
   }
-  uwb_real x[UWB_PW_N], P[UWB_PW_NN];
-  uwb_pw_prior_from_estimate(&est, x, P);
+  /* The link's working storage (static), not the deck task's stack: no
+   * responder step is in progress while we poll. */
+  uwb_pw_prior_from_estimate(&est, l->x, l->P);
   pw_clock(t);
   pw_untold(t, &est);
-  uwb_pw_request_t rq;
-  if (uwb_pw_begin(&l->agent, (uint16_t)idx, t->seq, x, P, &rq) != UWB_PW_OK) {
+  if (uwb_pw_begin(&l->agent, (uint16_t)idx, t->seq, l->x, l->P, &l->rq) != UWB_PW_OK) {
     l->cnt.plain++;
     return 0;
   }
   uwb_pw_req_a_msg_t a;
-  uwb_pw_request_to_wire(&rq, &a, &l->final_msg);
+  uwb_pw_request_to_wire(&l->rq, &a, &l->final_msg);
   const int n = uwb_pw_req_a_encode(&a, buf, cap);
   if (n < 0) { /* a non-finite estimate is never sent */
     uwb_pw_abort(&l->agent, 0);
