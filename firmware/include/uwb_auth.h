@@ -24,7 +24,8 @@
  *   another frame than ours (a replayed answer). Then, per sender,
  *     uwb_replay_check(&win[sender], ctr)   0 fresh, UWB_AUTH_ERR_REPLAYED
  *     uwb_replay_accept(&win[sender], ctr)  after a good tag only
- *   (the firmware checks the window first: a stale counter costs no MAC).
+ *   (the firmware checks the tag first, so the reasons it counts are exact:
+ *   a frame with a wrong tag is forged whatever its counter says).
  *   uwb_auth_peek_ctr() reads a frame's counter without checking anything.
  *
  * ---- What the tag covers ----

@@ -85,8 +85,25 @@ enum {
   UWB_DECK_B_NOT_INIT = 1,     /* no DW1000 answered at init */
   UWB_DECK_B_SPI_DEAD = 2,     /* the chip stopped answering over SPI */
   UWB_DECK_B_CONFIG_LOST = 3,  /* CHAN_CTRL changed (chip reset): reconfiguring */
-  UWB_DECK_B_UNCONFIGURED = 4  /* agentId / nAgents not set yet: silent */
+  UWB_DECK_B_UNCONFIGURED = 4, /* agentId / nAgents not set yet: silent */
+  UWB_DECK_B_NO_KEY = 5         /* no swarm key provisioned since boot: silent */
 };
+
+/* The swarm key's app-channel packet (CRTP port 13, channel 2; cflib
+ * Crazyflie.appchannel.send_packet), written by scripts/crazyflie/swarm_config.py:
+ *   set:   'U' 'K' 0x01 key[16]     (19 bytes)
+ *   clear: 'U' 'K' 0x02             (3 bytes)
+ * reply: 'U' 'K' status (0 ok, 1 refused) keyId (u32 LE, uwb_auth_key_id; 0 none).
+ * The key is never echoed, logged or readable as a parameter. */
+#define UWB_DECK_B_KEY_PACKET_MAGIC0 0x55u /* 'U' */
+#define UWB_DECK_B_KEY_PACKET_MAGIC1 0x4Bu /* 'K' */
+#define UWB_DECK_B_KEY_PACKET_SET 0x01u
+#define UWB_DECK_B_KEY_PACKET_CLEAR 0x02u
+#define UWB_DECK_B_KEY_PACKET_BYTES 19u
+#define UWB_DECK_B_KEY_REPLY_OK 0u
+#define UWB_DECK_B_KEY_REPLY_BAD 1u
+/* Storage key of the frame-counter reservation (u32 LE). */
+#define UWB_DECK_B_CTR_KEY "uwbB.ctr"
 
 /* One iteration of the deck task: refresh params, wait for the IRQ or the
  * next protocol deadline, service it. The task loops on this; host tests call

@@ -249,9 +249,10 @@ void uwb_pw_abort(uwb_pw_agent_t *a, int final_sent);
  * N x N, rows = i's states), for tests and diagnostics. */
 void uwb_pw_cross_cov(const uwb_real *sigma_ij, const uwb_real *sigma_ji, uwb_real *out);
 
-/* Logical request/report <-> v2 wire frames (float32; uwb_peer_msg.h).
+/* Logical request/report <-> wire frames (float32; uwb_peer_msg.h).
  * from_wire checks that REQ_A and REQ_B belong together (same sender, dest,
- * seq, gen, flags): 0 ok, UWB_PEER_MSG_ERR_FIELD otherwise. */
+ * seq; gen and flags travel in REQ_A only): 0 ok, UWB_PEER_MSG_ERR_FIELD
+ * otherwise. */
 void uwb_pw_request_to_wire(const uwb_pw_request_t *r, uwb_pw_req_a_msg_t *a, uwb_pw_req_b_msg_t *b);
 int uwb_pw_request_from_wire(const uwb_pw_req_a_msg_t *a, const uwb_pw_req_b_msg_t *b, uwb_pw_request_t *out);
 void uwb_pw_report_to_wire(const uwb_pw_report_t *r, uwb_pw_report_msg_t *m);

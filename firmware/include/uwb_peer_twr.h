@@ -20,7 +20,18 @@
  * requester applies its half (uwb_twr_frames.h). Both halves reach upstream's
  * Kalman as distance measurements (uwb_range_step_pairwise, the hand-off in
  * firmware/README.md "Pairwise on the drone"). The factors live in a
- * uwb_pw_link_t the caller provides (static storage, no malloc). */
+ * uwb_pw_link_t the caller provides (static storage, no malloc).
+ *
+ * Authentication (issue 24, uwb_auth.h): every frame is sealed with the swarm
+ * key and the next counter, bound to the frame it answers; every frame heard
+ * is checked in this order: old wire version (cnt.old_version), length and
+ * type (bad_frames), addressed to us and awaited by the exchange in progress
+ * (else cnt.unexpected: its reply binding is unknown, so it cannot be
+ * checked; Polls are always checked, for the slot phase), tag (cnt.forged),
+ * replay window (cnt.replayed), then decode and plausibility
+ * (cnt.implausible: an authentic frame with contents no honest peer in the
+ * configured area sends, uwb_plausible_t). Without a key the engine does not
+ * range (uwb_peer_twr_set_auth). */
 #ifndef UWB_PEER_TWR_H
 #define UWB_PEER_TWR_H
 
@@ -29,6 +40,7 @@
 
 #include "libdw1000.h"
 #include "stabilizer_types.h"
+#include "uwb_auth.h"
 #include "uwb_pairwise.h"
 #include "uwb_peer_msg.h"
 #include "uwb_range_step.h"
@@ -143,7 +155,24 @@ typedef struct {
   uint32_t sched_mismatch; /* Polls announcing another slot length or n_agents */
   uint32_t resyncs;        /* slot phase re-adopted from a heard Poll */
   uint32_t not_finite;     /* ranges whose measurement was not finite (never fused) */
+  /* rejections by reason (issue 24) */
+  uint32_t forged;         /* tag mismatch: wrong key, altered bytes, forged sender id, reply to another frame */
+  uint32_t replayed;       /* counter already seen or older than the window */
+  uint32_t implausible;    /* authentic but refused: decode fields, sender = dest, area, covariance, range */
+  uint32_t old_version;    /* frames of wire version 1/2 (no authentication) */
+  uint32_t unexpected;     /* frames for us no exchange awaits (not checkable, dropped) */
+  uint32_t ctr_exhausted;  /* frames not sent: the counter reservation is used up */
 } uwb_peer_twr_counters_t;
+
+/* Authentication state of one engine (uwb_auth.h). */
+typedef struct {
+  uwb_auth_key_t key;
+  uint8_t have_key;
+  uwb_auth_tx_t tx;                    /* own counter and its reservation */
+  uint32_t last_tx_ctr;                /* counter of our last frame: what a reply to it is bound to */
+  uint32_t reply_ctr;                  /* counter of the peer frame we answer next */
+  uwb_replay_t rx[UWB_MAX_AGENTS];     /* replay window per peer */
+} uwb_peer_auth_t;
 
 /* Pairwise bookkeeping of the engine (the scheme's own counters are in
  * agent.count: committed_as_responder / _requester, refused, lost, ...). */
@@ -174,6 +203,7 @@ typedef struct {
   float ref_cov[3];          /* {Pxx, Pxy, Pyy} after the last operation the factors know of */
   uwb_pw_req_b_msg_t final_msg; /* requester: its REQ_B, timestamps filled at the Answer */
   uwb_pw_req_a_msg_t req_a;     /* responder: the requester's REQ_A */
+  uwb_pw_req_a_msg_t scratch_req_a; /* a Poll-PW's REQ_A being encoded or decoded (static: off the deck task's stack) */
   uwb_pw_link_counters_t cnt;
   /* Working storage of one exchange step (static with the link, not on the
    * deck task's stack: firmware/README.md, "Stack budget"). */
@@ -183,7 +213,7 @@ typedef struct {
   uwb_pw_report_msg_t rep_msg;
   uwb_pw_scalar_t half;         /* our half of the joint update */
   uwb_real x[UWB_PW_N], P[UWB_PW_NN]; /* the prior of our estimate (either role) */
-  uint8_t tx[UWB_PW_REPORT_BYTES];
+  uint8_t tx[UWB_PW_REPORT_FRAME_BYTES]; /* the Report with its authentication trailer */
 } uwb_pw_link_t;
 
 typedef struct {
@@ -212,6 +242,8 @@ typedef struct {
   uint8_t rx_buf[UWB_TWR_RX_BUF_BYTES]; /* the frame being decoded */
   uwb_peer_twr_counters_t cnt;
   uwb_pw_link_t *pw; /* NULL: scheme 4 (pairwise) is refused as invalid */
+  uwb_peer_auth_t auth;
+  uwb_plausible_t plaus; /* what a peer may claim (uwb_peer_msg.h); defaults at init */
 } uwb_peer_twr_t;
 
 /* Bind to a configured DW1000 (libdw1000 dwInit/dwConfigure done by the
@@ -240,6 +272,17 @@ void uwb_peer_twr_on_timer(uwb_peer_twr_t *t, uint64_t now_us);
 
 /* Absolute time (MCU us) at which uwb_peer_twr_on_timer must run next. */
 uint64_t uwb_peer_twr_next_deadline_us(const uwb_peer_twr_t *t);
+
+/* The swarm key and the own counter range [ctr_next, ctr_limit) (ctr_next
+ * >= 1; the driver persists ctr_limit before the counters below it are used).
+ * A new key clears the replay windows (a new session) and restarts ranging;
+ * key NULL removes it (ranging stops). */
+void uwb_peer_twr_set_auth(uwb_peer_twr_t *t, const uwb_auth_key_t *key, uint32_t ctr_next, uint32_t ctr_limit,
+                           uint64_t now_us);
+/* Raise the reservation (frames stop at ctr_limit until it is raised). */
+void uwb_peer_twr_extend_ctr(uwb_peer_twr_t *t, uint32_t ctr_limit);
+/* Bounds of what peers may claim (area, variances, range). */
+void uwb_peer_twr_set_plausible(uwb_peer_twr_t *t, const uwb_plausible_t *p);
 
 /* Peers believed lost (bit k = agent k). */
 uint32_t uwb_peer_twr_lost_mask(const uwb_peer_twr_t *t);

@@ -77,6 +77,7 @@ set_target_properties(test_uwb_range_step_f64 PROPERTIES CXX_STANDARD 17 CXX_STA
 gtest_discover_tests(test_uwb_range_step_f64 TEST_PREFIX "firmware.f64." DISCOVERY_TIMEOUT 30)
 uwb_fw_test(test_uwb_peer_twr LIBS uwb_fw_twr uwb_fw_fakes)
 uwb_fw_test(test_uwb_swarm_pairwise LIBS uwb_fw_twr uwb_fw_fakes)
+uwb_fw_test(test_uwb_peer_twr_attacks LIBS uwb_fw_twr uwb_fw_fakes)
 set(UWB_DECK_B_DEFS UWB_DECK_B_HOST_TEST UWB_DECK_B_SOURCE="${UWB_DECK_B_SRC}")
 # Default build: the thesis pinout (CS IO4, IRQ IO2/EXTI5), SPI at 21 MHz.
 uwb_fw_test(test_uwb_deck_b SOURCES ${UWB_DECK_B_SRC} ${UWB_FAKES_DIR}/fake_kalman_patched.c

@@ -6,6 +6,8 @@
 // watchdog, the shared SPI bus and a slow estimator mutex.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -72,10 +74,18 @@ class DeckB : public ::testing::Test {
     DeckInfo info{};
     d->init(&info);
     ASSERT_TRUE(d->test());
+    if (provision_key) ProvideKey(fake::TestSwarmKeyBytes());
     Air::Get().Config(uwbDeckBDevice()).x_m = 0.0;  // at the origin, peers on a 2.5 m circle
     Air::Get().Config(uwbDeckBDevice()).y_m = 0.0;
     swarm->StartAll();
   }
+  // The ground tool's key packet (uwb_deck_b.h), delivered at the next task step.
+  static void ProvideKey(const std::vector<uint8_t> &key) {
+    std::vector<uint8_t> p = {UWB_DECK_B_KEY_PACKET_MAGIC0, UWB_DECK_B_KEY_PACKET_MAGIC1, UWB_DECK_B_KEY_PACKET_SET};
+    p.insert(p.end(), key.begin(), key.end());
+    Platform::Get().appchannel_rx.push_back(p);
+  }
+  bool provision_key = true;
   // Run the deck task (and, through its blocking calls, the air and peers).
   static void RunTaskMs(double ms) {
     const uint64_t end = Air::Get().NowUs() + static_cast<uint64_t>(ms * 1000);
@@ -140,6 +150,57 @@ TEST_F(DeckB, InitUsesThePinoutsPinsAndInterruptLine) {
   ASSERT_EQ(p.tasks.size(), 1u);
   EXPECT_EQ(p.tasks[0].name, "UWBB");
   EXPECT_EQ(uwbDeckBDevice()->channel, CHANNEL_5);
+}
+
+// Issue 24: the swarm key comes from the ground tool in an app-channel
+// packet; without it deck B is silent; the key is in no parameter and no log
+// variable, and the reply carries only its id.
+TEST_F(DeckB, SilentWithoutTheSwarmKeyWhichIsNeverReadableBack) {
+  provision_key = false;
+  Boot();
+  RunTaskMs(1500);
+  EXPECT_EQ(Air::Get().Stats(uwbDeckBDevice()).tx_frames, 0u) << "no key: nothing sent";
+  EXPECT_EQ(Log("health"), UWB_DECK_B_NO_KEY);
+  EXPECT_TRUE(Said("no swarm key"));
+  EXPECT_EQ(Log("keyId"), 0.0);
+  EXPECT_EQ(fake::FindDriver(UWB_DECK_B_NAME)->status(), 0) << "no key is not a hardware fault";
+  // a packet of another app, a short key packet, the all-zero key: refused, still silent
+  Platform::Get().appchannel_rx.push_back({1, 2, 3});
+  Platform::Get().appchannel_rx.push_back({UWB_DECK_B_KEY_PACKET_MAGIC0, UWB_DECK_B_KEY_PACKET_MAGIC1, 1, 5});
+  ProvideKey(std::vector<uint8_t>(16, 0));
+  RunTaskMs(300);
+  ASSERT_EQ(Platform::Get().appchannel_tx.size(), 2u) << "key packets are answered, other apps' not";
+  for (const auto &r : Platform::Get().appchannel_tx) EXPECT_EQ(r[2], UWB_DECK_B_KEY_REPLY_BAD);
+  EXPECT_EQ(Air::Get().Stats(uwbDeckBDevice()).tx_frames, 0u);
+  Platform::Get().appchannel_tx.clear();
+  const auto key = fake::TestSwarmKeyBytes();
+  ProvideKey(key);
+  RunTaskMs(2000);
+  ASSERT_EQ(Platform::Get().appchannel_tx.size(), 1u);
+  const auto &reply = Platform::Get().appchannel_tx[0];
+  ASSERT_EQ(reply.size(), 7u);
+  EXPECT_EQ(reply[2], UWB_DECK_B_KEY_REPLY_OK);
+  const uwb_auth_key_t k = fake::TestSwarmKey();
+  const uint32_t id = uwb_auth_key_id(&k);
+  EXPECT_EQ(reply[3] | (reply[4] << 8) | (reply[5] << 16) | (static_cast<uint32_t>(reply[6]) << 24), id);
+  EXPECT_EQ(Log("keyId"), static_cast<double>(id));
+  EXPECT_EQ(Log("health"), UWB_DECK_B_OK);
+  EXPECT_GT(Log("nOk"), 3.0) << "ranging with the swarm once the key is in";
+  // never readable back: no parameter or log variable holds it, no console line shows it
+  for (const auto &n : fake::ParamNames("uwbB")) EXPECT_EQ(n.find("key"), std::string::npos) << n;
+  for (const auto &n : fake::LogNames("uwbB")) EXPECT_TRUE(n == "keyId" || n.find("key") == std::string::npos) << n;
+  char hex[8];
+  std::snprintf(hex, sizeof hex, "%02x%02x%02x", key[0], key[1], key[2]);
+  for (const auto &l : Platform::Get().debug_lines) EXPECT_EQ(l.find(hex), std::string::npos) << l;
+  // the frame-counter reservation is in storage, written before use; a reboot starts above it
+  ASSERT_EQ(Platform::Get().storage.count(UWB_DECK_B_CTR_KEY), 1u);
+  EXPECT_GT(uwbDeckBEngine()->auth.tx.limit, uwbDeckBEngine()->auth.tx.next);
+  const uint32_t used = uwbDeckBEngine()->auth.tx.next;
+  uwbDeckBHostPowerOn();
+  provision_key = true;
+  Boot(false);
+  EXPECT_GE(uwbDeckBEngine()->auth.tx.next, used) << "a rebooted drone never reuses a counter";
+  EXPECT_EQ(Log("keyId"), 0.0) << "the key is gone at power-off until the ground tool sends it again";
 }
 
 TEST_F(DeckB, BootsSilentUntilConfiguredAndTheConfigurationPersists) {

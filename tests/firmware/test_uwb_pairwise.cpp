@@ -14,6 +14,7 @@
 #include <vector>
 
 extern "C" {
+#include "uwb_auth.h"
 #include "uwb_pairwise.h"
 #include "uwb_peer_msg.h"
 }
@@ -411,9 +412,10 @@ TEST_F(TwoAgents, LostFinalSettlesEitherWay) {
   }
 }
 
-// Every frame through the v2 codec: a corrupted REQ_B (Final) is rejected by
-// the decoder, so the responder never applies it and the requester treats it
-// as lost; a corrupted Report likewise. Both stay consistent and carry on.
+// Every frame through the codec and its authentication trailer (uwb_auth.h):
+// a corrupted REQ_B (Final) is refused by its tag, so the responder never
+// applies it and the requester treats it as lost; a corrupted Report
+// likewise. Both stay consistent and carry on.
 TEST_F(TwoAgents, CorruptedFramesThroughTheCodec) {
   Agent i(0, {1}, xi0, P0()), j(1, {0}, xj0, P0());
   Joint ref({xi0, xj0}, {P0(), P0()});
@@ -423,15 +425,19 @@ TEST_F(TwoAgents, CorruptedFramesThroughTheCodec) {
     uwb_pw_req_a_msg_t ma;
     uwb_pw_req_b_msg_t mb;
     uwb_pw_request_to_wire(&rq, &ma, &mb);
-    uint8_t fa[UWB_PW_REQ_A_BYTES], fb[UWB_PW_REQ_B_BYTES], fr[UWB_PW_REPORT_BYTES];
+    uint8_t fa[UWB_PW_REQ_A_BYTES], fb[UWB_PW_REQ_B_FRAME_BYTES], fr[UWB_PW_REPORT_FRAME_BYTES];
+    uwb_auth_key_t key{0x0123456789abcdefull, 0xfedcba9876543210ull};
     ASSERT_EQ(uwb_pw_req_a_encode(&ma, fa, sizeof fa), static_cast<int>(sizeof fa));
-    ASSERT_EQ(uwb_pw_req_b_encode(&mb, fb, sizeof fb), static_cast<int>(sizeof fb));
+    ASSERT_EQ(uwb_pw_req_b_encode(&mb, fb, sizeof fb), static_cast<int>(UWB_PW_REQ_B_BYTES));
+    ASSERT_EQ(uwb_auth_seal(&key, fb, UWB_PW_REQ_B_BYTES, sizeof fb, 2u * seq, 0u), static_cast<int>(sizeof fb));
     if (corrupt == 1) fb[40] ^= 0x10;
     uwb_pw_req_a_msg_t da;
     uwb_pw_req_b_msg_t db;
     ASSERT_EQ(uwb_pw_req_a_decode(fa, sizeof fa, &da), 0);
     uwb_pw_observe(&rsa.pw, da.h.sender_id, da.h.gen, da.h.flags);
-    if (uwb_pw_req_b_decode(fb, sizeof fb, &db) != 0) {
+    uint32_t ctr = 0;
+    const int body_b = uwb_auth_open(&key, fb, sizeof fb, 0u, &ctr);
+    if (body_b < 0 || uwb_pw_req_b_decode(fb, static_cast<size_t>(body_b), &db) != 0) {
       uwb_pw_abort(&rqa.pw, 1);
       return;
     }
@@ -441,10 +447,12 @@ TEST_F(TwoAgents, CorruptedFramesThroughTheCodec) {
     ASSERT_EQ(Respond(rsa, got, z, rep), UWB_PW_OK);
     uwb_pw_report_msg_t mr;
     uwb_pw_report_to_wire(&rep, &mr);
-    ASSERT_EQ(uwb_pw_report_encode(&mr, fr, sizeof fr), static_cast<int>(sizeof fr));
+    ASSERT_EQ(uwb_pw_report_encode(&mr, fr, sizeof fr), static_cast<int>(UWB_PW_REPORT_BYTES));
+    ASSERT_EQ(uwb_auth_seal(&key, fr, UWB_PW_REPORT_BYTES, sizeof fr, 2u * seq + 1u, 2u * seq), static_cast<int>(sizeof fr));
     if (corrupt == 2) fr[50] ^= 0x01;
     uwb_pw_report_msg_t dr;
-    if (uwb_pw_report_decode(fr, sizeof fr, &dr) != 0) {
+    const int body_r = uwb_auth_open(&key, fr, sizeof fr, 2u * seq, &ctr);
+    if (body_r < 0 || uwb_pw_report_decode(fr, static_cast<size_t>(body_r), &dr) != 0) {
       uwb_pw_abort(&rqa.pw, 1);
       return;
     }

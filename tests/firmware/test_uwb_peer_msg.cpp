@@ -1,5 +1,6 @@
-// Peer message codec: round trip, byte layout, and rejection of short,
-// oversized and corrupt frames.
+// Peer message codec (wire version 3): round trip, byte layout, rejection of
+// short, oversized, old-version and nonsense frames; integrity is the
+// authentication trailer's (uwb_auth.h, test_uwb_auth.cpp; sealed frames here).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <vector>
 
 extern "C" {
+#include "uwb_auth.h"
 #include "uwb_peer_msg.h"
 }
 
@@ -20,7 +22,7 @@ uwb_peer_msg_t Sample() {
   m.seq = 200;
   m.t_tx_poll_ticks = 0xFFFFFFFF00ull;  // near the 40-bit wrap
   m.t_rx_answer_ticks = 0x0000001234ull;
-  m.t_tx_final_ticks = 0x0102030405ull;
+  m.t_tx_final_ticks = 0x0005061234ull;  // Da = 0x05060000
   m.x_m = -7.25f;
   m.y_m = 2.5f;
   m.pxx_m2 = 0.04f;
@@ -36,17 +38,11 @@ std::vector<uint8_t> Encode(const uwb_peer_msg_t &m) {
   return buf;
 }
 
-// Rewrite the CRC after a deliberate field change, to reach the field checks.
-void Reseal(std::vector<uint8_t> &buf) {
-  const uint16_t crc = uwb_crc16_ccitt(buf.data(), UWB_PEER_MSG_BYTES - 2);
-  buf[UWB_PEER_MSG_BYTES - 2] = static_cast<uint8_t>(crc & 0xFF);
-  buf[UWB_PEER_MSG_BYTES - 1] = static_cast<uint8_t>(crc >> 8);
-}
-
-TEST(UwbPeerMsg, FitsDw1000FrameWithMacHeader) {
-  // 802.15.4 header with 64-bit addresses (21 bytes) + FCS (2) + payload <= 127
-  static_assert(UWB_PEER_MSG_MAX_BYTES + 21 + 2 <= 127, "must fit a standard DW1000 frame");
-  EXPECT_EQ(UWB_PEER_MSG_BYTES, 42u);
+TEST(UwbPeerMsg, FitsDw1000FrameWithTheAuthenticationTrailer) {
+  static_assert(UWB_PEER_MSG_FRAME_BYTES + 2 <= 127, "must fit a standard DW1000 frame with its FCS");
+  EXPECT_EQ(UWB_PEER_MSG_BYTES, 33u);
+  EXPECT_EQ(UWB_PEER_MSG_FRAME_BYTES, 45u);
+  EXPECT_EQ(UWB_PEER_MSG_VERSION, 0xC4u);
 }
 
 TEST(UwbPeerMsg, Crc16KnownAnswer) {
@@ -54,7 +50,7 @@ TEST(UwbPeerMsg, Crc16KnownAnswer) {
   EXPECT_EQ(uwb_crc16_ccitt(reinterpret_cast<const uint8_t *>(s), 9), 0x29B1);
 }
 
-TEST(UwbPeerMsg, RoundTrip) {
+TEST(UwbPeerMsg, RoundTripKeepsTheDsTwrDifferencesExactly) {
   const auto m = Sample();
   const auto buf = Encode(m);
   uwb_peer_msg_t out{};
@@ -62,9 +58,11 @@ TEST(UwbPeerMsg, RoundTrip) {
   EXPECT_EQ(out.sender_id, m.sender_id);
   EXPECT_EQ(out.dest_id, m.dest_id);
   EXPECT_EQ(out.seq, m.seq);
-  EXPECT_EQ(out.t_tx_poll_ticks, m.t_tx_poll_ticks);
-  EXPECT_EQ(out.t_rx_answer_ticks, m.t_rx_answer_ticks);
-  EXPECT_EQ(out.t_tx_final_ticks, m.t_tx_final_ticks);
+  // relative to the Poll's departure: Ra and Da, modulo 2^40
+  EXPECT_EQ(out.t_tx_poll_ticks, 0u);
+  EXPECT_EQ(out.t_rx_answer_ticks, (m.t_rx_answer_ticks - m.t_tx_poll_ticks) & UWB_TICKS_MASK_40);
+  EXPECT_EQ((out.t_tx_final_ticks - out.t_rx_answer_ticks) & UWB_TICKS_MASK_40,
+            (m.t_tx_final_ticks - m.t_rx_answer_ticks) & UWB_TICKS_MASK_40);
   EXPECT_EQ(out.x_m, m.x_m);
   EXPECT_EQ(out.y_m, m.y_m);
   EXPECT_EQ(out.pxx_m2, m.pxx_m2);
@@ -79,21 +77,21 @@ TEST(UwbPeerMsg, ExplicitLittleEndianLayout) {
   EXPECT_EQ(buf[1], 7);
   EXPECT_EQ(buf[2], 3);
   EXPECT_EQ(buf[3], 200);
-  const uint8_t t_final[5] = {0x05, 0x04, 0x03, 0x02, 0x01};
-  EXPECT_EQ(0, std::memcmp(&buf[14], t_final, 5));
+  const uint8_t ra[4] = {0x34, 0x13, 0x00, 0x00};  // 0x1234 + 0x100 over the wrap
+  EXPECT_EQ(0, std::memcmp(&buf[4], ra, 4));
+  const uint8_t da[4] = {0x00, 0x00, 0x06, 0x05};
+  EXPECT_EQ(0, std::memcmp(&buf[8], da, 4));
   // -7.25f = 0xC0E80000
   const uint8_t x[4] = {0x00, 0x00, 0xE8, 0xC0};
-  EXPECT_EQ(0, std::memcmp(&buf[19], x, 4));
-  EXPECT_EQ(buf[39], UWB_PEER_MSG_FLAG_COV_VALID | UWB_PEER_MSG_FLAG_POS_VALID);
+  EXPECT_EQ(0, std::memcmp(&buf[12], x, 4));
+  EXPECT_EQ(buf[32], UWB_PEER_MSG_FLAG_COV_VALID | UWB_PEER_MSG_FLAG_POS_VALID);
 }
 
-TEST(UwbPeerMsg, TimestampsAreMaskedTo40Bits) {
+TEST(UwbPeerMsg, TimestampDeltasBeyond32BitsAreRefused) {
   auto m = Sample();
-  m.t_tx_poll_ticks = 0xABCD'FFFF'FFFF'FFFFull;
-  const auto buf = Encode(m);
-  uwb_peer_msg_t out{};
-  ASSERT_EQ(uwb_peer_msg_decode(buf.data(), buf.size(), &out), 0);
-  EXPECT_EQ(out.t_tx_poll_ticks, UWB_TICKS_MASK_40);
+  m.t_tx_final_ticks = m.t_rx_answer_ticks + 0x100000000ull;  // 67 ms: no exchange lasts that long
+  uint8_t buf[UWB_PEER_MSG_BYTES];
+  EXPECT_EQ(uwb_peer_msg_encode(&m, buf, sizeof buf), UWB_PEER_MSG_ERR_FIELD);
 }
 
 TEST(UwbPeerMsg, EncodeRejectsSmallBufferAndBadFields) {
@@ -126,48 +124,90 @@ TEST(UwbPeerMsg, DecodeRejectsShortAndOversized) {
   buf.push_back(0);
   EXPECT_EQ(uwb_peer_msg_decode(buf.data(), buf.size(), &out), UWB_PEER_MSG_ERR_OVERSIZED);
   EXPECT_EQ(uwb_peer_msg_decode(buf.data(), 127, &out), UWB_PEER_MSG_ERR_OVERSIZED);
-  EXPECT_EQ(uwb_peer_msg_decode(nullptr, 42, &out), UWB_PEER_MSG_ERR_ARG);
-  EXPECT_EQ(uwb_peer_msg_decode(buf.data(), 42, nullptr), UWB_PEER_MSG_ERR_ARG);
+  EXPECT_EQ(uwb_peer_msg_decode(nullptr, 33, &out), UWB_PEER_MSG_ERR_ARG);
+  EXPECT_EQ(uwb_peer_msg_decode(buf.data(), 33, nullptr), UWB_PEER_MSG_ERR_ARG);
 }
 
-TEST(UwbPeerMsg, DecodeRejectsEverySingleBitFlip) {
-  const auto good = Encode(Sample());
-  uwb_peer_msg_t out{};
+// Integrity is the trailer's: every single bit flip of a sealed Final is refused.
+TEST(UwbPeerMsg, EverySingleBitFlipOfASealedFinalIsRefused) {
+  uint8_t k[16] = {9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 1, 2, 3, 4, 5, 6};
+  uwb_auth_key_t key;
+  uwb_auth_key_from_bytes(&key, k);
+  auto good = Encode(Sample());
+  good.resize(UWB_PEER_MSG_FRAME_BYTES);
+  ASSERT_EQ(uwb_auth_seal(&key, good.data(), UWB_PEER_MSG_BYTES, good.size(), 42u, 41u),
+            static_cast<int>(UWB_PEER_MSG_FRAME_BYTES));
+  uint32_t ctr = 0;
+  ASSERT_EQ(uwb_auth_open(&key, good.data(), good.size(), 41u, &ctr), static_cast<int>(UWB_PEER_MSG_BYTES));
   for (size_t byte = 0; byte < good.size(); byte++) {
     for (int bit = 0; bit < 8; bit++) {
       auto bad = good;
       bad[byte] ^= static_cast<uint8_t>(1u << bit);
-      const int rc = uwb_peer_msg_decode(bad.data(), bad.size(), &out);
-      EXPECT_LT(rc, 0) << "byte " << byte << " bit " << bit;
-      if (byte != 0) {
-        EXPECT_EQ(rc, UWB_PEER_MSG_ERR_CRC) << "byte " << byte << " bit " << bit;
-      }
+      EXPECT_EQ(uwb_auth_open(&key, bad.data(), bad.size(), 41u, &ctr), UWB_AUTH_ERR_FORGED)
+          << "byte " << byte << " bit " << bit;
     }
   }
 }
 
-TEST(UwbPeerMsg, DecodeRejectsUnknownVersion) {
+TEST(UwbPeerMsg, OldVersionsAreRefusedAsSuch) {
   auto buf = Encode(Sample());
-  buf[0] = 0xC2;
-  Reseal(buf);
   uwb_peer_msg_t out{};
+  for (uint8_t old : {0xC1, 0xC2, 0xC3, 0xA1, 0xA2, 0xA3}) {
+    buf[0] = old;
+    EXPECT_EQ(uwb_peer_msg_decode(buf.data(), buf.size(), &out), UWB_PEER_MSG_ERR_OLD_VERSION) << int(old);
+    EXPECT_TRUE(uwb_frame_type_is_old(old));
+  }
+  buf[0] = 0x55;
   EXPECT_EQ(uwb_peer_msg_decode(buf.data(), buf.size(), &out), UWB_PEER_MSG_ERR_VERSION);
+  EXPECT_FALSE(uwb_frame_type_is_old(UWB_PEER_MSG_VERSION));
 }
 
-TEST(UwbPeerMsg, DecodeRejectsNonFiniteAndBadFieldsEvenWithValidCrc) {
+TEST(UwbPeerMsg, DecodeRejectsNonFiniteBadFieldsAndSelfAddressed) {
   uwb_peer_msg_t out{};
   out.sender_id = 99;
   auto buf = Encode(Sample());
-  buf[19 + 3] = 0x7F;  // x = 0x7F E8 .. with exponent all ones: NaN
-  buf[19 + 2] = 0xC0;
-  Reseal(buf);
+  buf[12 + 3] = 0x7F;  // x = 0x7F E8 .. with exponent all ones: NaN
+  buf[12 + 2] = 0xC0;
   EXPECT_EQ(uwb_peer_msg_decode(buf.data(), buf.size(), &out), UWB_PEER_MSG_ERR_NONFINITE);
   buf = Encode(Sample());
-  buf[39] = 0x04;
-  Reseal(buf);
+  buf[32] = 0x04;
   EXPECT_EQ(uwb_peer_msg_decode(buf.data(), buf.size(), &out), UWB_PEER_MSG_ERR_FIELD);
+  buf = Encode(Sample());
+  buf[2] = buf[1];  // sender = destination
+  EXPECT_EQ(uwb_peer_msg_decode(buf.data(), buf.size(), &out), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
   EXPECT_EQ(out.sender_id, 99);  // untouched on error
-  EXPECT_STREQ(uwb_peer_msg_strerror(UWB_PEER_MSG_ERR_CRC), "checksum mismatch");
+}
+
+TEST(UwbPeerMsg, PlausibilityRefusesWhatNoHonestPeerSends) {
+  uwb_plausible_t p;
+  uwb_plausible_default(&p);
+  auto m = Sample();
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), 0);
+  m.x_m = 1.0e6f;  // 1,000 km
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
+  m = Sample();
+  m.pxy_m2 = 0.07f;  // 0.04 * 0.09 - 0.07^2 < 0: not positive definite
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
+  m = Sample();
+  m.pxx_m2 = 1e-9f;  // below the estimator's floor
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
+  m = Sample();
+  m.pyy_m2 = 1e9f;
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
+  m = Sample();
+  m.dest_id = m.sender_id;
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
+  m = Sample();
+  m.flags = 0;  // nothing valid claimed: nothing to refuse
+  m.x_m = 1.0e6f;
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), 0);
+  EXPECT_EQ(uwb_plausible_range(&p, 3.0f), 0);
+  EXPECT_EQ(uwb_plausible_range(&p, -0.3f), 0);  // DS-TWR noise near 0
+  EXPECT_EQ(uwb_plausible_range(&p, 1000.0f), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
+  uwb_plausible_set_area(&p, 0.0f, 10.0f, 0.0f, 10.0f);
+  m = Sample();  // x = -7.25 is outside [0, 10]
+  EXPECT_EQ(uwb_peer_msg_plausible(&p, &m), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
+  EXPECT_EQ(uwb_plausible_range(&p, 30.0f), UWB_PEER_MSG_ERR_IMPLAUSIBLE);  // 14.1 + 10 m
 }
 
 // ---- v2: the pairwise exchange's frames ----
@@ -187,9 +227,9 @@ uwb_pw_req_a_msg_t SampleA() {
 uwb_pw_req_b_msg_t SampleB() {
   uwb_pw_req_b_msg_t m{};
   m.h = {UWB_PW_KIND_REQ_B, 4, 6, 17, 250, 0};
-  m.t_tx_poll_ticks = 0xFFFFFFFF00ull;
+  m.t_tx_poll_ticks = 0x0;
   m.t_rx_answer_ticks = 0x0000001234ull;
-  m.t_tx_final_ticks = 0x0102030405ull;
+  m.t_tx_final_ticks = 0x0005061234ull;
   for (int k = 0; k < 24; k++) m.sigma_r25[k] = -1.0f + 0.07f * static_cast<float>(k);
   m.omega = 0.375f;
   return m;
@@ -217,14 +257,14 @@ std::vector<uint8_t> EncodeV2(const M &m, Enc enc, size_t bytes) {
 }
 
 TEST(UwbPeerMsgV2, SizesFitStandardDw1000Frames) {
-  // raw frames (no 802.15.4 header, as the peer protocol sends them) + 2-byte FCS <= 127
-  static_assert(UWB_PW_REQ_A_BYTES + 2 <= 127 && UWB_PW_REQ_B_BYTES + 2 <= 127 && UWB_PW_REPORT_BYTES + 2 <= 127, "");
-  EXPECT_EQ(UWB_PW_REQ_A_BYTES, 109u);
-  EXPECT_EQ(UWB_PW_REQ_B_BYTES, 124u);  // + the CI weight (0xC3)
-  EXPECT_EQ(UWB_PW_REPORT_BYTES, 85u);  // + the CI weight (0xC3)
-  EXPECT_EQ(UWB_PEER_MSG_V2_VERSION, 0xC3u);
-  // the Poll (15 bytes) carries REQ_A behind it in one frame
-  static_assert(15 + UWB_PW_REQ_A_BYTES + 2 <= 127, "");
+  // raw frames (no 802.15.4 header) with the 12-byte trailer + 2-byte FCS <= 127
+  static_assert(UWB_PW_REQ_A_FRAME_BYTES + 2 <= 127 && UWB_PW_REQ_B_FRAME_BYTES + 2 <= 127 &&
+                    UWB_PW_REPORT_FRAME_BYTES + 2 <= 127,
+                "");
+  EXPECT_EQ(UWB_PW_REQ_A_BYTES, 106u);
+  EXPECT_EQ(UWB_PW_REQ_B_BYTES, 112u);
+  EXPECT_EQ(UWB_PW_REPORT_BYTES, 82u);
+  EXPECT_EQ(UWB_PW_REQ_B_FRAME_BYTES, 124u);
 }
 
 TEST(UwbPeerMsgV2, RoundTripsAreBitExact) {
@@ -265,41 +305,21 @@ TEST(UwbPeerMsgV2, RoundTripsAreBitExact) {
 
 TEST(UwbPeerMsgV2, LittleEndianHeaderAndBody) {
   const auto ba = EncodeV2(SampleA(), uwb_pw_req_a_encode, UWB_PW_REQ_A_BYTES);
-  const uint8_t hdr[7] = {UWB_PEER_MSG_V2_VERSION, UWB_PW_KIND_REQ_A, 4, 6, 17, 250, UWB_PW_FLAG_UNRESOLVED};
-  EXPECT_EQ(0, std::memcmp(ba.data(), hdr, 7));
+  const uint8_t hdr[6] = {UWB_PW_TYPE_REQ_A, 4, 6, 17, UWB_PW_FLAG_UNRESOLVED, 250};
+  EXPECT_EQ(0, std::memcmp(ba.data(), hdr, 6));
   const uint8_t x[4] = {0x00, 0x00, 0xE8, 0xC0};  // -7.25f
-  EXPECT_EQ(0, std::memcmp(&ba[7], x, 4));
+  EXPECT_EQ(0, std::memcmp(&ba[6], x, 4));
   const auto bb = EncodeV2(SampleB(), uwb_pw_req_b_encode, UWB_PW_REQ_B_BYTES);
-  const uint8_t t_final[5] = {0x05, 0x04, 0x03, 0x02, 0x01};
-  EXPECT_EQ(0, std::memcmp(&bb[17], t_final, 5));
+  const uint8_t da[4] = {0x00, 0x00, 0x06, 0x05};
+  EXPECT_EQ(0, std::memcmp(&bb[8], da, 4));
   const uint8_t omega[4] = {0x00, 0x00, 0xC0, 0x3E};  // 0.375f, after the 24 factor floats
-  EXPECT_EQ(0, std::memcmp(&bb[118], omega, 4));
-  const uint16_t crc = uwb_crc16_ccitt(bb.data(), UWB_PW_REQ_B_BYTES - 2);
-  EXPECT_EQ(bb[UWB_PW_REQ_B_BYTES - 2], crc & 0xFF);
-  EXPECT_EQ(bb[UWB_PW_REQ_B_BYTES - 1], crc >> 8);
+  EXPECT_EQ(0, std::memcmp(&bb[108], omega, 4));
   const auto br = EncodeV2(SampleR(), uwb_pw_report_encode, UWB_PW_REPORT_BYTES);
   const uint8_t quarter[4] = {0x00, 0x00, 0x80, 0x3E};  // 0.25f
-  EXPECT_EQ(0, std::memcmp(&br[79], quarter, 4));
+  EXPECT_EQ(0, std::memcmp(&br[78], quarter, 4));
 }
 
-// The first v2 layout (0xC2, no CI weight) is another version: refused, not misread.
-TEST(UwbPeerMsgV2, RefusesTheLayoutWithoutTheWeight) {
-  auto br = EncodeV2(SampleR(), uwb_pw_report_encode, UWB_PW_REPORT_BYTES);
-  br[0] = 0xC2;
-  br.resize(81);  // its length then
-  const uint16_t crc = uwb_crc16_ccitt(br.data(), 79);
-  br[79] = static_cast<uint8_t>(crc & 0xFF);
-  br[80] = static_cast<uint8_t>(crc >> 8);
-  uwb_pw_report_msg_t out{};
-  EXPECT_EQ(uwb_pw_report_decode(br.data(), br.size(), &out), UWB_PEER_MSG_ERR_SHORT);
-  br.resize(UWB_PW_REPORT_BYTES, 0);
-  const uint16_t crc2 = uwb_crc16_ccitt(br.data(), UWB_PW_REPORT_BYTES - 2);
-  br[UWB_PW_REPORT_BYTES - 2] = static_cast<uint8_t>(crc2 & 0xFF);
-  br[UWB_PW_REPORT_BYTES - 1] = static_cast<uint8_t>(crc2 >> 8);
-  EXPECT_EQ(uwb_pw_report_decode(br.data(), br.size(), &out), UWB_PEER_MSG_ERR_VERSION);
-}
-
-TEST(UwbPeerMsgV2, RejectsShortOversizedCorruptAndOtherVersions) {
+TEST(UwbPeerMsgV2, RejectsShortOversizedOldAndOtherKinds) {
   auto br = EncodeV2(SampleR(), uwb_pw_report_encode, UWB_PW_REPORT_BYTES);
   uwb_pw_report_msg_t out{};
   out.range_m = 99.0f;
@@ -309,35 +329,17 @@ TEST(UwbPeerMsgV2, RejectsShortOversizedCorruptAndOtherVersions) {
   br.push_back(0);
   EXPECT_EQ(uwb_pw_report_decode(br.data(), br.size(), &out), UWB_PEER_MSG_ERR_OVERSIZED);
   br.pop_back();
-  for (size_t byte = 0; byte < br.size(); byte++) {
-    for (int bit = 0; bit < 8; bit++) {
-      auto bad = br;
-      bad[byte] ^= static_cast<uint8_t>(1u << bit);
-      const int rc = uwb_pw_report_decode(bad.data(), bad.size(), &out);
-      EXPECT_EQ(rc, byte == 0 ? UWB_PEER_MSG_ERR_VERSION : UWB_PEER_MSG_ERR_CRC) << byte << " " << bit;
-    }
-  }
+  br[0] = 0xC3;  // the version-2 pairwise frame
+  EXPECT_EQ(uwb_pw_report_decode(br.data(), br.size(), &out), UWB_PEER_MSG_ERR_OLD_VERSION);
+  br[0] = UWB_PW_TYPE_REQ_A;
+  EXPECT_EQ(uwb_pw_report_decode(br.data(), br.size(), &out), UWB_PEER_MSG_ERR_KIND);
+  br[0] = UWB_PW_TYPE_REPORT;
+  br[2] = br[1];
+  EXPECT_EQ(uwb_pw_report_decode(br.data(), br.size(), &out), UWB_PEER_MSG_ERR_IMPLAUSIBLE);
   EXPECT_EQ(out.range_m, 99.0f);  // untouched on error
-  // v1 and v2 decoders refuse each other's frames
   const auto v1 = Encode(Sample());
   uwb_pw_req_a_msg_t a{};
-  EXPECT_EQ(uwb_pw_req_a_decode(v1.data(), v1.size(), &a), UWB_PEER_MSG_ERR_SHORT);
-  std::vector<uint8_t> v1long(v1);
-  v1long.resize(UWB_PW_REQ_A_BYTES, 0);
-  EXPECT_EQ(uwb_pw_req_a_decode(v1long.data(), v1long.size(), &a), UWB_PEER_MSG_ERR_VERSION);
-  auto v2_as_v1 = EncodeV2(SampleR(), uwb_pw_report_encode, UWB_PW_REPORT_BYTES);
-  v2_as_v1.resize(UWB_PEER_MSG_BYTES);
-  uwb_peer_msg_t m1{};
-  EXPECT_EQ(uwb_peer_msg_decode(v2_as_v1.data(), v2_as_v1.size(), &m1), UWB_PEER_MSG_ERR_VERSION);
-  // a REQ_B handed to the REQ_A decoder (same version, sealed): wrong kind
-  auto bb = EncodeV2(SampleB(), uwb_pw_req_b_encode, UWB_PW_REQ_B_BYTES);
-  uwb_pw_req_b_msg_t b{};
-  bb[1] = UWB_PW_KIND_REQ_A;
-  const uint16_t crc = uwb_crc16_ccitt(bb.data(), UWB_PW_REQ_B_BYTES - 2);
-  bb[UWB_PW_REQ_B_BYTES - 2] = static_cast<uint8_t>(crc & 0xFF);
-  bb[UWB_PW_REQ_B_BYTES - 1] = static_cast<uint8_t>(crc >> 8);
-  EXPECT_EQ(uwb_pw_req_b_decode(bb.data(), bb.size(), &b), UWB_PEER_MSG_ERR_KIND);
-  EXPECT_STREQ(uwb_peer_msg_strerror(UWB_PEER_MSG_ERR_KIND), "v2 frame of another kind");
+  EXPECT_EQ(uwb_pw_req_a_decode(v1.data(), v1.size(), &a), UWB_PEER_MSG_ERR_VERSION);
 }
 
 TEST(UwbPeerMsgV2, RejectsNonFiniteAndBadFieldsOnBothSides) {
@@ -379,23 +381,17 @@ TEST(UwbPeerMsgV2, RejectsNonFiniteAndBadFieldsOnBothSides) {
   r.pyy_m2 = nan;
   EXPECT_EQ(uwb_pw_report_encode(&r, buf, sizeof buf), UWB_PEER_MSG_ERR_NONFINITE);
   EXPECT_EQ(uwb_pw_report_encode(nullptr, buf, sizeof buf), UWB_PEER_MSG_ERR_ARG);
-  // decode side: a sealed frame carrying NaN is still refused
+  // decode side: a frame carrying NaN is still refused
   auto bb = EncodeV2(SampleB(), uwb_pw_req_b_encode, UWB_PW_REQ_B_BYTES);
-  bb[22 + 3] = 0x7F;
-  bb[22 + 2] = 0xC0;
-  const uint16_t crc = uwb_crc16_ccitt(bb.data(), UWB_PW_REQ_B_BYTES - 2);
-  bb[UWB_PW_REQ_B_BYTES - 2] = static_cast<uint8_t>(crc & 0xFF);
-  bb[UWB_PW_REQ_B_BYTES - 1] = static_cast<uint8_t>(crc >> 8);
+  bb[12 + 3] = 0x7F;
+  bb[12 + 2] = 0xC0;
   uwb_pw_req_b_msg_t db{};
   EXPECT_EQ(uwb_pw_req_b_decode(bb.data(), bb.size(), &db), UWB_PEER_MSG_ERR_NONFINITE);
   EXPECT_EQ(uwb_pw_req_b_decode(nullptr, bb.size(), &db), UWB_PEER_MSG_ERR_ARG);
-  // a sealed report whose weight is 2: FIELD on decode
+  // a report whose weight is 2: FIELD on decode
   auto br = EncodeV2(SampleR(), uwb_pw_report_encode, UWB_PW_REPORT_BYTES);
   const uint8_t two[4] = {0x00, 0x00, 0x00, 0x40};
-  std::memcpy(&br[79], two, 4);
-  const uint16_t crc_r = uwb_crc16_ccitt(br.data(), UWB_PW_REPORT_BYTES - 2);
-  br[UWB_PW_REPORT_BYTES - 2] = static_cast<uint8_t>(crc_r & 0xFF);
-  br[UWB_PW_REPORT_BYTES - 1] = static_cast<uint8_t>(crc_r >> 8);
+  std::memcpy(&br[78], two, 4);
   uwb_pw_report_msg_t dr{};
   EXPECT_EQ(uwb_pw_report_decode(br.data(), br.size(), &dr), UWB_PEER_MSG_ERR_FIELD);
 }

@@ -11,6 +11,7 @@
 #include "FreeRTOS.h"
 #include "task.h"
 
+#include "app_channel.h"
 #include "autoconf.h"
 #include "deck.h"
 #include "estimator.h"
@@ -19,6 +20,7 @@
 #include "log.h"
 #include "param.h"
 #include "static_mem.h"
+#include "storage.h"
 #include "system.h"
 #include "usec_time.h"
 
@@ -72,6 +74,23 @@ static uint8_t logPhase;
 static uint8_t health = UWB_DECK_B_NOT_INIT;
 static uint32_t nIrqStuck;
 static uint32_t nWatchdog;
+
+/* ---- swarm key and frame counter (issue 24, uwb_auth.h) ----
+ * The key arrives in an app-channel packet from the ground tool
+ * (scripts/crazyflie/swarm_config.py: UWB_DECK_B_KEY_PACKET_*), lives only in
+ * the engine (RAM, never a parameter or log variable, never printed) and is
+ * gone at power-off: the ground tool provisions it after every boot, until
+ * then deck B is silent (health UWB_DECK_B_NO_KEY). The reply carries the
+ * key's id (uwb_auth_key_id), which the log variable keyId shows too, so the
+ * ground can check every drone holds the same key without reading it. The
+ * frame counter's reservation is persistent (storage key UWB_DECK_B_CTR_KEY,
+ * one write per boot and per UWB_AUTH_CTR_RESERVE frames), so a rebooted
+ * drone starts above every counter it used and its peers take it back. */
+static uint32_t logKeyId;
+static uint32_t ctrReserved; /* the reservation written to storage: counters below it may be used */
+static bool ctrStorageOk;
+
+static float pAreaX0 = -100.0f, pAreaX1 = 100.0f, pAreaY0 = -100.0f, pAreaY1 = 100.0f;
 
 static uint8_t spiTx[196];
 static uint8_t spiRx[196];
@@ -250,6 +269,90 @@ static bool configChanged(const uwb_peer_twr_config_t *a, const uwb_peer_twr_con
          a->antenna_delay_ticks != b->antenna_delay_ticks;
 }
 
+/* ---- swarm key and counters ---- */
+
+/* At boot: start at the stored reservation (1 on a fresh drone) and store the
+ * next one before any counter of this block is used. */
+static void reserveCountersAtBoot(void) {
+  uint8_t b[4] = {0, 0, 0, 0};
+  uint32_t start = 1u;
+  if (storageFetch(UWB_DECK_B_CTR_KEY, b, sizeof b) == sizeof b) {
+    start = (uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24);
+    if (start == 0u) start = 1u;
+  }
+  uint32_t next = start > UINT32_MAX - UWB_AUTH_CTR_RESERVE ? UINT32_MAX : start + UWB_AUTH_CTR_RESERVE;
+  for (unsigned i = 0; i < 4u; i++) b[i] = (uint8_t)(next >> (8u * i));
+  ctrStorageOk = storageStore(UWB_DECK_B_CTR_KEY, b, sizeof b);
+  if (!ctrStorageOk) {
+    /* Without a stored reservation a reboot would reuse counters: send nothing. */
+    DEBUG_PRINT("uwbB: cannot store the frame-counter reservation: deck B stays silent\n");
+    next = start;
+  }
+  ctrReserved = next;
+  twrB.auth.tx.next = start;
+  twrB.auth.tx.limit = next;
+}
+
+/* In flight: extend the reservation when half of it is used. */
+static void extendCounters(void) {
+  if (!ctrStorageOk || twrB.auth.tx.next + UWB_AUTH_CTR_RESERVE / 2u < ctrReserved) return;
+  if (ctrReserved > UINT32_MAX - UWB_AUTH_CTR_RESERVE) return; /* exhausted: a new key and reset are due */
+  const uint32_t next = ctrReserved + UWB_AUTH_CTR_RESERVE;
+  uint8_t b[4];
+  for (unsigned i = 0; i < 4u; i++) b[i] = (uint8_t)(next >> (8u * i));
+  if (!storageStore(UWB_DECK_B_CTR_KEY, b, sizeof b)) return; /* frames stop at the old limit (nCtrExh) */
+  ctrReserved = next;
+  uwb_peer_twr_extend_ctr(&twrB, next);
+}
+
+/* One app-channel packet, if any: the key (UWB_DECK_B_KEY_PACKET_*). The
+ * buffer is wiped after use so the key stays nowhere but in the engine. */
+static void pollKeyPacket(void) {
+  uint8_t p[APPCHANNEL_MTU];
+  const size_t n = appchannelReceiveDataPacket(p, sizeof p, 0);
+  if (n == 0u) return;
+  if (n < 3u || p[0] != UWB_DECK_B_KEY_PACKET_MAGIC0 || p[1] != UWB_DECK_B_KEY_PACKET_MAGIC1) {
+    memset(p, 0, sizeof p);
+    return; /* another app's packet */
+  }
+  uint8_t reply[7] = {UWB_DECK_B_KEY_PACKET_MAGIC0, UWB_DECK_B_KEY_PACKET_MAGIC1, UWB_DECK_B_KEY_REPLY_BAD, 0, 0, 0, 0};
+  if (n == UWB_DECK_B_KEY_PACKET_BYTES && p[2] == UWB_DECK_B_KEY_PACKET_SET) {
+    uwb_auth_key_t key;
+    uwb_auth_key_from_bytes(&key, &p[3]);
+    if (key.k0 == 0u && key.k1 == 0u) {
+      reply[2] = UWB_DECK_B_KEY_REPLY_BAD; /* the all-zero key is "none" */
+    } else {
+      uwb_peer_twr_set_auth(&twrB, &key, twrB.auth.tx.next, ctrReserved, usecTimestamp());
+      logKeyId = uwb_auth_key_id(&key);
+      reply[2] = UWB_DECK_B_KEY_REPLY_OK;
+      DEBUG_PRINT("uwbB: swarm key set (id %08lx)\n", (unsigned long)logKeyId);
+    }
+    memset(&key, 0, sizeof key);
+  } else if (n == 3u && p[2] == UWB_DECK_B_KEY_PACKET_CLEAR) {
+    uwb_peer_twr_set_auth(&twrB, NULL, 0u, 0u, usecTimestamp());
+    logKeyId = 0;
+    reply[2] = UWB_DECK_B_KEY_REPLY_OK;
+  }
+  memset(p, 0, sizeof p);
+  for (unsigned i = 0; i < 4u; i++) reply[3 + i] = (uint8_t)(logKeyId >> (8u * i));
+  (void)appchannelSendDataPacket(reply, sizeof reply);
+}
+
+static void applyArea(void) {
+  static float applied[4] = {NAN, NAN, NAN, NAN};
+  const float want[4] = {pAreaX0, pAreaX1, pAreaY0, pAreaY1};
+  if (memcmp(applied, want, sizeof want) == 0) return;
+  memcpy(applied, want, sizeof want);
+  if (!(isfinite(pAreaX0) && isfinite(pAreaX1) && isfinite(pAreaY0) && isfinite(pAreaY1)) || !(pAreaX0 < pAreaX1) ||
+      !(pAreaY0 < pAreaY1)) {
+    DEBUG_PRINT("uwbB: invalid area (areaX0 < areaX1, areaY0 < areaY1 expected): keeping the last one\n");
+    return;
+  }
+  uwb_plausible_t pl = twrB.plaus;
+  uwb_plausible_set_area(&pl, pAreaX0, pAreaX1, pAreaY0, pAreaY1);
+  uwb_peer_twr_set_plausible(&twrB, &pl);
+}
+
 /* ---- task ---- */
 
 static bool configured(const uwb_peer_twr_config_t *c) {
@@ -280,6 +383,17 @@ static void healthProbe(uint64_t now_us) {
 void uwbDeckBTaskStep(void) {
   static uwb_peer_twr_config_t applied;
   static bool appliedValid = false;
+  static bool saidNoKey = false;
+  pollKeyPacket();
+  extendCounters();
+  applyArea();
+  if (!twrB.auth.have_key && health == UWB_DECK_B_OK) health = UWB_DECK_B_NO_KEY;
+  if (twrB.auth.have_key && health == UWB_DECK_B_NO_KEY) health = UWB_DECK_B_OK;
+  if (!twrB.auth.have_key && !saidNoKey) {
+    DEBUG_PRINT("uwbB: no swarm key: provision it with scripts/crazyflie/swarm_config.py (silent until then)\n");
+    saidNoKey = true;
+  }
+  if (twrB.auth.have_key) saidNoKey = false;
   const uwb_peer_twr_config_t want = paramsToConfig();
   if (!appliedValid || configChanged(&want, &applied)) {
     if (!configured(&want)) {
@@ -289,7 +403,7 @@ void uwbDeckBTaskStep(void) {
       if (health == UWB_DECK_B_OK) health = UWB_DECK_B_UNCONFIGURED;
       DEBUG_PRINT("uwbB: not configured: set uwbB.agentId and uwbB.nAgents (silent until then)\n");
     } else {
-      if (health == UWB_DECK_B_UNCONFIGURED) health = UWB_DECK_B_OK;
+      if (health == UWB_DECK_B_UNCONFIGURED) health = twrB.auth.have_key ? UWB_DECK_B_OK : UWB_DECK_B_NO_KEY;
       if (!uwb_peer_twr_set_config(&twrB, &want, usecTimestamp())) {
         DEBUG_PRINT("uwbB: invalid params (agentId %u nAgents %u rate %.1f), ranging stopped\n",
                     (unsigned)want.agent_id, (unsigned)want.n_agents, (double)want.rate_hz);
@@ -364,6 +478,7 @@ static void deckBInit(DeckInfo *info) {
 
   const uwb_peer_twr_config_t cfg = paramsToConfig();
   uwb_peer_twr_init_pw(&twrB, &dwmB, &twrOpsB, NULL, &cfg, usecTimestamp(), &pwB);
+  reserveCountersAtBoot();
   lastProbeUs = usecTimestamp();
 
   deckBTaskHandle = STATIC_MEM_TASK_CREATE(deckBTask, deckBTask, DECK_B_TASK_NAME, NULL, DECK_B_TASK_PRI);
@@ -390,7 +505,9 @@ static bool deckBTest(void) {
 }
 
 /* Upstream's deck status convention: 0 healthy, non-zero an error code. */
-static uint8_t deckBStatus(void) { return health == UWB_DECK_B_UNCONFIGURED ? UWB_DECK_B_OK : health; }
+static uint8_t deckBStatus(void) {
+  return health == UWB_DECK_B_UNCONFIGURED || health == UWB_DECK_B_NO_KEY ? UWB_DECK_B_OK : health;
+}
 
 uint8_t uwbDeckBHealth(void) { return health; }
 
@@ -416,6 +533,11 @@ void uwbDeckBHostPowerOn(void) {
   logLostMask = 0;
   logCovSrc = logPhase = 0;
   logPxyM2 = 0.0f;
+  logKeyId = 0;
+  ctrReserved = 0;
+  ctrStorageOk = false;
+  pAreaX0 = pAreaY0 = -100.0f;
+  pAreaX1 = pAreaY1 = 100.0f;
 }
 #endif
 
@@ -481,6 +603,22 @@ PARAM_ADD(PARAM_FLOAT | PARAM_PERSISTENT, sigmaTwr, &pSigmaTwrM)
  * @brief TX + RX antenna delay of the path (DW1000 ticks of 15.65 ps), calibrated per deck
  */
 PARAM_ADD(PARAM_UINT32 | PARAM_PERSISTENT, antDelay, &pAntDelayTicks)
+/**
+ * @brief Flight area, lowest x (m): a peer claiming a position outside the area is refused (nImplaus)
+ */
+PARAM_ADD(PARAM_FLOAT | PARAM_PERSISTENT, areaX0, &pAreaX0)
+/**
+ * @brief Flight area, highest x (m)
+ */
+PARAM_ADD(PARAM_FLOAT | PARAM_PERSISTENT, areaX1, &pAreaX1)
+/**
+ * @brief Flight area, lowest y (m)
+ */
+PARAM_ADD(PARAM_FLOAT | PARAM_PERSISTENT, areaY0, &pAreaY0)
+/**
+ * @brief Flight area, highest y (m); ranges beyond its diagonal + 10 m are refused too
+ */
+PARAM_ADD(PARAM_FLOAT | PARAM_PERSISTENT, areaY1, &pAreaY1)
 PARAM_GROUP_STOP(uwbB)
 
 /**
@@ -561,8 +699,22 @@ LOG_ADD(LOG_UINT32, nPwLost, &pwB.cnt.reports_lost)
 LOG_ADD(LOG_UINT32, nPwNak, &pwB.cnt.naks)
 /** @brief Pairwise: own halves the estimator queue refused (full): not committed */
 LOG_ADD(LOG_UINT32, nPwDrop, &pwB.cnt.handoff_drops)
+/** @brief Peer frames refused: authentication tag wrong (forged, altered, wrong key, reply to another frame) */
+LOG_ADD(LOG_UINT32, nForged, &twrB.cnt.forged)
+/** @brief Peer frames refused: counter already seen or too old (replayed) */
+LOG_ADD(LOG_UINT32, nReplay, &twrB.cnt.replayed)
+/** @brief Peer frames refused: authentic but implausible (area, covariance, range, sender = destination) */
+LOG_ADD(LOG_UINT32, nImplaus, &twrB.cnt.implausible)
+/** @brief Peer frames refused: old wire version (unauthenticated firmware) */
+LOG_ADD(LOG_UINT32, nOldVer, &twrB.cnt.old_version)
+/** @brief Peer frames for us that no exchange awaited (dropped unchecked) */
+LOG_ADD(LOG_UINT32, nUnexp, &twrB.cnt.unexpected)
+/** @brief Frames not sent: frame-counter reservation used up (storage failing) */
+LOG_ADD(LOG_UINT32, nCtrExh, &twrB.cnt.ctr_exhausted)
+/** @brief Id of the swarm key in use (uwb_auth_key_id; 0: none): the same on every drone of the swarm */
+LOG_ADD(LOG_UINT32, keyId, &logKeyId)
 /** @brief Engine state: 0 disabled, 1 listening, 2-6 in an exchange */
 LOG_ADD(LOG_UINT8, phase, &logPhase)
-/** @brief Deck health: 0 ok, 1 no DW1000 at init, 2 SPI dead, 3 config lost (reconfiguring), 4 unconfigured */
+/** @brief Deck health: 0 ok, 1 no DW1000 at init, 2 SPI dead, 3 config lost (reconfiguring), 4 unconfigured, 5 no swarm key */
 LOG_ADD(LOG_UINT8, health, &health)
 LOG_GROUP_STOP(uwbB)

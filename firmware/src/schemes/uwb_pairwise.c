@@ -622,8 +622,8 @@ void uwb_pw_request_to_wire(const uwb_pw_request_t *r, uwb_pw_req_a_msg_t *a, uw
 
 int uwb_pw_request_from_wire(const uwb_pw_req_a_msg_t *a, const uwb_pw_req_b_msg_t *b, uwb_pw_request_t *out) {
   if (a == NULL || b == NULL || out == NULL) return UWB_PEER_MSG_ERR_ARG;
-  if (a->h.sender_id != b->h.sender_id || a->h.dest_id != b->h.dest_id || a->h.seq != b->h.seq ||
-      a->h.gen != b->h.gen || a->h.flags != b->h.flags) {
+  /* REQ_B carries no gen/flags on the wire (uwb_peer_msg.h): they are REQ_A's. */
+  if (a->h.sender_id != b->h.sender_id || a->h.dest_id != b->h.dest_id || a->h.seq != b->h.seq) {
     return UWB_PEER_MSG_ERR_FIELD;
   }
   out->sender_id = a->h.sender_id;

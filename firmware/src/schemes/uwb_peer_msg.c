@@ -4,22 +4,6 @@
 #include <math.h>
 #include <string.h>
 
-#define OFF_VERSION 0u
-#define OFF_SENDER 1u
-#define OFF_DEST 2u
-#define OFF_SEQ 3u
-#define OFF_T_TX_POLL 4u
-#define OFF_T_RX_ANSWER 9u
-#define OFF_T_TX_FINAL 14u
-#define OFF_X 19u
-#define OFF_Y 23u
-#define OFF_PXX 27u
-#define OFF_PXY 31u
-#define OFF_PYY 35u
-#define OFF_FLAGS 39u
-#define OFF_CRC 40u
-
-_Static_assert(OFF_CRC + 2u == UWB_PEER_MSG_BYTES, "layout must fill the message exactly");
 _Static_assert(sizeof(float) == 4, "wire format carries IEEE-754 binary32");
 
 /* Byte-wise table of CRC-16/CCITT-FALSE (poly 0x1021): entry b is the CRC
@@ -182,14 +166,52 @@ uint16_t uwb_crc16_ccitt(const uint8_t *data, size_t len) {
   return crc;
 }
 
-static void put_u40(uint8_t *p, uint64_t v) {
-  for (unsigned i = 0; i < 5u; i++) p[i] = (uint8_t)(v >> (8u * i));
+/* ---- wire version 3 (layouts in uwb_peer_msg.h) ---- */
+
+_Static_assert(UWB_FRAME_HDR_BYTES + UWB_TS_BYTES + 5u * 4u + 1u == UWB_PEER_MSG_BYTES, "Final layout");
+_Static_assert(UWB_FRAME_HDR_BYTES + 2u + 4u * 19u == UWB_PW_REPORT_BYTES, "REPORT layout");
+_Static_assert(1u + 4u * (2u + 11u + 12u) == UWB_PW_REQ_A_TAIL_BYTES, "REQ_A layout");
+_Static_assert(UWB_FRAME_HDR_BYTES + 1u + UWB_PW_REQ_A_TAIL_BYTES == UWB_PW_REQ_A_BYTES, "REQ_A layout");
+_Static_assert(UWB_FRAME_HDR_BYTES + UWB_TS_BYTES + 4u * 25u == UWB_PW_REQ_B_BYTES, "REQ_B layout");
+/* With the 12-byte trailer every frame fits the DW1000's 125-byte payload. */
+_Static_assert(UWB_PW_REQ_B_FRAME_BYTES <= UWB_DW1000_MAX_PAYLOAD, "REQ_B fits a standard DW1000 frame");
+_Static_assert(UWB_FRAME_HDR_BYTES + 8u + UWB_PW_REQ_A_TAIL_BYTES + 12u <= UWB_DW1000_MAX_PAYLOAD,
+               "Poll-PW (Poll + REQ_A tail) fits a standard DW1000 frame");
+
+int uwb_frame_type_is_old(uint8_t type) {
+  return (type >= 0xA1u && type <= 0xA3u) || (type >= 0xC1u && type <= 0xC3u);
 }
 
-static uint64_t get_u40(const uint8_t *p) {
-  uint64_t v = 0;
-  for (unsigned i = 0; i < 5u; i++) v |= (uint64_t)p[i] << (8u * i);
+static void put_u32(uint8_t *p, uint32_t v) {
+  for (unsigned i = 0; i < 4u; i++) p[i] = (uint8_t)(v >> (8u * i));
+}
+
+static uint32_t get_u32(const uint8_t *p) {
+  uint32_t v = 0;
+  for (unsigned i = 0; i < 4u; i++) v |= (uint32_t)p[i] << (8u * i);
   return v;
+}
+
+/* Ra, Da as u32 (uwb_peer_msg.h). FIELD if a delta does not fit. */
+static int ts_check(uint64_t t_tx_poll, uint64_t t_rx_answer, uint64_t t_tx_final) {
+  const uint64_t ra = (t_rx_answer - t_tx_poll) & UWB_TICKS_MASK_40;
+  const uint64_t da = (t_tx_final - t_rx_answer) & UWB_TICKS_MASK_40;
+  return ra <= UWB_TS_DELTA_MAX && da <= UWB_TS_DELTA_MAX ? 0 : UWB_PEER_MSG_ERR_FIELD;
+}
+
+static void put_ts(uint8_t *p, uint64_t t_tx_poll, uint64_t t_rx_answer, uint64_t t_tx_final) {
+  const uint64_t ra = (t_rx_answer - t_tx_poll) & UWB_TICKS_MASK_40;
+  const uint64_t da = (t_tx_final - t_rx_answer) & UWB_TICKS_MASK_40;
+  put_u32(p, (uint32_t)ra);
+  put_u32(p + 4, (uint32_t)da);
+}
+
+/* The initiator's timestamps relative to its Poll's departure (t_tx_poll = 0):
+ * DS-TWR uses their differences only. */
+static void get_ts(const uint8_t *p, uint64_t *t_tx_poll, uint64_t *t_rx_answer, uint64_t *t_tx_final) {
+  *t_tx_poll = 0u;
+  *t_rx_answer = get_u32(p);
+  *t_tx_final = *t_rx_answer + get_u32(p + 4);
 }
 
 /* memcpy keeps the bit pattern without aliasing UB; the shifts fix the byte order. */
@@ -205,6 +227,32 @@ static float get_f32(const uint8_t *p) {
   float f;
   memcpy(&f, &u, sizeof f);
   return f;
+}
+
+static void put_hdr(uint8_t *buf, uint8_t type, uint8_t sender, uint8_t dest, uint8_t seq) {
+  buf[0] = type;
+  buf[1] = sender;
+  buf[2] = dest;
+  buf[3] = seq;
+}
+
+/* Length and type, in this order; then the ids (sender = dest is implausible). */
+static int open_body(const uint8_t *buf, size_t len, size_t bytes, uint8_t type, uint8_t *sender, uint8_t *dest) {
+  if (len < 1u) return UWB_PEER_MSG_ERR_SHORT;
+  if (buf[0] != type) {
+    if (uwb_frame_type_is_old(buf[0])) return UWB_PEER_MSG_ERR_OLD_VERSION;
+    if (buf[0] == UWB_PW_TYPE_REQ_A || buf[0] == UWB_PW_TYPE_REQ_B || buf[0] == UWB_PW_TYPE_REPORT)
+      return (type == UWB_PW_TYPE_REQ_A || type == UWB_PW_TYPE_REQ_B || type == UWB_PW_TYPE_REPORT)
+                 ? UWB_PEER_MSG_ERR_KIND
+                 : UWB_PEER_MSG_ERR_VERSION;
+    return UWB_PEER_MSG_ERR_VERSION;
+  }
+  if (len < bytes) return UWB_PEER_MSG_ERR_SHORT;
+  if (len > bytes) return UWB_PEER_MSG_ERR_OVERSIZED;
+  *sender = buf[1];
+  *dest = buf[2];
+  if (*sender == *dest) return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  return 0;
 }
 
 /* Shared by encode and decode so nothing is sent that would be refused. */
@@ -223,50 +271,34 @@ static int check_fields(const uwb_peer_msg_t *m) {
 int uwb_peer_msg_encode(const uwb_peer_msg_t *m, uint8_t *buf, size_t cap) {
   if (m == NULL || buf == NULL) return UWB_PEER_MSG_ERR_ARG;
   if (cap < UWB_PEER_MSG_BYTES) return UWB_PEER_MSG_ERR_SHORT;
-  const int rc = check_fields(m);
+  int rc = check_fields(m);
+  if (rc == 0) rc = ts_check(m->t_tx_poll_ticks, m->t_rx_answer_ticks, m->t_tx_final_ticks);
   if (rc != 0) return rc;
-
-  buf[OFF_VERSION] = (uint8_t)UWB_PEER_MSG_VERSION;
-  buf[OFF_SENDER] = m->sender_id;
-  buf[OFF_DEST] = m->dest_id;
-  buf[OFF_SEQ] = m->seq;
-  put_u40(&buf[OFF_T_TX_POLL], m->t_tx_poll_ticks & UWB_TICKS_MASK_40);
-  put_u40(&buf[OFF_T_RX_ANSWER], m->t_rx_answer_ticks & UWB_TICKS_MASK_40);
-  put_u40(&buf[OFF_T_TX_FINAL], m->t_tx_final_ticks & UWB_TICKS_MASK_40);
-  put_f32(&buf[OFF_X], m->x_m);
-  put_f32(&buf[OFF_Y], m->y_m);
-  put_f32(&buf[OFF_PXX], m->pxx_m2);
-  put_f32(&buf[OFF_PXY], m->pxy_m2);
-  put_f32(&buf[OFF_PYY], m->pyy_m2);
-  buf[OFF_FLAGS] = m->flags;
-  const uint16_t crc = uwb_crc16_ccitt(buf, OFF_CRC);
-  buf[OFF_CRC] = (uint8_t)(crc & 0xFFu);
-  buf[OFF_CRC + 1u] = (uint8_t)(crc >> 8);
+  put_hdr(buf, (uint8_t)UWB_PEER_MSG_VERSION, m->sender_id, m->dest_id, m->seq);
+  put_ts(&buf[4], m->t_tx_poll_ticks, m->t_rx_answer_ticks, m->t_tx_final_ticks);
+  put_f32(&buf[12], m->x_m);
+  put_f32(&buf[16], m->y_m);
+  put_f32(&buf[20], m->pxx_m2);
+  put_f32(&buf[24], m->pxy_m2);
+  put_f32(&buf[28], m->pyy_m2);
+  buf[32] = m->flags;
   return (int)UWB_PEER_MSG_BYTES;
 }
 
 int uwb_peer_msg_decode(const uint8_t *buf, size_t len, uwb_peer_msg_t *out) {
   if (buf == NULL || out == NULL) return UWB_PEER_MSG_ERR_ARG;
-  if (len < UWB_PEER_MSG_BYTES) return UWB_PEER_MSG_ERR_SHORT;
-  if (len > UWB_PEER_MSG_BYTES) return UWB_PEER_MSG_ERR_OVERSIZED;
-  if (buf[OFF_VERSION] != (uint8_t)UWB_PEER_MSG_VERSION) return UWB_PEER_MSG_ERR_VERSION;
-  const uint16_t crc = (uint16_t)(buf[OFF_CRC] | ((uint16_t)buf[OFF_CRC + 1u] << 8));
-  if (crc != uwb_crc16_ccitt(buf, OFF_CRC)) return UWB_PEER_MSG_ERR_CRC;
-
   uwb_peer_msg_t m;
-  m.sender_id = buf[OFF_SENDER];
-  m.dest_id = buf[OFF_DEST];
-  m.seq = buf[OFF_SEQ];
-  m.t_tx_poll_ticks = get_u40(&buf[OFF_T_TX_POLL]);
-  m.t_rx_answer_ticks = get_u40(&buf[OFF_T_RX_ANSWER]);
-  m.t_tx_final_ticks = get_u40(&buf[OFF_T_TX_FINAL]);
-  m.x_m = get_f32(&buf[OFF_X]);
-  m.y_m = get_f32(&buf[OFF_Y]);
-  m.pxx_m2 = get_f32(&buf[OFF_PXX]);
-  m.pxy_m2 = get_f32(&buf[OFF_PXY]);
-  m.pyy_m2 = get_f32(&buf[OFF_PYY]);
-  m.flags = buf[OFF_FLAGS];
-  const int rc = check_fields(&m);
+  int rc = open_body(buf, len, UWB_PEER_MSG_BYTES, (uint8_t)UWB_PEER_MSG_VERSION, &m.sender_id, &m.dest_id);
+  if (rc != 0) return rc;
+  m.seq = buf[3];
+  get_ts(&buf[4], &m.t_tx_poll_ticks, &m.t_rx_answer_ticks, &m.t_tx_final_ticks);
+  m.x_m = get_f32(&buf[12]);
+  m.y_m = get_f32(&buf[16]);
+  m.pxx_m2 = get_f32(&buf[20]);
+  m.pxy_m2 = get_f32(&buf[24]);
+  m.pyy_m2 = get_f32(&buf[28]);
+  m.flags = buf[32];
+  rc = check_fields(&m);
   if (rc != 0) return rc;
   *out = m;
   return 0;
@@ -281,21 +313,15 @@ const char *uwb_peer_msg_strerror(int err) {
     case UWB_PEER_MSG_ERR_VERSION: return "unknown version/type byte";
     case UWB_PEER_MSG_ERR_CRC: return "checksum mismatch";
     case UWB_PEER_MSG_ERR_NONFINITE: return "non-finite float field";
-    case UWB_PEER_MSG_ERR_FIELD: return "invalid field (flags, negative variance or CI weight outside (0, 1])";
-    case UWB_PEER_MSG_ERR_KIND: return "v2 frame of another kind";
+    case UWB_PEER_MSG_ERR_FIELD: return "invalid field (flags, negative variance, id, timestamps or CI weight outside (0, 1])";
+    case UWB_PEER_MSG_ERR_KIND: return "pairwise frame of another kind";
+    case UWB_PEER_MSG_ERR_OLD_VERSION: return "frame of an old wire version (no authentication)";
+    case UWB_PEER_MSG_ERR_IMPLAUSIBLE: return "implausible contents (sender = destination, area, covariance or range)";
     default: return "unknown error";
   }
 }
 
-/* ---- v2: the pairwise exchange (layout in uwb_peer_msg.h) ---- */
-
-_Static_assert(UWB_PW_HDR_BYTES + 4u * (2u + 11u + 12u) + 2u == UWB_PW_REQ_A_BYTES, "REQ_A layout");
-_Static_assert(UWB_PW_HDR_BYTES + 15u + 4u * 25u + 2u == UWB_PW_REQ_B_BYTES, "REQ_B layout");
-_Static_assert(UWB_PW_HDR_BYTES + 4u * 19u + 2u == UWB_PW_REPORT_BYTES, "REPORT layout");
-/* The Poll carries REQ_A behind its own 15 bytes: that frame must fit too. */
-_Static_assert(15u + UWB_PW_REQ_A_BYTES + 2u <= 127u, "Poll + REQ_A fit a standard DW1000 frame");
-/* Raw frames (no 802.15.4 header) plus the DW1000's 2-byte FCS. */
-_Static_assert(UWB_PW_REQ_B_BYTES + 2u <= 127u, "v2 frames fit a standard DW1000 frame");
+/* ---- the pairwise exchange ---- */
 
 static int floats_finite(const float *f, size_t n) {
   for (size_t i = 0; i < n; i++)
@@ -311,39 +337,6 @@ static void get_floats(const uint8_t *p, float *f, size_t n) {
   for (size_t i = 0; i < n; i++) f[i] = get_f32(p + 4u * i);
 }
 
-static void put_hdr(uint8_t *buf, uint8_t kind, const uwb_pw_hdr_t *h) {
-  buf[0] = (uint8_t)UWB_PEER_MSG_V2_VERSION;
-  buf[1] = kind;
-  buf[2] = h->sender_id;
-  buf[3] = h->dest_id;
-  buf[4] = h->seq;
-  buf[5] = h->gen;
-  buf[6] = h->flags;
-}
-
-static void seal(uint8_t *buf, size_t bytes) {
-  const uint16_t crc = uwb_crc16_ccitt(buf, bytes - 2u);
-  buf[bytes - 2u] = (uint8_t)(crc & 0xFFu);
-  buf[bytes - 1u] = (uint8_t)(crc >> 8);
-}
-
-/* Length, version, CRC and kind, in this order (the order v1 checks in). */
-static int open_frame(const uint8_t *buf, size_t len, size_t bytes, uint8_t kind, uwb_pw_hdr_t *h) {
-  if (len < bytes) return UWB_PEER_MSG_ERR_SHORT;
-  if (len > bytes) return UWB_PEER_MSG_ERR_OVERSIZED;
-  if (buf[0] != (uint8_t)UWB_PEER_MSG_V2_VERSION) return UWB_PEER_MSG_ERR_VERSION;
-  const uint16_t crc = (uint16_t)(buf[bytes - 2u] | ((uint16_t)buf[bytes - 1u] << 8));
-  if (crc != uwb_crc16_ccitt(buf, bytes - 2u)) return UWB_PEER_MSG_ERR_CRC;
-  if (buf[1] != kind) return UWB_PEER_MSG_ERR_KIND;
-  h->kind = kind;
-  h->sender_id = buf[2];
-  h->dest_id = buf[3];
-  h->seq = buf[4];
-  h->gen = buf[5];
-  h->flags = buf[6];
-  return 0;
-}
-
 static int check_req_a(const uwb_pw_req_a_msg_t *m) {
   if (!isfinite(m->x_m) || !isfinite(m->y_m) || !floats_finite(m->pcol, 11u) || !floats_finite(m->sigma_r01, 12u))
     return UWB_PEER_MSG_ERR_NONFINITE;
@@ -357,7 +350,6 @@ static int omega_ok(float w) { return w > 0.0f && w <= 1.0f; }
 
 static int check_req_b(const uwb_pw_req_b_msg_t *m) {
   if (!floats_finite(m->sigma_r25, 24u) || !isfinite(m->omega)) return UWB_PEER_MSG_ERR_NONFINITE;
-  if ((m->h.flags & (uint8_t)~UWB_PW_REQ_FLAGS_KNOWN) != 0u) return UWB_PEER_MSG_ERR_FIELD;
   if (!omega_ok(m->omega)) return UWB_PEER_MSG_ERR_FIELD;
   return 0;
 }
@@ -372,30 +364,55 @@ static int check_report(const uwb_pw_report_msg_t *m) {
   return 0;
 }
 
+int uwb_pw_req_a_encode_tail(const uwb_pw_req_a_msg_t *m, uint8_t *buf, size_t cap) {
+  if (m == NULL || buf == NULL) return UWB_PEER_MSG_ERR_ARG;
+  if (cap < UWB_PW_REQ_A_TAIL_BYTES) return UWB_PEER_MSG_ERR_SHORT;
+  const int rc = check_req_a(m);
+  if (rc != 0) return rc;
+  buf[0] = m->h.gen;
+  put_f32(&buf[1], m->x_m);
+  put_f32(&buf[5], m->y_m);
+  put_floats(&buf[9], m->pcol, 11u);
+  put_floats(&buf[53], m->sigma_r01, 12u);
+  return (int)UWB_PW_REQ_A_TAIL_BYTES;
+}
+
+int uwb_pw_req_a_decode_tail(const uint8_t *buf, size_t len, uwb_pw_req_a_msg_t *out) {
+  if (buf == NULL || out == NULL) return UWB_PEER_MSG_ERR_ARG;
+  if (len < UWB_PW_REQ_A_TAIL_BYTES) return UWB_PEER_MSG_ERR_SHORT;
+  if (len > UWB_PW_REQ_A_TAIL_BYTES) return UWB_PEER_MSG_ERR_OVERSIZED;
+  uwb_pw_req_a_msg_t m = *out; /* the header fields and flags are the caller's */
+  m.h.kind = UWB_PW_KIND_REQ_A;
+  m.h.gen = buf[0];
+  m.x_m = get_f32(&buf[1]);
+  m.y_m = get_f32(&buf[5]);
+  get_floats(&buf[9], m.pcol, 11u);
+  get_floats(&buf[53], m.sigma_r01, 12u);
+  const int rc = check_req_a(&m);
+  if (rc != 0) return rc;
+  *out = m;
+  return 0;
+}
+
 int uwb_pw_req_a_encode(const uwb_pw_req_a_msg_t *m, uint8_t *buf, size_t cap) {
   if (m == NULL || buf == NULL) return UWB_PEER_MSG_ERR_ARG;
   if (cap < UWB_PW_REQ_A_BYTES) return UWB_PEER_MSG_ERR_SHORT;
-  const int rc = check_req_a(m);
-  if (rc != 0) return rc;
-  put_hdr(buf, UWB_PW_KIND_REQ_A, &m->h);
-  put_f32(&buf[7], m->x_m);
-  put_f32(&buf[11], m->y_m);
-  put_floats(&buf[15], m->pcol, 11u);
-  put_floats(&buf[59], m->sigma_r01, 12u);
-  seal(buf, UWB_PW_REQ_A_BYTES);
+  const int rc = uwb_pw_req_a_encode_tail(m, buf + UWB_FRAME_HDR_BYTES + 1u, cap - UWB_FRAME_HDR_BYTES - 1u);
+  if (rc < 0) return rc;
+  put_hdr(buf, (uint8_t)UWB_PW_TYPE_REQ_A, m->h.sender_id, m->h.dest_id, m->h.seq);
+  buf[4] = m->h.flags;
   return (int)UWB_PW_REQ_A_BYTES;
 }
 
 int uwb_pw_req_a_decode(const uint8_t *buf, size_t len, uwb_pw_req_a_msg_t *out) {
   if (buf == NULL || out == NULL) return UWB_PEER_MSG_ERR_ARG;
   uwb_pw_req_a_msg_t m;
-  int rc = open_frame(buf, len, UWB_PW_REQ_A_BYTES, UWB_PW_KIND_REQ_A, &m.h);
+  memset(&m, 0, sizeof m);
+  int rc = open_body(buf, len, UWB_PW_REQ_A_BYTES, (uint8_t)UWB_PW_TYPE_REQ_A, &m.h.sender_id, &m.h.dest_id);
   if (rc != 0) return rc;
-  m.x_m = get_f32(&buf[7]);
-  m.y_m = get_f32(&buf[11]);
-  get_floats(&buf[15], m.pcol, 11u);
-  get_floats(&buf[59], m.sigma_r01, 12u);
-  rc = check_req_a(&m);
+  m.h.seq = buf[3];
+  m.h.flags = buf[4];
+  rc = uwb_pw_req_a_decode_tail(buf + UWB_FRAME_HDR_BYTES + 1u, UWB_PW_REQ_A_TAIL_BYTES, &m);
   if (rc != 0) return rc;
   *out = m;
   return 0;
@@ -404,28 +421,27 @@ int uwb_pw_req_a_decode(const uint8_t *buf, size_t len, uwb_pw_req_a_msg_t *out)
 int uwb_pw_req_b_encode(const uwb_pw_req_b_msg_t *m, uint8_t *buf, size_t cap) {
   if (m == NULL || buf == NULL) return UWB_PEER_MSG_ERR_ARG;
   if (cap < UWB_PW_REQ_B_BYTES) return UWB_PEER_MSG_ERR_SHORT;
-  const int rc = check_req_b(m);
+  int rc = check_req_b(m);
+  if (rc == 0) rc = ts_check(m->t_tx_poll_ticks, m->t_rx_answer_ticks, m->t_tx_final_ticks);
   if (rc != 0) return rc;
-  put_hdr(buf, UWB_PW_KIND_REQ_B, &m->h);
-  put_u40(&buf[7], m->t_tx_poll_ticks & UWB_TICKS_MASK_40);
-  put_u40(&buf[12], m->t_rx_answer_ticks & UWB_TICKS_MASK_40);
-  put_u40(&buf[17], m->t_tx_final_ticks & UWB_TICKS_MASK_40);
-  put_floats(&buf[22], m->sigma_r25, 24u);
-  put_f32(&buf[118], m->omega);
-  seal(buf, UWB_PW_REQ_B_BYTES);
+  put_hdr(buf, (uint8_t)UWB_PW_TYPE_REQ_B, m->h.sender_id, m->h.dest_id, m->h.seq);
+  put_ts(&buf[4], m->t_tx_poll_ticks, m->t_rx_answer_ticks, m->t_tx_final_ticks);
+  put_floats(&buf[12], m->sigma_r25, 24u);
+  put_f32(&buf[108], m->omega);
   return (int)UWB_PW_REQ_B_BYTES;
 }
 
 int uwb_pw_req_b_decode(const uint8_t *buf, size_t len, uwb_pw_req_b_msg_t *out) {
   if (buf == NULL || out == NULL) return UWB_PEER_MSG_ERR_ARG;
   uwb_pw_req_b_msg_t m;
-  int rc = open_frame(buf, len, UWB_PW_REQ_B_BYTES, UWB_PW_KIND_REQ_B, &m.h);
+  memset(&m, 0, sizeof m);
+  int rc = open_body(buf, len, UWB_PW_REQ_B_BYTES, (uint8_t)UWB_PW_TYPE_REQ_B, &m.h.sender_id, &m.h.dest_id);
   if (rc != 0) return rc;
-  m.t_tx_poll_ticks = get_u40(&buf[7]);
-  m.t_rx_answer_ticks = get_u40(&buf[12]);
-  m.t_tx_final_ticks = get_u40(&buf[17]);
-  get_floats(&buf[22], m.sigma_r25, 24u);
-  m.omega = get_f32(&buf[118]);
+  m.h.kind = UWB_PW_KIND_REQ_B;
+  m.h.seq = buf[3];
+  get_ts(&buf[4], &m.t_tx_poll_ticks, &m.t_rx_answer_ticks, &m.t_tx_final_ticks);
+  get_floats(&buf[12], m.sigma_r25, 24u);
+  m.omega = get_f32(&buf[108]);
   rc = check_req_b(&m);
   if (rc != 0) return rc;
   *out = m;
@@ -437,32 +453,103 @@ int uwb_pw_report_encode(const uwb_pw_report_msg_t *m, uint8_t *buf, size_t cap)
   if (cap < UWB_PW_REPORT_BYTES) return UWB_PEER_MSG_ERR_SHORT;
   const int rc = check_report(m);
   if (rc != 0) return rc;
-  put_hdr(buf, UWB_PW_KIND_REPORT, &m->h);
+  put_hdr(buf, (uint8_t)UWB_PW_TYPE_REPORT, m->h.sender_id, m->h.dest_id, m->h.seq);
+  buf[4] = m->h.gen;
+  buf[5] = m->h.flags;
   const float head[6] = {m->range_m, m->x_m, m->y_m, m->pxx_m2, m->pxy_m2, m->pyy_m2};
-  put_floats(&buf[7], head, 6u);
-  put_floats(&buf[31], m->sigma_r01, 12u);
-  put_f32(&buf[79], m->omega);
-  seal(buf, UWB_PW_REPORT_BYTES);
+  put_floats(&buf[6], head, 6u);
+  put_floats(&buf[30], m->sigma_r01, 12u);
+  put_f32(&buf[78], m->omega);
   return (int)UWB_PW_REPORT_BYTES;
 }
 
 int uwb_pw_report_decode(const uint8_t *buf, size_t len, uwb_pw_report_msg_t *out) {
   if (buf == NULL || out == NULL) return UWB_PEER_MSG_ERR_ARG;
   uwb_pw_report_msg_t m;
-  int rc = open_frame(buf, len, UWB_PW_REPORT_BYTES, UWB_PW_KIND_REPORT, &m.h);
+  memset(&m, 0, sizeof m);
+  int rc = open_body(buf, len, UWB_PW_REPORT_BYTES, (uint8_t)UWB_PW_TYPE_REPORT, &m.h.sender_id, &m.h.dest_id);
   if (rc != 0) return rc;
+  m.h.kind = UWB_PW_KIND_REPORT;
+  m.h.seq = buf[3];
+  m.h.gen = buf[4];
+  m.h.flags = buf[5];
   float head[6];
-  get_floats(&buf[7], head, 6u);
+  get_floats(&buf[6], head, 6u);
   m.range_m = head[0];
   m.x_m = head[1];
   m.y_m = head[2];
   m.pxx_m2 = head[3];
   m.pxy_m2 = head[4];
   m.pyy_m2 = head[5];
-  get_floats(&buf[31], m.sigma_r01, 12u);
-  m.omega = get_f32(&buf[79]);
+  get_floats(&buf[30], m.sigma_r01, 12u);
+  m.omega = get_f32(&buf[78]);
   rc = check_report(&m);
   if (rc != 0) return rc;
   *out = m;
   return 0;
+}
+
+/* ---- plausibility ---- */
+
+void uwb_plausible_set_area(uwb_plausible_t *p, float x_min_m, float x_max_m, float y_min_m, float y_max_m) {
+  if (p == NULL) return;
+  p->x_min_m = x_min_m;
+  p->x_max_m = x_max_m;
+  p->y_min_m = y_min_m;
+  p->y_max_m = y_max_m;
+  const float dx = x_max_m - x_min_m, dy = y_max_m - y_min_m;
+  p->range_max_m = sqrtf(dx * dx + dy * dy) + 10.0f;
+}
+
+void uwb_plausible_default(uwb_plausible_t *p) {
+  if (p == NULL) return;
+  p->var_min_m2 = 1e-6f;
+  p->var_max_m2 = 1e6f;
+  uwb_plausible_set_area(p, -100.0f, 100.0f, -100.0f, 100.0f);
+}
+
+static int in_area(const uwb_plausible_t *p, float x, float y) {
+  return x >= p->x_min_m && x <= p->x_max_m && y >= p->y_min_m && y <= p->y_max_m;
+}
+
+int uwb_plausible_state(const uwb_plausible_t *p, float x_m, float y_m, float pxx_m2, float pxy_m2, float pyy_m2) {
+  if (p == NULL) return UWB_PEER_MSG_ERR_ARG;
+  if (!in_area(p, x_m, y_m)) return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  /* the comparisons are false for NaN: refused too */
+  if (!(pxx_m2 >= p->var_min_m2 && pxx_m2 <= p->var_max_m2 && pyy_m2 >= p->var_min_m2 && pyy_m2 <= p->var_max_m2))
+    return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  /* positive definite: det > 0 with a relative margin for float rounding
+   * (pxx pyy - pxy^2 > 1e-6 pxx pyy, i.e. |correlation| < 0.9999995) */
+  const float pp = pxx_m2 * pyy_m2;
+  if (!(pp - pxy_m2 * pxy_m2 > 1e-6f * pp)) return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  return 0;
+}
+
+int uwb_plausible_range(const uwb_plausible_t *p, float range_m) {
+  if (p == NULL) return UWB_PEER_MSG_ERR_ARG;
+  /* DS-TWR noise makes short ranges slightly negative: 1 m of slack below 0 */
+  return range_m >= -1.0f && range_m <= p->range_max_m ? 0 : UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+}
+
+int uwb_peer_msg_plausible(const uwb_plausible_t *p, const uwb_peer_msg_t *m) {
+  if (p == NULL || m == NULL) return UWB_PEER_MSG_ERR_ARG;
+  if (m->sender_id == m->dest_id) return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  if (m->flags & UWB_PEER_MSG_FLAG_COV_VALID) return uwb_plausible_state(p, m->x_m, m->y_m, m->pxx_m2, m->pxy_m2, m->pyy_m2);
+  if ((m->flags & UWB_PEER_MSG_FLAG_POS_VALID) && !in_area(p, m->x_m, m->y_m)) return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  return 0;
+}
+
+int uwb_pw_req_a_plausible(const uwb_plausible_t *p, const uwb_pw_req_a_msg_t *m) {
+  if (p == NULL || m == NULL) return UWB_PEER_MSG_ERR_ARG;
+  if (m->h.sender_id == m->h.dest_id) return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  return uwb_plausible_state(p, m->x_m, m->y_m, m->pcol[0], m->pcol[1], m->pcol[2]);
+}
+
+int uwb_pw_report_plausible(const uwb_plausible_t *p, const uwb_pw_report_msg_t *m) {
+  if (p == NULL || m == NULL) return UWB_PEER_MSG_ERR_ARG;
+  if (m->h.sender_id == m->h.dest_id) return UWB_PEER_MSG_ERR_IMPLAUSIBLE;
+  if (!(m->h.flags & UWB_PW_FLAG_COMMITTED)) return 0; /* a refusal: nothing in it is applied */
+  const int rc = uwb_plausible_range(p, m->range_m);
+  if (rc != 0) return rc;
+  return uwb_plausible_state(p, m->x_m, m->y_m, m->pxx_m2, m->pxy_m2, m->pyy_m2);
 }

@@ -29,13 +29,35 @@ static void go_listen(uwb_peer_twr_t *t) {
   start_listen(t);
 }
 
-/* Immediate transmission (Poll, Answer). dwNewTransmit idles the chip itself. */
-static void transmit(uwb_peer_twr_t *t, uint8_t *buf, int len, bool wait_for_response) {
+/* Append the authentication trailer (uwb_auth.h) to the body_len bytes in
+ * buf: the next own counter, bound to reply_to (the counter of the peer frame
+ * this one answers, 0 for a Poll). The frame's length, or -1 if nothing may
+ * be sent (no key, counter reservation used up: counted). */
+static int seal_frame(uwb_peer_twr_t *t, uint8_t *buf, int body_len, size_t cap, uint32_t reply_to) {
+  if (body_len <= 0 || !t->auth.have_key) return -1;
+  const uint32_t ctr = uwb_auth_tx_next(&t->auth.tx);
+  if (ctr == 0u) {
+    t->cnt.ctr_exhausted++;
+    return -1;
+  }
+  const int n = uwb_auth_seal(&t->auth.key, buf, (size_t)body_len, cap, ctr, reply_to);
+  if (n < 0) return -1;
+  t->auth.last_tx_ctr = ctr;
+  return n;
+}
+
+/* Immediate transmission (Poll, Answer, Report) of a body sealed here; false
+ * if it could not be sealed (nothing sent). dwNewTransmit idles the chip itself. */
+static bool transmit(uwb_peer_twr_t *t, uint8_t *buf, int body_len, size_t cap, uint32_t reply_to,
+                     bool wait_for_response) {
+  const int len = seal_frame(t, buf, body_len, cap, reply_to);
+  if (len < 0) return false;
   dwNewTransmit(t->dev);
   dwSetData(t->dev, buf, (unsigned int)len);
   dwWaitForResponse(t->dev, wait_for_response);
   dwStartTransmit(t->dev);
   t->cnt.frames_sent++;
+  return true;
 }
 
 /* Lead of the programmed delayed-TX time over the radio's clock now; 0 if it
@@ -269,9 +291,9 @@ static uint64_t own_slot_us(const uwb_peer_twr_t *t) {
 /* (Re)start ranging: listen one full round before the first Poll so an
  * existing slot phase can be adopted instead of colliding with it. */
 static void restart(uwb_peer_twr_t *t, uint64_t now_us) {
-  dwIdle(t->dev);
+  if (t->phase != UWB_TWR_DISABLED) dwIdle(t->dev); /* disabled: idled when it stopped, or never started */
   pw_end_exchange(t);
-  if (!t->cfg.enabled || !t->sched_valid) {
+  if (!t->cfg.enabled || !t->sched_valid || !t->auth.have_key) {
     t->phase = UWB_TWR_DISABLED;
     return;
   }
@@ -296,10 +318,9 @@ uint32_t uwb_peer_twr_lost_mask(const uwb_peer_twr_t *t) {
 
 /* ---- initiator ---- */
 
-/* Pairwise requester: snapshot the own estimate, REQ_A after the Poll (its
- * bytes, 0 if none: no estimate, busy, encode error), REQ_B kept for the
- * Final. */
-static int pw_request(uwb_peer_twr_t *t, uint8_t target, uint8_t *buf, size_t cap) {
+/* Pairwise requester: snapshot the own estimate, REQ_A in l->scratch_req_a
+ * (true; false if none: no estimate, busy), REQ_B kept for the Final. */
+static bool pw_request(uwb_peer_twr_t *t, uint8_t target) {
   uwb_pw_link_t *l = t->pw;
   pw_end_request(t); /* an exchange still open here ended without an answer */
   const int idx = uwb_pw_find_peer(&l->agent, target);
@@ -307,7 +328,7 @@ static int pw_request(uwb_peer_twr_t *t, uint8_t target, uint8_t *buf, size_t ca
   float z_m = 0.0f;
   if (idx < 0 || t->ops == NULL || t->ops->get_estimate == NULL || !t->ops->get_estimate(t->ops_ctx, &est, &z_m)) {
     l->cnt.plain++;
-    return 0;
+    return false;
   }
   /* The link's working storage (static), not the deck task's stack: no
    * responder step is in progress while we poll. */
@@ -316,32 +337,25 @@ static int pw_request(uwb_peer_twr_t *t, uint8_t target, uint8_t *buf, size_t ca
   pw_untold(t, &est);
   if (uwb_pw_begin(&l->agent, (uint16_t)idx, t->seq, l->x, l->P, &l->rq) != UWB_PW_OK) {
     l->cnt.plain++;
-    return 0;
+    return false;
   }
-  uwb_pw_req_a_msg_t a;
-  uwb_pw_request_to_wire(&l->rq, &a, &l->final_msg);
-  const int n = uwb_pw_req_a_encode(&a, buf, cap);
-  if (n < 0) { /* a non-finite estimate is never sent */
-    uwb_pw_abort(&l->agent, 0);
-    l->cnt.plain++;
-    return 0;
-  }
+  uwb_pw_request_to_wire(&l->rq, &l->scratch_req_a, &l->final_msg);
   l->pending = 1;
-  return n;
+  return true;
 }
 
 static void send_poll(uwb_peer_twr_t *t, uint8_t target) {
   t->seq++;
   t->peer = target;
-  uint8_t buf[UWB_POLL_BYTES + UWB_PW_REQ_A_BYTES];
-  int tail = 0;
+  uint8_t buf[UWB_POLL_PW_FRAME_BYTES];
+  bool with_req_a = false;
   uint64_t blocked_us = 0;
   if (pairwise_on(t)) {
     /* Reading the estimate may wait for the Kalman mutex: the radio clock
      * says how long, and the Poll's late_us includes it. */
     dwTime_t before, after;
     dwGetSystemTimestamp(t->dev, &before);
-    tail = pw_request(t, target, buf + UWB_POLL_BYTES, sizeof buf - UWB_POLL_BYTES);
+    with_req_a = pw_request(t, target);
     dwGetSystemTimestamp(t->dev, &after);
     blocked_us = ticks_to_us(uwb_dw_ticks_diff(after.full & UWB_DW_TICKS_MASK, before.full & UWB_DW_TICKS_MASK));
   }
@@ -355,10 +369,23 @@ static void send_poll(uwb_peer_twr_t *t, uint8_t target) {
                                  .slot_us = t->sched.slot_us,
                                  .n_agents = t->cfg.n_agents,
                                  .late_us = (uint16_t)(late_us > 0xFFFFu ? 0xFFFFu : late_us)};
-  const int len = uwb_poll_encode(&poll, buf, UWB_POLL_BYTES) + tail;
+  int len = -1;
+  if (with_req_a) {
+    len = uwb_poll_pw_encode(&poll, &t->pw->scratch_req_a, buf, sizeof buf);
+    if (len < 0) { /* a non-finite estimate is never sent: a plain Poll */
+      uwb_pw_abort(&t->pw->agent, 0);
+      t->pw->pending = 0;
+      t->pw->cnt.plain++;
+    }
+  }
+  if (len < 0) len = uwb_poll_encode(&poll, buf, sizeof buf);
   t->phase = UWB_TWR_WAIT_ANSWER;
   t->deadline_us = t->now_us + UWB_ANSWER_TIMEOUT_US;
-  transmit(t, buf, len, true);
+  if (!transmit(t, buf, len, sizeof buf, 0u, true)) {
+    pw_end_request(t); /* nothing went out */
+    go_listen(t);
+    return;
+  }
   t->cnt.polls_sent++;
 }
 
@@ -391,7 +418,8 @@ static void on_answer(uwb_peer_twr_t *t, const uwb_answer_frame_t *a, const uwb_
   const uint64_t programmed = uwb_dw_ticks_add(t_rx_ticks, us_to_ticks(UWB_FINAL_DELAY_US));
   t->t_tx_final = programmed & DW_DELAYED_TX_MASK;
 
-  uint8_t buf[UWB_PW_REQ_B_BYTES > UWB_PEER_MSG_BYTES ? UWB_PW_REQ_B_BYTES : UWB_PEER_MSG_BYTES];
+  uint8_t buf[UWB_PW_REQ_B_FRAME_BYTES > UWB_PEER_MSG_FRAME_BYTES ? UWB_PW_REQ_B_FRAME_BYTES
+                                                                  : UWB_PEER_MSG_FRAME_BYTES];
   int len;
   if (pw_final) {
     uwb_pw_req_b_msg_t *b = &t->pw->final_msg;
@@ -407,6 +435,12 @@ static void on_answer(uwb_peer_twr_t *t, const uwb_answer_frame_t *a, const uwb_
     }
   } else {
     len = final_v1(t, buf, sizeof buf);
+  }
+  len = seal_frame(t, buf, len, sizeof buf, t->auth.reply_ctr); /* bound to the Answer */
+  if (len < 0) {
+    pw_end_request(t); /* nothing goes out */
+    go_listen(t);
+    return;
   }
   dwNewTransmit(t->dev);
   dwSetData(t->dev, buf, (unsigned int)len);
@@ -514,7 +548,7 @@ static void on_poll(uwb_peer_twr_t *t, const uwb_poll_frame_t *p, const uwb_pw_r
     start_listen(t);
     return;
   }
-  uint8_t buf[UWB_ANSWER_PW_BYTES];
+  uint8_t buf[UWB_ANSWER_PW_FRAME_BYTES];
   int len;
   if (pairwise_on(t) && req_a != NULL) {
     uwb_pw_link_t *l = t->pw;
@@ -545,7 +579,10 @@ static void on_poll(uwb_peer_twr_t *t, const uwb_poll_frame_t *p, const uwb_pw_r
   t->t_rx_poll = t_rx_ticks;
   t->phase = UWB_TWR_WAIT_FINAL;
   t->deadline_us = t->now_us + UWB_FINAL_TIMEOUT_US;
-  transmit(t, buf, len, true);
+  if (!transmit(t, buf, len, sizeof buf, t->auth.reply_ctr, true)) { /* bound to the Poll */
+    if (t->pw != NULL) t->pw->have_req_a = 0;
+    go_listen(t);
+  }
 }
 
 /* Responder: the DS-TWR range from the initiator's three timestamps and ours.
@@ -565,6 +602,11 @@ static bool measure_range(uwb_peer_twr_t *t, uint64_t t_tx_poll, uint64_t t_rx_a
   t->t_tx_answer = ts.t_tx_answer_ticks;
   if (uwb_dstwr_range_m(&ts, (float)t->cfg.antenna_delay_ticks, range_m) != UWB_DSTWR_OK) {
     t->cnt.twr_errors++;
+    go_listen(t);
+    return false;
+  }
+  if (uwb_plausible_range(&t->plaus, *range_m) != 0) { /* farther than the area allows */
+    t->cnt.implausible++;
     go_listen(t);
     return false;
   }
@@ -669,7 +711,7 @@ static void on_req_b(uwb_peer_twr_t *t, const uwb_pw_req_b_msg_t *b, uint64_t t_
   }
   t->phase = UWB_TWR_SEND_REPORT;
   t->deadline_us = t->now_us + UWB_REPORT_TX_TIMEOUT_US;
-  transmit(t, l->tx, len, false);
+  if (!transmit(t, l->tx, len, sizeof l->tx, t->auth.reply_ctr, false)) go_listen(t); /* bound to the REQ_B */
 }
 
 /* Pairwise requester: the Report of our exchange; our half of the update. */
@@ -746,24 +788,94 @@ static void handle_sent(dwDevice_t *dev) {
   }
 }
 
-/* v2 frames (first byte UWB_PEER_MSG_V2_VERSION): REQ_B (Final) and Report. */
-static int on_v2_frame(uwb_peer_twr_t *t, const uint8_t *buf, unsigned int len, uint64_t t_rx) {
-  if (len < 2u) return UWB_PEER_MSG_ERR_SHORT;
-  if (buf[1] == UWB_PW_KIND_REQ_B) {
-    uwb_pw_req_b_msg_t b;
-    const int rc = uwb_pw_req_b_decode(buf, len, &b);
-    if (rc == 0 && b.h.sender_id >= UWB_MAX_AGENTS) return UWB_PEER_MSG_ERR_FIELD;
-    if (rc == 0) on_req_b(t, &b, t_rx);
-    return rc;
+/* The reply binding a frame of this type from sender must carry to be
+ * checkable: 0 for a Poll (it answers nothing), the counter of our last
+ * frame for the reply the exchange in progress awaits; false if no exchange
+ * awaits it (it cannot be checked). */
+static bool expected_reply_to(const uwb_peer_twr_t *t, uint8_t type, uint8_t sender, uint8_t dest,
+                              uint32_t *reply_to) {
+  if (type == UWB_FRAME_POLL || type == UWB_FRAME_POLL_PW) {
+    *reply_to = 0u;
+    return true;
   }
-  if (buf[1] == UWB_PW_KIND_REPORT) {
-    uwb_pw_report_msg_t m;
-    const int rc = uwb_pw_report_decode(buf, len, &m);
-    if (rc == 0 && m.h.sender_id >= UWB_MAX_AGENTS) return UWB_PEER_MSG_ERR_FIELD;
-    if (rc == 0) on_report(t, &m);
-    return rc;
+  if (dest != t->cfg.agent_id || sender != t->peer) return false;
+  bool awaited = false;
+  switch (type) {
+    case UWB_FRAME_ANSWER:
+    case UWB_FRAME_ANSWER_PW: awaited = t->phase == UWB_TWR_WAIT_ANSWER; break;
+    case UWB_PEER_MSG_VERSION:
+    case UWB_PW_TYPE_REQ_B: awaited = t->phase == UWB_TWR_WAIT_FINAL; break;
+    case UWB_PW_TYPE_REPORT: awaited = t->phase == UWB_TWR_WAIT_REPORT; break;
+    default: break;
   }
-  return UWB_PEER_MSG_ERR_KIND;
+  *reply_to = t->auth.last_tx_ctr;
+  return awaited;
+}
+
+static bool known_type(uint8_t type) {
+  return type == UWB_FRAME_POLL || type == UWB_FRAME_POLL_PW || type == UWB_FRAME_ANSWER ||
+         type == UWB_FRAME_ANSWER_PW || type == UWB_PEER_MSG_VERSION || type == UWB_PW_TYPE_REQ_B ||
+         type == UWB_PW_TYPE_REPORT;
+}
+
+/* Decode an authentic body and hand it on; 0 or the codec's error (every
+ * error here is an authentic frame refused: counted implausible). */
+static int dispatch(uwb_peer_twr_t *t, const uint8_t *buf, size_t body, uint64_t t_rx) {
+  int rc = UWB_PEER_MSG_ERR_VERSION;
+  switch (buf[0]) {
+    case UWB_FRAME_POLL: {
+      uwb_poll_frame_t p;
+      rc = uwb_poll_decode(buf, body, &p);
+      if (rc == 0) on_poll(t, &p, NULL, t_rx);
+      break;
+    }
+    case UWB_FRAME_POLL_PW: {
+      /* Large locals (a REQ_A is 110 B) live in the pairwise link, not on the stack. */
+      uwb_poll_frame_t p;
+      uwb_pw_req_a_msg_t *a = t->pw != NULL ? &t->pw->scratch_req_a : NULL; /* no storage: a plain Poll */
+      rc = uwb_poll_pw_decode(buf, body, &p, a);
+      if (rc == 0 && a != NULL) rc = uwb_pw_req_a_plausible(&t->plaus, a);
+      if (rc == 0) on_poll(t, &p, a, t_rx);
+      break;
+    }
+    case UWB_FRAME_ANSWER: {
+      uwb_answer_frame_t a;
+      rc = uwb_answer_decode(buf, body, &a);
+      if (rc == 0) on_answer(t, &a, NULL, t_rx);
+      break;
+    }
+    case UWB_FRAME_ANSWER_PW: {
+      uwb_answer_pw_frame_t ap;
+      rc = uwb_answer_pw_decode(buf, body, &ap);
+      if (rc == 0) {
+        const uwb_answer_frame_t a = {.sender_id = ap.sender_id, .dest_id = ap.dest_id, .seq = ap.seq};
+        on_answer(t, &a, &ap, t_rx);
+      }
+      break;
+    }
+    case UWB_PEER_MSG_VERSION: {
+      uwb_peer_msg_t m;
+      rc = uwb_peer_msg_decode(buf, body, &m);
+      if (rc == 0) rc = uwb_peer_msg_plausible(&t->plaus, &m);
+      if (rc == 0) on_final(t, &m, t_rx);
+      break;
+    }
+    case UWB_PW_TYPE_REQ_B: {
+      uwb_pw_req_b_msg_t b;
+      rc = uwb_pw_req_b_decode(buf, body, &b);
+      if (rc == 0) on_req_b(t, &b, t_rx);
+      break;
+    }
+    case UWB_PW_TYPE_REPORT: {
+      uwb_pw_report_msg_t m;
+      rc = uwb_pw_report_decode(buf, body, &m);
+      if (rc == 0) rc = uwb_pw_report_plausible(&t->plaus, &m);
+      if (rc == 0) on_report(t, &m);
+      break;
+    }
+    default: break;
+  }
+  return rc;
 }
 
 static void handle_received(dwDevice_t *dev) {
@@ -780,53 +892,42 @@ static void handle_received(dwDevice_t *dev) {
   dwTime_t rx;
   dwGetReceiveTimestamp(dev, &rx);
   const uint64_t t_rx = rx.full & UWB_DW_TICKS_MASK;
-  int rc = -1;
-  switch (buf[0]) {
-    case UWB_FRAME_POLL: {
-      /* A Poll alone, or a Poll followed by a pairwise REQ_A in the same frame. */
-      uwb_poll_frame_t p;
-      uwb_pw_req_a_msg_t a;
-      const bool tail = len == UWB_POLL_BYTES + UWB_PW_REQ_A_BYTES;
-      rc = uwb_poll_decode(buf, tail ? UWB_POLL_BYTES : len, &p);
-      if (rc == 0 && tail) {
-        rc = uwb_pw_req_a_decode(buf + UWB_POLL_BYTES, UWB_PW_REQ_A_BYTES, &a);
-        if (rc == 0 && (a.h.sender_id != p.sender_id || a.h.dest_id != p.dest_id || a.h.seq != p.seq)) {
-          rc = UWB_PEER_MSG_ERR_FIELD;
-        }
-      }
-      if (rc == 0) on_poll(t, &p, tail ? &a : NULL, t_rx);
-      break;
-    }
-    case UWB_FRAME_ANSWER: {
-      uwb_answer_frame_t a;
-      rc = uwb_answer_decode(buf, len, &a);
-      if (rc == 0) on_answer(t, &a, NULL, t_rx);
-      break;
-    }
-    case UWB_FRAME_ANSWER_PW: {
-      uwb_answer_pw_frame_t ap;
-      rc = uwb_answer_pw_decode(buf, len, &ap);
-      if (rc == 0) {
-        const uwb_answer_frame_t a = {.sender_id = ap.sender_id, .dest_id = ap.dest_id, .seq = ap.seq};
-        on_answer(t, &a, &ap, t_rx);
-      }
-      break;
-    }
-    case UWB_PEER_MSG_VERSION: {
-      uwb_peer_msg_t m;
-      rc = uwb_peer_msg_decode(buf, len, &m);
-      if (rc == 0 && m.sender_id >= UWB_MAX_AGENTS) rc = UWB_PEER_MSG_ERR_FIELD;
-      if (rc == 0) on_final(t, &m, t_rx);
-      break;
-    }
-    case UWB_PEER_MSG_V2_VERSION:
-      rc = on_v2_frame(t, buf, len, t_rx);
-      break;
-    default:
-      break;
+  const uint8_t type = buf[0];
+  if (uwb_frame_type_is_old(type)) { /* an unauthenticated frame of an older firmware */
+    t->cnt.old_version++;
+    start_listen(t);
+    return;
   }
-  if (rc != 0) {
+  if (!known_type(type) || len < UWB_FRAME_HDR_BYTES + UWB_AUTH_TRAILER_BYTES || buf[1] >= UWB_MAX_AGENTS) {
     t->cnt.bad_frames++;
+    start_listen(t);
+    return;
+  }
+  const uint8_t sender = buf[1], dest = buf[2];
+  uint32_t reply_to = 0;
+  if (!expected_reply_to(t, type, sender, dest, &reply_to)) {
+    if (dest == t->cfg.agent_id) t->cnt.unexpected++; /* others' frames are none of our business */
+    start_listen(t);
+    return;
+  }
+  /* The tag first, then the window: a forged frame with an old counter is
+   * counted as forged, a replay as replayed (one MAC per frame either way). */
+  uint32_t ctr = 0;
+  const int body = uwb_auth_open(&t->auth.key, buf, len, reply_to, &ctr);
+  if (body < 0) {
+    t->cnt.forged++;
+    start_listen(t);
+    return;
+  }
+  if (uwb_replay_check(&t->auth.rx[sender], ctr) != 0) {
+    t->cnt.replayed++;
+    start_listen(t);
+    return;
+  }
+  uwb_replay_accept(&t->auth.rx[sender], ctr); /* authentic: this counter is used, whatever it says */
+  t->auth.reply_ctr = ctr;
+  if (dispatch(t, buf, (size_t)body, t_rx) != 0) {
+    t->cnt.implausible++;
     start_listen(t);
   }
 }
@@ -858,6 +959,7 @@ void uwb_peer_twr_init(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_op
 void uwb_peer_twr_init_pw(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_ops_t *ops, void *ops_ctx,
                           const uwb_peer_twr_config_t *cfg, uint64_t now_us, uwb_pw_link_t *pw) {
   memset(t, 0, sizeof *t);
+  uwb_plausible_default(&t->plaus);
   t->pw = pw;
   if (pw != NULL) {
     memset(pw, 0, sizeof *pw);
@@ -907,6 +1009,38 @@ bool uwb_peer_twr_set_config(uwb_peer_twr_t *t, const uwb_peer_twr_config_t *cfg
     t->pw->clock_us = now_us;
   }
   return valid;
+}
+
+void uwb_peer_twr_set_auth(uwb_peer_twr_t *t, const uwb_auth_key_t *key, uint32_t ctr_next, uint32_t ctr_limit,
+                           uint64_t now_us) {
+  t->now_us = now_us;
+  const bool had = t->auth.have_key != 0u;
+  const bool same = key != NULL && had && key->k0 == t->auth.key.k0 && key->k1 == t->auth.key.k1;
+  if (!same) {
+    /* A new key is a new session: the windows of the old one mean nothing. */
+    memset(t->auth.rx, 0, sizeof t->auth.rx);
+    t->auth.last_tx_ctr = t->auth.reply_ctr = 0;
+  }
+  if (key != NULL) {
+    t->auth.key = *key;
+    t->auth.have_key = 1;
+  } else {
+    memset(&t->auth.key, 0, sizeof t->auth.key);
+    t->auth.have_key = 0;
+  }
+  /* The counter never goes back, whatever the caller says. */
+  if (ctr_next > t->auth.tx.next) t->auth.tx.next = ctr_next;
+  if (t->auth.tx.next == 0u) t->auth.tx.next = 1u;
+  if (ctr_limit > t->auth.tx.limit) t->auth.tx.limit = ctr_limit;
+  if (!same) restart(t, now_us);
+}
+
+void uwb_peer_twr_extend_ctr(uwb_peer_twr_t *t, uint32_t ctr_limit) {
+  if (ctr_limit > t->auth.tx.limit) t->auth.tx.limit = ctr_limit;
+}
+
+void uwb_peer_twr_set_plausible(uwb_peer_twr_t *t, const uwb_plausible_t *p) {
+  if (p != NULL) t->plaus = *p;
 }
 
 void uwb_peer_twr_restart(uwb_peer_twr_t *t, uint64_t now_us) {

@@ -47,6 +47,11 @@ void Platform::Reset() {
   measurements_dropped = 0;
   fail_task_create = false;
   debug_lines.clear();
+  appchannel_rx.clear();
+  appchannel_tx.clear();
+  storage.clear();
+  store_fails = false;
+  store_writes = 0;
 }
 
 namespace {
@@ -417,3 +422,38 @@ void fakeDebugPrint(const char *fmt, ...) {
 }
 
 }  // extern "C"
+
+extern "C" size_t appchannelReceiveDataPacket(void *buffer, size_t max_length, int timeout_ms) {
+  (void)timeout_ms;  // the fake never blocks: a packet is there or not
+  auto &q = fake::Platform::Get().appchannel_rx;
+  if (q.empty()) return 0;
+  const std::vector<uint8_t> p = q.front();
+  q.pop_front();
+  const size_t n = p.size() < max_length ? p.size() : max_length;
+  std::memcpy(buffer, p.data(), n);
+  return n;
+}
+
+extern "C" int appchannelSendDataPacket(void *data, size_t length) {
+  const auto *b = static_cast<const uint8_t *>(data);
+  fake::Platform::Get().appchannel_tx.emplace_back(b, b + length);
+  return 1;
+}
+
+extern "C" bool storageStore(const char *key, const void *buffer, size_t length) {
+  auto &p = fake::Platform::Get();
+  if (p.store_fails) return false;
+  const auto *b = static_cast<const uint8_t *>(buffer);
+  p.storage[key] = std::vector<uint8_t>(b, b + length);
+  p.store_writes++;
+  return true;
+}
+
+extern "C" size_t storageFetch(const char *key, void *buffer, size_t length) {
+  auto &p = fake::Platform::Get();
+  const auto it = p.storage.find(key);
+  if (it == p.storage.end()) return 0;
+  const size_t n = it->second.size() < length ? it->second.size() : length;
+  std::memcpy(buffer, it->second.data(), n);
+  return n;
+}

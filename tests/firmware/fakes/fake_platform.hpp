@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <functional>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -82,6 +84,13 @@ struct Platform {
   bool fail_task_create = false;  // xTaskCreate / xTaskCreateStatic fail (no memory)
   // debug prints
   std::vector<std::string> debug_lines;
+  // app channel (CRTP port 13, channel 2): packets to the drone, packets sent back
+  std::deque<std::vector<uint8_t>> appchannel_rx;
+  std::vector<std::vector<uint8_t>> appchannel_tx;
+  // EEPROM key-value storage (storage.h); store_fails: every storageStore returns false
+  std::map<std::string, std::vector<uint8_t>> storage;
+  bool store_fails = false;
+  uint32_t store_writes = 0;
 };
 
 // Parameter write by name (as the param task does in flight).
