@@ -23,7 +23,7 @@
 #   the rest of the file is built and each test runs in its own process.
 # Results: FAIL assert (an assertion failed, first message shown), FAIL build, FAIL absent (the file
 # or script the test needs does not exist in OLD), TIMEOUT (600 s), SKIP, PASS.
-# ONLY="24" (a list of issue blocks: 13 14 24) runs those blocks' rows alone, e.g. the issue 24 integrity
+# ONLY="24" (a list of issue blocks: 13 14 24 24fw) runs those blocks' rows alone, e.g. the issue 24 integrity
 # block against its own OLD: ONLY=24 TMP=/tmp/reg24 scripts/regressions_vs_old.sh 5332e24; the firmware
 # trees are then built only with REG_FIRMWARE=1. The issue 22 block (firmware that survives first flight,
 # OLD 5332e24): ONLY=22 REG_FIRMWARE=1 TMP=/tmp/reg22 scripts/regressions_vs_old.sh 5332e24; REG_STACK=1
@@ -47,7 +47,7 @@ mkdir -p "$TMP"
 ONLY=${ONLY:-}
 want() { [ -z "$ONLY" ] || [[ " $ONLY " == *" $1 "* ]]; }  # is issue block $1 to run?
 FIRMWARE=1
-[ -z "$ONLY" ] || [ "${REG_FIRMWARE:-0}" = 1 ] || FIRMWARE=0
+[ -z "$ONLY" ] || [ "${REG_FIRMWARE:-0}" = 1 ] || [[ " $ONLY " == *" 24fw "* ]] || FIRMWARE=0
 log() { echo "regressions_vs_old: $*" >&2; }
 die() { log "$*"; exit 2; }
 
@@ -113,7 +113,8 @@ grep -q regtests "$OLD/CMakeLists.txt" ||
 
 # --- 2. builds ---------------------------------------------------------------------------------
 FW_TARGETS="test_uwb_deck_b test_uwb_deck_b_io2cs test_uwb_deck_b_unpatched test_uwb_deck_b_pins test_uwb_peer_twr
-  test_uwb_schedule test_uwb_range_step test_uwb_range_step_f64 test_uwb_twr_frames"
+  test_uwb_schedule test_uwb_range_step test_uwb_range_step_f64 test_uwb_twr_frames test_uwb_peer_twr_attacks
+  test_uwb_peer_msg test_uwb_auth"
 OLD_PW=0  # OLD has the pairwise scheme (issue 11): its tests are built against OLD too
 [ -f "$OLD/firmware/src/schemes/uwb_pairwise.c" ] && OLD_PW=1 && FW_TARGETS="$FW_TARGETS test_uwb_swarm_pairwise"
 [ "$FIRMWARE" = 1 ] || FW_TARGETS=""
@@ -146,6 +147,10 @@ if grep -qsw uwb_pw_link_t "$NEW/tests/firmware/fakes/swarm.hpp" && ! grep -rqsw
   git -C "$REPO" archive "$FAKES_SHA" tests/firmware/fakes | tar -x -C "$FWO" || die "cannot export the fakes of $FAKES_SHA"
   log "fakes from $FAKES_SHA (NEW's need uwb_pw_link_t, which OLD lacks)"
 fi
+# The authentication of peer frames (issue 24 item 1) came after OLD: its source is left out of the
+# libraries (its tests then fail to build on OLD, as they should; the fakes build without it).
+[ -f "$FWO/firmware/src/security/uwb_auth.c" ] ||
+  sed -i -e 's#[$]{UWB_FW_DIR}/src/security/uwb_auth.c##' "$FWO/tests/firmware/CMakeLists.txt"
 # The pairwise scheme (issue 11) came after OLD: its sources and tests are left out.
 [ "$OLD_PW" = 1 ] ||
   sed -i -e 's#[$]{UWB_FW_DIR}/src/schemes/uwb_pairwise.c##' -e '/^uwb_fw_test(test_uwb_pairwise/d' -e '/^uwb_fw_test(test_uwb_swarm_pairwise/d' \
@@ -489,6 +494,23 @@ fi
 elif want 22; then
   log "issue 22 rows need REG_FIRMWARE=1 (with ONLY) and an OLD with the pairwise scheme (5332e24)"
 fi  # issue 22
+
+# Issue 24 item 1 (firmware): the attack harness of the issue on the fake air and the codec
+# (OLD = 5332e24: ONLY=24fw scripts/regressions_vs_old.sh 5332e24). NEW's tests need the key API
+# OLD lacks, so they fail to build there (FAIL build); the fakes build against OLD without it.
+if want 24fw; then
+fw "24.1 forged Final 5 m off, variance 1e-6, 50 frames" test_uwb_peer_twr_attacks UwbPeerTwrAttacks.FiftyForgedPollAndFinalPairsAreAllRefused
+fw "24.1 forged frames of an impersonator without the key" test_uwb_peer_twr_attacks UwbPeerTwrAttacks.ForgedFramesFromAnImpersonatorWithoutTheKeyAreAllRefused
+fw "24.1 forged sender id among honest peers" test_uwb_peer_twr_attacks UwbPeerTwrAttacks.AForgedSenderIdAmongHonestPeersIsRefusedAndTheSwarmCarriesOn
+fw "24.1 1,000 km position, non-PD covariance, variance 1e-12" test_uwb_peer_twr_attacks UwbPeerTwrAttacks.ImplausibleClaimsOfAKeyHolderAreRefused
+fw "24.1 sender = destination (Final decoder)" test_uwb_peer_msg UwbPeerMsg.DecodeRejectsNonFiniteBadFieldsAndSelfAddressed
+fw "24.1 non-PD / out-of-area plausibility" test_uwb_peer_msg UwbPeerMsg.PlausibilityRefusesWhatNoHonestPeerSends
+fw "24.1 one Final replayed 20 times" test_uwb_peer_twr_attacks UwbPeerTwrAttacks.CapturedFramesReplayed20TimesAreAllRefused
+fw "24.1 a Final replayed into a live exchange" test_uwb_peer_twr_attacks UwbPeerTwrAttacks.AFinalReplayedIntoALiveExchangeIsRefused
+fw "24.1 SipHash-2-4 reference vectors" test_uwb_auth UwbAuth.SipHash24MatchesThe64ReferenceVectors
+fw "24.1 old wire versions refused and counted" test_uwb_peer_msg UwbPeerMsg.OldVersionsAreRefusedAsSuch
+fw "24.1 key provisioned write-only, silent without it" test_uwb_deck_b DeckB.SilentWithoutTheSwarmKeyWhichIsNeverReadableBack
+fi  # issue 24 firmware
 
 # --- 5. the table ------------------------------------------------------------------------------
 {

@@ -118,3 +118,112 @@ def persist(scf, names, timeout_s=5.0):
         scf.cf.param.persistent_store(name, cb)
         if not done.wait(timeout_s) or not result.get('ok'):
             raise ToolError('%s: could not store %s' % (scf.cf.link_uri, name), status=1)
+
+
+# ---- the swarm key (issue 24; firmware/include/uwb_auth.h, uwb_deck_b.h) ----
+KEY_BYTES = 16
+KEY_PACKET_SET = b'UK\x01'
+KEY_REPLY_OK = 0
+_MASK64 = (1 << 64) - 1
+
+
+def _rotl(x, b):
+    return ((x << b) | (x >> (64 - b))) & _MASK64
+
+
+def siphash24(key, data):
+    """SipHash-2-4 (Aumasson, Bernstein 2012) of bytes under a 16-byte key: the 64-bit output."""
+    k0 = int.from_bytes(key[:8], 'little')
+    k1 = int.from_bytes(key[8:16], 'little')
+    v = [k0 ^ 0x736f6d6570736575, k1 ^ 0x646f72616e646f6d, k0 ^ 0x6c7967656e657261, k1 ^ 0x7465646279746573]
+
+    def rnd():
+        v[0] = (v[0] + v[1]) & _MASK64
+        v[1] = _rotl(v[1], 13) ^ v[0]
+        v[0] = _rotl(v[0], 32)
+        v[2] = (v[2] + v[3]) & _MASK64
+        v[3] = _rotl(v[3], 16) ^ v[2]
+        v[0] = (v[0] + v[3]) & _MASK64
+        v[3] = _rotl(v[3], 21) ^ v[0]
+        v[2] = (v[2] + v[1]) & _MASK64
+        v[1] = _rotl(v[1], 17) ^ v[2]
+        v[2] = _rotl(v[2], 32)
+
+    n = len(data) - len(data) % 8
+    words = [int.from_bytes(data[i:i + 8], 'little') for i in range(0, n, 8)]
+    words.append(int.from_bytes(data[n:], 'little') | ((len(data) & 0xFF) << 56))
+    for m in words:
+        v[3] ^= m
+        rnd()
+        rnd()
+        v[0] ^= m
+    v[2] ^= 0xFF
+    for _ in range(4):
+        rnd()
+    return v[0] ^ v[1] ^ v[2] ^ v[3]
+
+
+def key_id(key):
+    """The drone's uwbB.keyId of a key (uwb_auth_key_id): says nothing about the key."""
+    if key == bytes(KEY_BYTES):
+        return 0
+    i = siphash24(key, b'uwbB key id') & 0xFFFFFFFF
+    return i if i else 1
+
+
+def read_key_file(path):
+    """The 16-byte swarm key from a file of 32 hex digits (whitespace ignored)."""
+    try:
+        with open(path, encoding='ascii') as f:
+            text = ''.join(f.read().split())
+    except (OSError, UnicodeDecodeError) as e:
+        raise ToolError('%s: cannot read the key file (%s)' % (path, e)) from None
+    try:
+        key = bytes.fromhex(text)
+    except ValueError:
+        key = b''
+    if len(key) != KEY_BYTES or key == bytes(KEY_BYTES):
+        raise ToolError('%s: expected 32 hex digits (a 128-bit key, not all zero)' % path)
+    return key
+
+
+def write_new_key(path):
+    """A fresh random key in a new file readable by its owner only; refuses an existing file."""
+    import secrets
+    key = secrets.token_bytes(KEY_BYTES)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except OSError as e:
+        raise ToolError('%s: cannot create the key file (%s; an existing key is never overwritten)' % (path, e)) from None
+    with os.fdopen(fd, 'w', encoding='ascii') as f:
+        f.write(key.hex() + '\n')
+    return key
+
+
+def provision_key(scf, key, timeout_s=3.0):
+    """Send the key to deck B over the app channel (write-only: it is never read back) and
+    check the drone's reply names the same key id. Returns the id."""
+    got = {}
+    done = threading.Event()
+
+    def cb(data):
+        data = bytes(data)
+        if data[:2] == b'UK' and len(data) >= 7:
+            got['status'] = data[2]
+            got['id'] = int.from_bytes(data[3:7], 'little')
+            done.set()
+
+    scf.cf.appchannel.packet_received.add_callback(cb)
+    try:
+        scf.cf.appchannel.send_packet(KEY_PACKET_SET + bytes(key))
+        ok = done.wait(timeout_s)
+    finally:
+        scf.cf.appchannel.packet_received.remove_callback(cb)
+    if not ok:
+        raise ToolError('%s: no reply to the swarm key (deck B firmware without authentication?)'
+                        % scf.cf.link_uri, status=1)
+    want = key_id(key)
+    if got['status'] != KEY_REPLY_OK or got['id'] != want:
+        raise ToolError('%s: the swarm key was refused (status %d, key id %08x, expected %08x)'
+                        % (scf.cf.link_uri, got['status'], got['id'], want), status=1)
+    return want

@@ -43,6 +43,12 @@ MEM_TYPE_1W = 1
 MEM_TYPE_TRAJ = 0x12
 
 
+def _key_id(key):
+    """uwb_auth_key_id of the firmware, through the ground tool's SipHash (tested on the reference vectors)."""
+    import cfswarm
+    return cfswarm.key_id(key)
+
+
 class FakeDrone:
     """State of one fake Crazyflie with deck B; tests read and steer it."""
 
@@ -55,6 +61,8 @@ class FakeDrone:
         self.param_writes = []          # (group.name, value) in arrival order
         self.persistent_store = {}      # group.name -> value stored (survives reboot())
         self.hl_commands = []           # raw high-level commander packets
+        self._swarm_key = None          # deck B's key (RAM only: gone at reboot, in no param or log)
+        self.app_packets = []           # app-channel packets received (tests check the key never leaks back)
         self.t0 = time.monotonic()
         # params: name -> [type, value, read_only, persistent]
         self.params = {}
@@ -76,6 +84,7 @@ class FakeDrone:
         for n in ('nOk', 'nTimeout', 'nLateTx', 'nRxFail', 'nBadFrm'):
             self.log_vars['uwbB.' + n] = 'u32'
         self.log_vars['uwbB.health'] = 'u8'
+        self.log_vars['uwbB.keyId'] = 'u32'
         self.log_vars['uwbB.pxy'] = 'f'
         for n in ('stateEstimate.x', 'stateEstimate.y', 'stateEstimate.vx', 'stateEstimate.vy', 'kalman.varX',
                   'kalman.varY', 'ctrltarget.x', 'ctrltarget.y', 'acc.x', 'acc.y'):
@@ -105,7 +114,9 @@ class FakeDrone:
         if name == 'uwbB.nOk':
             return int(10 * t_s) if configured else 0
         if name == 'uwbB.health':
-            return 0 if configured else 4
+            return (0 if self._swarm_key else 5) if configured else 4
+        if name == 'uwbB.keyId':
+            return _key_id(self._swarm_key) if self._swarm_key else 0
         if name == 'stateEstimate.x':
             return 1.0 + 0.1 * t_s
         if name == 'stateEstimate.y':
@@ -123,6 +134,7 @@ class FakeDrone:
         with self.lock:
             fresh = FakeDrone(self.name, self.peer_distances_m, self.true_antenna_delay_ticks)
             self.params = fresh.params
+            self._swarm_key = None
             for k, v in self.persistent_store.items():
                 self.params[k][1] = v
             self.blocks = {}
@@ -139,6 +151,15 @@ class FakeDrone:
             port, ch, d = pk.port, pk.channel, bytes(pk.data)
             if port == 0x0F and ch == 1:  # link service source: magic string -> protocol versioning
                 out(0x0F, 1, b'Bitcraze Crazyflie'.ljust(28, b'\x00'))
+            elif port == 0x0D and ch == 2:  # app channel: deck B's swarm key packet (uwb_deck_b.h)
+                self.app_packets.append(d)
+                if d[:2] == b'UK':
+                    status = 1
+                    if len(d) == 19 and d[2] == 1 and d[3:] != bytes(16):
+                        self._swarm_key = d[3:]
+                        status = 0
+                    kid = _key_id(self._swarm_key) if self._swarm_key else 0
+                    out(0x0D, 2, b'UK' + bytes([status]) + struct.pack('<I', kid))
             elif port == 0x0D and ch == 1 and d[:1] == b'\x00':  # platform: protocol version
                 out(0x0D, 1, bytes([0, 12]))
             elif port == 0x02:

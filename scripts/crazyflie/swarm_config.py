@@ -2,10 +2,15 @@
 """Configure deck B on a swarm: agent ids in list order, nAgents, rate and
 scheme on every drone, read everything back, check the swarm is consistent
 (ids 0..N-1 unique, the same nAgents, rateHz, scheme and sigmaTwr on all) and
-store it in each drone's persistent parameters (firmware/README.md).
+store it in each drone's persistent parameters (firmware/README.md); give every
+drone the swarm key (--key-file, or a fresh one with --new-key) over the app
+channel, write-only: deck B never sends it back, only its id, which must match
+(docs/security.md, "On the drone"). Deck B stays silent without a key and
+forgets it at power-off: run this again after a reboot.
 
     swarm_config.py URI_OR_FILE... [--rate-hz 10] [--scheme cicu] [--sigma-twr 0.16]
-                    [--ant-delay TICKS] [--no-persist] [--check-only]
+                    [--ant-delay TICKS] [--key-file KEY | --new-key KEY]
+                    [--no-persist] [--check-only]
 
 Exit 0 configured and consistent, 1 a drone or the swarm is not, 2 bad input."""
 import argparse
@@ -24,6 +29,9 @@ def parse(argv):
     p.add_argument('--ant-delay', type=int, default=None, help='also set uwbB.antDelay (ticks) on every drone')
     p.add_argument('--no-persist', action='store_true', help='set but do not store')
     p.add_argument('--check-only', action='store_true', help='read and check, change nothing')
+    k = p.add_mutually_exclusive_group()
+    k.add_argument('--key-file', help='the swarm key: a file of 32 hex digits, given to every drone')
+    k.add_argument('--new-key', help='make a fresh random swarm key in this new file (mode 0600) and give it')
     a = p.parse_args(argv)
     if not 0.5 <= a.rate_hz <= 200:
         raise ToolError('--rate-hz %g: expected 0.5 .. 200 (the firmware clamps to 400/(3N))' % a.rate_hz)
@@ -60,7 +68,15 @@ def main(argv=None):
         raise ToolError('%d URIs: --scheme pairwise takes at most %d drones (the firmware\'s UWB_PW_MAX_AGENTS; '
                         'rebuild with EXTRA_CFLAGS=-DUWB_PW_MAX_AGENTS=k and raise PAIRWISE_MAX_AGENTS)'
                         % (len(uris), cfswarm.PAIRWISE_MAX_AGENTS))
+    key = None
+    if a.key_file and not a.check_only:
+        key = cfswarm.read_key_file(a.key_file)
+    elif a.new_key and not a.check_only:
+        key = cfswarm.write_new_key(a.new_key)
+    elif not a.check_only:
+        print('no --key-file: deck B stays silent until a swarm key is given', file=sys.stderr)
     states = {}
+    key_ids = {}
     for k, uri in enumerate(uris):
         scf = cfswarm.connect(uri)
         try:
@@ -73,12 +89,15 @@ def main(argv=None):
                     cfswarm.set_and_check(scf, name, v)
                 if not a.no_persist:
                     cfswarm.persist(scf, list(values))
+                if key is not None:
+                    key_ids[uri] = cfswarm.provision_key(scf, key)
             states[uri] = {name: cfswarm.get(scf, name) for name in cfswarm.PERSISTENT + ('deck.uwbPeerB',)}
         finally:
             scf.close_link()
-        print('%s: agent %d of %d, rate %g Hz, scheme %g%s' % (
+        print('%s: agent %d of %d, rate %g Hz, scheme %g%s%s' % (
             uri, states[uri]['uwbB.agentId'], states[uri]['uwbB.nAgents'], states[uri]['uwbB.rateHz'],
-            states[uri]['uwbB.scheme'], '' if a.no_persist or a.check_only else ', stored'))
+            states[uri]['uwbB.scheme'], '' if a.no_persist or a.check_only else ', stored',
+            ', key id %08x' % key_ids[uri] if uri in key_ids else ''))
     problems = check(states)
     if problems:
         raise ToolError('swarm inconsistent: ' + '; '.join(problems), status=1)

@@ -37,6 +37,78 @@ def drones(*names, **kw):
     return ds
 
 
+# The reference's 64 SipHash-2-4 vectors (key 00..0f, message 00..len-1), as in
+# tests/firmware/test_uwb_auth.cpp: the ground tool's key id must be the firmware's.
+SIPHASH_VECTORS = [
+    0x726fdb47dd0e0e31, 0x74f839c593dc67fd, 0x0d6c8009d9a94f5a, 0x85676696d7fb7e2d,
+    0xcf2794e0277187b7, 0x18765564cd99a68d, 0xcbc9466e58fee3ce, 0xab0200f58b01d137,
+    0x93f5f5799a932462, 0x9e0082df0ba9e4b0, 0x7a5dbbc594ddb9f3, 0xf4b32f46226bada7,
+    0x751e8fbc860ee5fb, 0x14ea5627c0843d90, 0xf723ca908e7af2ee, 0xa129ca6149be45e5,
+    0x3f2acc7f57c29bdb, 0x699ae9f52cbe4794, 0x4bc1b3f0968dd39c, 0xbb6dc91da77961bd,
+    0xbed65cf21aa2ee98, 0xd0f2cbb02e3b67c7, 0x93536795e3a33e88, 0xa80c038ccd5ccec8,
+    0xb8ad50c6f649af94, 0xbce192de8a85b8ea, 0x17d835b85bbb15f3, 0x2f2e6163076bcfad,
+    0xde4daaaca71dc9a5, 0xa6a2506687956571, 0xad87a3535c49ef28, 0x32d892fad841c342,
+    0x7127512f72f27cce, 0xa7f32346f95978e3, 0x12e0b01abb051238, 0x15e034d40fa197ae,
+    0x314dffbe0815a3b4, 0x027990f029623981, 0xcadcd4e59ef40c4d, 0x9abfd8766a33735c,
+    0x0e3ea96b5304a7d0, 0xad0c42d6fc585992, 0x187306c89bc215a9, 0xd4a60abcf3792b95,
+    0xf935451de4f21df2, 0xa9538f0419755787, 0xdb9acddff56ca510, 0xd06c98cd5c0975eb,
+    0xe612a3cb9ecba951, 0xc766e62cfcadaf96, 0xee64435a9752fe72, 0xa192d576b245165a,
+    0x0a8787bf8ecb74b2, 0x81b3e73d20b49b6f, 0x7fa8220ba3b2ecea, 0x245731c13ca42499,
+    0xb78dbfaf3a8d83bd, 0xea1ad565322a1a0b, 0x60e61c23a3795013, 0x6606d7e446282b93,
+    0x6ca4ecb15c5f91e1, 0x9f626da15c9625f3, 0xe51b38608ef25f57, 0x958a324ceb064572,
+]
+
+
+class SwarmKey(unittest.TestCase):
+    def test_siphash_matches_the_reference_vectors_and_the_firmware_key_id(self):
+        key = bytes(range(16))
+        for n, want in enumerate(SIPHASH_VECTORS):
+            self.assertEqual(cfswarm.siphash24(key, bytes(range(n))), want, n)
+        # uwb_auth_key_id of the fake swarms' key (bytes 0x10..0x1f), printed by the C code
+        self.assertEqual(cfswarm.key_id(bytes(range(16, 32))), 0x53b8067b)
+        self.assertEqual(cfswarm.key_id(bytes(16)), 0)
+
+    def test_key_given_write_only_to_every_drone_and_never_stored_as_a_param(self):
+        a, b = drones('key_a', 'key_b')
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, 'swarm.key')
+            rc, out, err = run(swarm_config.main, ['fake://key_a', 'fake://key_b', '--new-key', path])
+            self.assertEqual(rc, 0, err)
+            self.assertEqual(os.stat(path).st_mode & 0o777, 0o600)
+            key = cfswarm.read_key_file(path)
+            kid = '%08x' % cfswarm.key_id(key)
+            self.assertEqual(out.count('key id ' + kid), 2, out)
+            self.assertNotIn(key.hex(), out + err)
+            for drone in (a, b):
+                self.assertEqual(drone.log_value('uwbB.keyId', 0), cfswarm.key_id(key))
+                self.assertEqual(drone.log_value('uwbB.health', 0), 0)
+                self.assertNotIn(key, b''.join(struct.pack('<d', float(v)) for _, v in drone.param_writes))
+                self.assertFalse(any('key' in n.lower() for n in drone.params), 'no parameter holds the key')
+                drone.reboot()
+                self.assertEqual(drone.log_value('uwbB.keyId', 0), 0, 'the key is gone at power-off')
+            # an existing key file is never overwritten; the same key given again from it
+            rc, out, err = run(swarm_config.main, ['fake://key_a', 'fake://key_b', '--new-key', path])
+            self.assertEqual(rc, 2)
+            self.assertIn('never overwritten', err)
+            rc, out, err = run(swarm_config.main, ['fake://key_a', 'fake://key_b', '--key-file', path])
+            self.assertEqual(rc, 0, err)
+            self.assertEqual(a.log_value('uwbB.keyId', 0), cfswarm.key_id(key))
+
+    def test_bad_key_files_are_refused_with_exit_2(self):
+        drones('kb_a', 'kb_b')
+        with tempfile.TemporaryDirectory() as d:
+            for text in ('00' * 16, 'abc', '11' * 17, 'zz' * 16):
+                path = os.path.join(d, 'k')
+                with open(path, 'w') as f:
+                    f.write(text)
+                rc, out, err = run(swarm_config.main, ['fake://kb_a', 'fake://kb_b', '--key-file', path])
+                self.assertEqual(rc, 2, text)
+                self.assertIn('32 hex digits', err)
+            rc, out, err = run(swarm_config.main, ['fake://kb_a', 'fake://kb_b', '--key-file', os.path.join(d, 'none')])
+            self.assertEqual(rc, 2)
+            self.assertIn('cannot read the key file', err)
+
+
 class SwarmConfig(unittest.TestCase):
     def test_sets_checks_and_persists_every_drone(self):
         a, b, c = drones('cfg_a', 'cfg_b', 'cfg_c')

@@ -74,7 +74,9 @@ class DeckB : public ::testing::Test {
     DeckInfo info{};
     d->init(&info);
     ASSERT_TRUE(d->test());
+#ifdef FAKE_SWARM_AUTH
     if (provision_key) ProvideKey(fake::TestSwarmKeyBytes());
+#endif
     Air::Get().Config(uwbDeckBDevice()).x_m = 0.0;  // at the origin, peers on a 2.5 m circle
     Air::Get().Config(uwbDeckBDevice()).y_m = 0.0;
     swarm->StartAll();

@@ -28,10 +28,12 @@ TEST(DeckBUnpatched, FallsBackToDiagonalVariances) {
   DeckInfo info{};
   d->init(&info);
   ASSERT_TRUE(uwbDeckBIsInit());
+#ifdef FAKE_SWARM_AUTH
   std::vector<uint8_t> key = {UWB_DECK_B_KEY_PACKET_MAGIC0, UWB_DECK_B_KEY_PACKET_MAGIC1, UWB_DECK_B_KEY_PACKET_SET};
   const auto kb = fake::TestSwarmKeyBytes();
   key.insert(key.end(), kb.begin(), kb.end());
   Platform::Get().appchannel_rx.push_back(key);
+#endif
   Platform::Get().read_input = [](int pin) {
     return pin == UWB_DECK_B_IRQ_PIN.id && Air::Get().IrqPending(uwbDeckBDevice()) ? 1 : 0;
   };

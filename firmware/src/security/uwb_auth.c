@@ -6,11 +6,19 @@
  * then v2 ^= 0xff and d = 4 SipRounds; the output is v0 ^ v1 ^ v2 ^ v3. */
 #include "uwb_auth.h"
 
+#include <string.h>
+
 static uint64_t rotl(uint64_t x, unsigned b) { return (x << b) | (x >> (64u - b)); }
 
 static uint64_t load_le64(const uint8_t *p) {
   uint64_t v = 0;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  /* the Cortex-M4 and the host are little-endian: one copy (two word loads
+   * on the M4, unaligned allowed) instead of eight byte loads and shifts */
+  memcpy(&v, p, sizeof v);
+#else
   for (unsigned i = 0; i < 8u; i++) v |= (uint64_t)p[i] << (8u * i);
+#endif
   return v;
 }
 

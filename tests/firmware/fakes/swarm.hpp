@@ -21,6 +21,13 @@ namespace fake {
 
 constexpr uint64_t kIrqLatencyUs = 150;  // EXTI -> task -> SPI read on the real deck
 
+// Firmware with authenticated frames (issue 24). The fakes also build against
+// an older firmware tree (scripts/regressions_vs_old.sh), whose engine has no key.
+#if __has_include("uwb_auth.h")
+#define FAKE_SWARM_AUTH 1
+#endif
+
+#ifdef FAKE_SWARM_AUTH
 // The swarm key of the fake swarms (uwb_auth.h): bytes 0x10 .. 0x1f.
 inline std::vector<uint8_t> TestSwarmKeyBytes() {
   std::vector<uint8_t> b(UWB_AUTH_KEY_BYTES);
@@ -32,6 +39,7 @@ inline uwb_auth_key_t TestSwarmKey() {
   uwb_auth_key_from_bytes(&k, TestSwarmKeyBytes().data());
   return k;
 }
+#endif
 
 struct SimAgent : Actor {
   dwDevice_t dev{};
@@ -46,7 +54,9 @@ struct SimAgent : Actor {
   uint64_t tick_us = 1000;          // timer granularity (0: exact deadlines)
   uint64_t estimate_wait_us = 0;    // time get_estimate blocks (Kalman mutex held)
   uwb_pw_link_t pw{};               // pairwise factors (scheme 4)
+#ifdef FAKE_SWARM_AUTH
   uwb_auth_key_t key = TestSwarmKey();  // swarm key given at Start (an attacker's test may change it)
+#endif
   // The frame-counter reservation the deck driver keeps in persistent storage
   // (uwb_auth.h): a (re)start begins at it and reserves the next block before
   // using it, so a rebooted agent's counters never repeat. persist = false:
@@ -111,9 +121,11 @@ struct SimAgent : Actor {
 
   void Start() {
     uwb_peer_twr_init_pw(&twr, &dev, Ops(), this, &cfg, Air::Get().NowUs(), &pw);
+#ifdef FAKE_SWARM_AUTH
     const uint32_t start = persist ? stored_ctr : 1u;
     stored_ctr = start + UWB_AUTH_CTR_RESERVE;  // written before the block is used
     uwb_peer_twr_set_auth(&twr, &key, start, stored_ctr, Air::Get().NowUs());
+#endif
     started = true;
   }
   void SetConfig() { uwb_peer_twr_set_config(&twr, &cfg, Air::Get().NowUs()); }
@@ -127,10 +139,12 @@ struct SimAgent : Actor {
   }
   void Run(int64_t now) override {
     const uint64_t now_us = TicksToUs(now);
+#ifdef FAKE_SWARM_AUTH
     if (twr.auth.tx.next + UWB_AUTH_CTR_RESERVE / 2u >= twr.auth.tx.limit) {  // as the driver extends it
       stored_ctr = twr.auth.tx.limit + UWB_AUTH_CTR_RESERVE;
       uwb_peer_twr_extend_ctr(&twr, stored_ctr);
     }
+#endif
     if (irq_due <= now) {
       irq_due = INT64_MAX;
       uwb_peer_twr_handle_interrupt(&twr, now_us);
