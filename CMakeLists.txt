@@ -107,6 +107,11 @@ add_library(uwbsim_core STATIC
   src/io/flight_log.cpp
   src/replay/flight_record.cpp
   src/replay/replay.cpp
+  src/realflight/flight.cpp
+  src/realflight/attitude.cpp
+  src/realflight/inputs.cpp
+  src/realflight/twin.cpp
+  src/realflight/estimate.cpp
   ${PLUGIN_SOURCES}
   ${CMAKE_BINARY_DIR}/generated/plugins_generated.cpp)
 target_include_directories(uwbsim_core PUBLIC include ${PUGIXML_INCLUDE} PRIVATE src)
@@ -116,7 +121,7 @@ target_compile_definitions(uwbsim_core PRIVATE
   $<$<BOOL:${LOG}>:UWBSIM_LOG_ON>)
 
 # The command-line app: options, observers (animation window, screenshots, LCM telemetry), outputs.
-add_library(uwbsim_app STATIC src/app/cli.cpp src/app/observers.cpp)
+add_library(uwbsim_app STATIC src/app/cli.cpp src/app/observers.cpp src/app/real_flight_cli.cpp)
 target_include_directories(uwbsim_app PRIVATE src)
 target_link_libraries(uwbsim_app PUBLIC uwbsim_core)
 target_compile_definitions(uwbsim_app PRIVATE $<$<BOOL:${LOG}>:UWBSIM_LOG_ON>)

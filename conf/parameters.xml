@@ -232,4 +232,14 @@
   <err_flow_gyro_scale>0</err_flow_gyro_scale>
   <!-- the VL53L1x reads this much above the true height [m] (-10 .. 10) -->
   <err_tof_bias_m>0</err_tof_bias_m>
+
+  <!-- ===== Real flights: --real-flight DIR and --twin DIR (issue 19, docs/real_flights.md) ===== -->
+  <!-- the tag height the 2.5-D TDOA model assumes; 0 = from the flight's ToF, > 0 = the flight's commanded height (reached on the climb by the IMU's vertical integration) [m] (0 .. 10) -->
+  <real_height_m>0</real_height_m>
+  <!-- the filter starts when the height source first exceeds this (TDoA on the ground is garbage) [m] (0.01 .. 5) -->
+  <real_takeoff_m>0.2</real_takeoff_m>
+  <!-- the drone rests this long at the log's start (gyro bias and gravity are taken there) [s] (0.05 .. 60) -->
+  <real_rest_s>1</real_rest_s>
+  <!-- flow=on: PMW3901 counts per radian of flow the real-flight flow model uses [counts/rad] (1 .. 10000) -->
+  <real_flow_counts_per_rad>488.3</real_flow_counts_per_rad>
 </parameters>

@@ -19,9 +19,10 @@ struct ScalarMeasurement {
 };
 
 /// TDOA (SPEC 3.5/4): d = |p - a_j| - |p - a_i| (anchor j heard after anchor i), variance sigma^2.
+/// 2.5-D (SPEC 3.7): dz_i_m, dz_j_m = tag height - anchor height; the distances are 3-D, H is over (x, y).
 /// Empty when the estimate sits on an anchor (gradient undefined).
 std::optional<ScalarMeasurement> mm_tdoa(const Ekf::Vec& x, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m,
-                                         double d_m, double sigma_m);
+                                         double d_m, double sigma_m, double dz_i_m = 0.0, double dz_j_m = 0.0);
 
 /// TWR to a dynamic anchor (SPEC 4): z = |p - p_peer| with variance r (from the scheme).
 /// Empty when the estimate coincides with the peer's (H undefined).
@@ -29,7 +30,7 @@ std::optional<ScalarMeasurement> mm_twr(const Ekf::Vec& x, double peer_x_m, doub
 
 /// Forms and applies a TDOA update (rejected when the model is undefined or gated out).
 UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m, double d_m,
-                             double sigma_m, double gate_sigma);
+                             double sigma_m, double gate_sigma, double dz_i_m = 0.0, double dz_j_m = 0.0);
 
 /// Forms and applies a TWR update.
 UpdateOutcome mm_twr_update(Ekf& ekf, double peer_x_m, double peer_y_m, double z_m, double r_m2, double gate_sigma);

@@ -133,6 +133,11 @@ struct Params {
   double err_flow_gyro_bias_radps = 0;        // gyro bias left in the flow's rotation compensation, per agent
   double err_flow_gyro_scale = 0;             // compensation factor error (fraction of the body rate)
   double err_tof_bias_m = 0;                  // the VL53L1x reads this much above the truth
+  // --- real flights (--real-flight, --twin; issue 19, docs/real_flights.md) ---
+  double real_height_m = 0.0;    // 0: the tag height from the flight's ToF; > 0: its commanded height
+  double real_takeoff_m = 0.2;   // the filter starts when the height source first exceeds this
+  double real_rest_s = 1.0;      // the drone rests this long at the log's start (gyro bias, gravity)
+  double real_flow_counts_per_rad = 488.3;  // flow counts per radian of the real PMW3901 (C N / theta by default)
 
   double dt_s() const { return 1.0 / sim_hz; }
 

@@ -19,6 +19,7 @@
 #include "../replay/replay.h"
 #include "uwbsim/error.h"
 #include "observers.h"
+#include "real_flight_cli.h"
 #include "uwbsim/params.h"
 #include "uwbsim/plugins.h"
 #include "uwbsim/scenario.h"
@@ -42,6 +43,10 @@ const char* kUsage =
     "  --flight-log FILE     write the flight-log CSV (ground-tool format + replay inputs, every EKF step)\n"
     "  --replay FILE         replay a flight-log CSV through the estimator and scheme of the preferences\n"
     "                        (no simulation; --log gets the replayed estimates, --summary the comparison)\n"
+    "  --real-flight DIR     replay a recorded flight (shared/data/util-flights layout) through the agent's EKF\n"
+    "                        (no simulation; --summary gets rmse_m, nees, ..., --log the estimate per step)\n"
+    "  --twin DIR            simulate that flight's digital twin (its truth path, anchors, obstacles, sensor\n"
+    "                        schedule) with the preferences' errors; same summary keys (docs/real_flights.md)\n"
     "  --quiet               do not print the table\n"
     "  --no-window           ANIMATION=ON builds: run without opening the window\n"
     "  --exit-at-end         ANIMATION=ON builds: close the window when the run ends (default: wait for q;\n"
@@ -150,6 +155,7 @@ int cli_main(int argc, char** argv) {
   try {
     std::string conf, summary, log;
     std::string flight_log, replay;  // --flight-log, --replay (src/replay/)
+    RealFlightOptions real;          // --real-flight, --twin (src/realflight/, real_flight_cli.cpp)
     std::vector<std::string> sets;  // applied in command-line order after the file
     bool quiet = false;
     auto value = [&](int& i, const char* opt) -> std::string {
@@ -199,6 +205,10 @@ int cli_main(int argc, char** argv) {
         flight_log = value(i, "--flight-log");
       } else if (a == "--replay") {
         replay = value(i, "--replay");
+      } else if (a == "--real-flight" || a == "--twin") {
+        if (!real.dir.empty()) throw InputError(where, a, "a second flight", "one of --real-flight DIR or --twin DIR");
+        real.twin = a == "--twin";
+        real.dir = value(i, a.c_str());
       } else if (a == "--quiet") {
         quiet = true;
       } else if (a == "--no-window") {
@@ -234,6 +244,15 @@ int cli_main(int argc, char** argv) {
         break;
       }
     if (prefs.channel == "fitted") check_readable(prefs, "channel_file", prefs.channel_file, "channel file", conf);
+    if (!real.dir.empty()) {  // a recorded flight or its twin: no simulation of the preferences' scenario
+      if (!replay.empty() || !flight_log.empty())
+        throw InputError(where, replay.empty() ? "--flight-log" : "--replay", "given with --real-flight/--twin", "one mode per run");
+      real.conf = conf;
+      real.summary = summary;
+      real.log = log;
+      real.quiet = quiet;
+      return real_flight_main(prefs, real);
+    }
     const std::shared_ptr<const Scenario> scenario =
         // A key set in the file or with --set is named by its own origin (file:line, command line); this
         // fallback only names the keys that kept their built-in default.

@@ -387,6 +387,16 @@ std::vector<Entry> make_table() {
   real("err_flow_gyro_scale", &Params::err_flow_gyro_scale, "", -10, 10,
        "error of the flow's rotation compensation factor (fraction of the body rotation left in the counts)");
   real("err_tof_bias_m", &Params::err_tof_bias_m, "m", -10, 10, "the VL53L1x reads this much above the true height");
+  // Real flights (issue 19, docs/real_flights.md)
+  real("real_height_m", &Params::real_height_m, "m", 0, 10,
+       "--real-flight/--twin: the tag height the 2.5-D TDOA model assumes; 0 = from the flight's ToF, > 0 = the "
+       "flight's commanded height (reached on the climb by the IMU's vertical integration)");
+  real("real_takeoff_m", &Params::real_takeoff_m, "m", 0.01, 5,
+       "--real-flight/--twin: the filter starts when the height source first exceeds this (TDoA on the ground is garbage)");
+  real("real_rest_s", &Params::real_rest_s, "s", 0.05, 60,
+       "--real-flight/--twin: the drone rests this long at the log's start (gyro bias and gravity are taken there)");
+  real("real_flow_counts_per_rad", &Params::real_flow_counts_per_rad, "counts/rad", 1, 10000,
+       "--real-flight/--twin with flow=on: PMW3901 counts per radian of flow the real-flight flow model uses");
   return t;
 }
 

@@ -1,0 +1,167 @@
+#!/usr/bin/env python3
+"""The reality gap of issue 19 (docs/real_flights.md): each UTIL flight replayed (--real-flight) and its
+digital twin simulated (--twin) over many seeds, the same estimator and preferences on both sides.
+
+  reality_gap.py --data DIR/util-flights --out OUTDIR [--seeds 100] [--jobs 2] [--conf conf/real_flights.xml]
+                 [--set key=value ...] [--label NAME]
+
+Writes OUTDIR/gap_<label>.json (every figure of the tables), OUTDIR/gap_<label>.md (the tables) and the
+figure OUTDIR/gap_<label>.png: per flight the residual CDF of the real flight vs the twin for each anchor
+pair's pooled residuals, and the twin's RMSE over seeds against the real replay's.
+
+Per flight and anchor pair: median, MAD-sigma, 95th percentile of |r| of the TDOA residual against the truth
+(real) and of the simulated error (twin, pooled over seeds), and the two-sample KS statistic between them,
+computed from each summary's 1..99 % quantiles (exact to the 1 % grid). Estimator: RMSE, 95th percentile
+of |e|, NEES for the real replay and the twin (median and 95 % interval over seeds).
+Data: UTIL (Zhao, Goudar, Qiao, Schoellig, IJRR 2024). Bad input exits 2.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+FLIGHTS = {"const3-tdoa2-obs-log1": [], "0426-traj15": ["--set", "real_height_m=1.5"]}
+P = np.arange(1, 100) / 100.0
+
+
+def run(binary, args):
+    with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as t:
+        path = t.name
+    try:
+        r = subprocess.run([binary] + args + ["--summary", path, "--quiet"], capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.exit(f"reality_gap: {' '.join(args)} failed ({r.returncode}): {r.stderr.strip()}")
+        with open(path) as f:
+            return json.load(f)
+    finally:
+        if os.path.exists(path):
+            os.remove(path)
+
+
+def cdf_from_quantiles(q, x):
+    """The CDF at x of a distribution known by its 1..99 % quantiles q (linear between them)."""
+    q = np.maximum.accumulate(np.asarray(q, float))
+    return np.interp(x, q, P, left=0.0, right=1.0)
+
+
+def ks(q_real, q_sims):
+    grid = np.unique(np.concatenate([q_real] + list(q_sims)))
+    f1 = cdf_from_quantiles(q_real, grid)
+    f2 = np.mean([cdf_from_quantiles(q, grid) for q in q_sims], axis=0)
+    return float(np.max(np.abs(f1 - f2)))
+
+
+def pooled_quantiles(q_sims, probs=(0.5,)):
+    grid = np.unique(np.concatenate(list(q_sims)))
+    f = np.mean([cdf_from_quantiles(q, grid) for q in q_sims], axis=0)
+    return [float(np.interp(p, f, grid)) for p in probs]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--seeds", type=int, default=100)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--conf", default="conf/real_flights.xml")
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--label", default="off")
+    ap.add_argument("--binary", default="./swarmulator")
+    a = ap.parse_args()
+    if a.seeds < 1:
+        print("reality_gap: --seeds must be >= 1", file=sys.stderr)
+        sys.exit(2)
+    for f in FLIGHTS:
+        if not os.path.isdir(os.path.join(a.data, f)):
+            print(f"reality_gap: {a.data}/{f}: not a flight folder (unpack util-flights.tar.xz)", file=sys.stderr)
+            sys.exit(2)
+    os.makedirs(a.out, exist_ok=True)
+    sets = [x for s in a.set for x in ("--set", s)]
+    result = {"label": a.label, "sets": a.set, "conf": a.conf, "seeds": a.seeds, "flights": {}}
+    for name, extra in FLIGHTS.items():
+        d = os.path.join(a.data, name)
+        base = ["--conf", a.conf] + extra + sets
+        real = run(a.binary, base + ["--real-flight", d])
+        with ThreadPoolExecutor(a.jobs) as ex:
+            twins = list(ex.map(lambda s: run(a.binary, base + ["--twin", d, "--seed", str(s)]), range(1, a.seeds + 1)))
+        pairs = {}
+        for k, v in real["residual_per_pair"].items():
+            qs = [t["residual_per_pair"][k]["quantiles_m"] for t in twins if k in t["residual_per_pair"]]
+            if v["n"] < 20 or not qs:
+                continue
+            tm, t95 = pooled_quantiles(qs, (0.5,))[0], None
+            pairs[k] = {"n_real": v["n"], "real_median_m": v["median_m"], "real_mad_sigma_m": v["mad_sigma_m"],
+                        "real_p95_abs_m": v["p95_abs_m"], "twin_median_m": tm,
+                        "twin_mad_sigma_m": float(np.median([t["residual_per_pair"][k]["mad_sigma_m"] for t in twins])),
+                        "twin_p95_abs_m": float(np.median([t["residual_per_pair"][k]["p95_abs_m"] for t in twins])),
+                        "ks": ks(v["quantiles_m"], qs), "real_q": v["quantiles_m"], "twin_q_seed1": qs[0]}
+        rm = np.array([t["rmse_m"] for t in twins])
+        ne = np.array([t["nees"] for t in twins])
+        p95 = np.array([t["p95_err_m"] for t in twins])
+        lo, hi = np.percentile(rm, [2.5, 97.5])
+        # 95 % interval of the twin's mean RMSE (bootstrap over seeds)
+        rng = np.random.default_rng(1)
+        boot = [np.mean(rng.choice(rm, rm.size)) for _ in range(2000)]
+        result["flights"][name] = {
+            "real": {k: real[k] for k in ("rmse_m", "nees", "p95_err_m", "airborne_s", "tdoa_applied", "tdoa_rejected",
+                                          "tdoa_impossible", "tdoa_before_takeoff", "wall_s")},
+            "twin_rmse_mean_m": float(rm.mean()), "twin_rmse_mean_ci95": [float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))],
+            "twin_rmse_median_m": float(np.median(rm)), "twin_rmse_2p5_97p5": [float(lo), float(hi)],
+            "twin_nees_mean": float(ne.mean()), "twin_p95_err_median_m": float(np.median(p95)),
+            "twin_over_real_rmse": float(rm.mean() / real["rmse_m"]),
+            "median_pair_ks": float(np.median([p["ks"] for p in pairs.values()])) if pairs else None,
+            "pairs": pairs, "twin_rmse_all": rm.tolist(),
+        }
+    with open(os.path.join(a.out, f"gap_{a.label}.json"), "w") as f:
+        json.dump(result, f, indent=1)
+    lines = [f"Reality gap, preferences `{a.conf}` {' '.join('--set ' + s for s in a.set)}, twin over {a.seeds} seeds.", ""]
+    lines.append("| flight | real RMSE [m] | twin RMSE mean [95 % CI] | twin/real | real p95 ‖e‖ | twin p95 ‖e‖ (median) | real NEES | twin NEES | median pair KS |")
+    lines.append("|---|---|---|---|---|---|---|---|---|")
+    for name, r in result["flights"].items():
+        ci = r["twin_rmse_mean_ci95"]
+        lines.append(f"| {name} | {r['real']['rmse_m']:.3f} | {r['twin_rmse_mean_m']:.3f} [{ci[0]:.3f}, {ci[1]:.3f}] | "
+                     f"{r['twin_over_real_rmse']:.2f} | {r['real']['p95_err_m']:.3f} | {r['twin_p95_err_median_m']:.3f} | "
+                     f"{r['real']['nees']:.1f} | {r['twin_nees_mean']:.2f} | {r['median_pair_ks']:.2f} |")
+    for name, r in result["flights"].items():
+        lines += ["", f"{name}: TDOA residual per anchor pair, real vs twin (m)", "",
+                  "| pair | n real | median real / twin | MAD-σ real / twin | p95 abs real / twin | KS |", "|---|---|---|---|---|---|"]
+        for k, p in sorted(r["pairs"].items(), key=lambda kv: -kv[1]["n_real"]):
+            lines.append(f"| {k} | {p['n_real']} | {p['real_median_m']:+.3f} / {p['twin_median_m']:+.3f} | "
+                         f"{p['real_mad_sigma_m']:.3f} / {p['twin_mad_sigma_m']:.3f} | {p['real_p95_abs_m']:.3f} / {p['twin_p95_abs_m']:.3f} | {p['ks']:.2f} |")
+    with open(os.path.join(a.out, f"gap_{a.label}.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+        for row, (name, r) in enumerate(result["flights"].items()):
+            top = sorted(r["pairs"].items(), key=lambda kv: -kv[1]["n_real"])[:8]
+            for k, p in top:
+                l, = ax[row][0].plot(p["real_q"], P, lw=1.2, label=f"{k} KS {p['ks']:.2f}")
+                ax[row][0].plot(p["twin_q_seed1"], P, lw=0.8, ls="--", color=l.get_color())
+            ax[row][0].set_xlim(-1.0, 1.0)
+            ax[row][0].set_xlabel("TDOA residual vs truth [m] (solid real, dashed twin seed 1)")
+            ax[row][0].set_ylabel("CDF")
+            ax[row][0].set_title(name)
+            ax[row][0].legend(fontsize=6)
+            ax[row][1].hist(r["twin_rmse_all"], bins=20, color="0.6", label=f"twin ({a.seeds} seeds)")
+            ax[row][1].axvline(r["real"]["rmse_m"], color="r", label="real replay")
+            ax[row][1].axvspan(0.75 * r["real"]["rmse_m"], 1.25 * r["real"]["rmse_m"], color="r", alpha=0.1, label="±25 %")
+            ax[row][1].set_xlabel("horizontal RMSE airborne [m]")
+            ax[row][1].legend(fontsize=7)
+        fig.suptitle(f"Reality gap ({a.label}); data: UTIL (Zhao et al., IJRR 2024)")
+        fig.tight_layout()
+        fig.savefig(os.path.join(a.out, f"gap_{a.label}.png"), dpi=110)
+    except ImportError:
+        print("reality_gap: matplotlib missing, no figure", file=sys.stderr)
+    print("\n".join(lines[:2 + 2 + len(result["flights"])]))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,341 @@
+// Real flights (issue 19, src/realflight/): a synthetic flight written here (known 3-D anchors and path, a
+// quadrotor's consistent attitude, TDOA noise of a known law) is recovered within its noise; the TDOA sign,
+// the lever arm and the frames are each pinned; the twin's trajectory is the truth path; missing, truncated
+// and malformed files exit 2 naming file:line:column with nothing written.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "realflight/attitude.h"
+#include "realflight/estimate.h"
+#include "realflight/flight.h"
+#include "realflight/inputs.h"
+#include "realflight/twin.h"
+#include "test_util.h"
+#include "uwbsim/error.h"
+#include "uwbsim/rng.h"
+
+namespace uwbsim {
+namespace {
+
+using realflight::Quat;
+using realflight::Vec3;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kG = 9.81;
+
+Quat mul(const Quat& a, const Quat& b) {
+  return {a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y, a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+          a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w, a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z};
+}
+Quat conj(const Quat& q) { return {-q.x, -q.y, -q.z, q.w}; }
+
+// The synthetic path: rest 3 s at (1, 0, 0.03), climb to 1.2 m in 2 s, hover 2 s, then a circle of radius
+// 1 m at 0.5 rad/s about (0, 0) until 38 s, all smooth (cosine blends, an exponential spin-up), yaw 0.
+struct Path {
+  static constexpr double kRest = 3, kClimb = 2, kHover = 2, kEnd = 38;
+  static Vec3 p(double t) {
+    const double z0 = 0.03, z1 = 1.2;
+    double z = z0;
+    if (t > kRest) z = t < kRest + kClimb ? z0 + (z1 - z0) * 0.5 * (1 - std::cos(kPi * (t - kRest) / kClimb)) : z1;
+    double x = 1, y = 0;
+    if (t > kRest + kClimb + kHover) {
+      const double u = t - kRest - kClimb - kHover;
+      // angle with a smooth start: phi = w (u - (1 - exp(-u)))
+      const double phi = 0.5 * (u - (1 - std::exp(-u)));
+      x = std::cos(phi);
+      y = std::sin(phi);
+    }
+    return {x, y, z};
+  }
+  static Vec3 a(double t) {  // numerical second derivative (the path is C-infinity in each piece)
+    const double h = 1e-3;
+    const Vec3 m = p(t - h), c = p(t), q = p(t + h);
+    return {(m.x - 2 * c.x + q.x) / (h * h), (m.y - 2 * c.y + q.y) / (h * h), (m.z - 2 * c.z + q.z) / (h * h)};
+  }
+  // A quadrotor's attitude: body z along the thrust a + g z, yaw 0.
+  static Quat q(double t) {
+    const Vec3 acc = a(t);
+    const Vec3 n{acc.x, acc.y, acc.z + kG};
+    const double l = std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
+    const double pitch = std::atan2(n.x / l, n.z / l), roll = -std::asin(n.y / l);
+    const Quat qr{std::sin(roll / 2), 0, 0, std::cos(roll / 2)}, qp{0, std::sin(pitch / 2), 0, std::cos(pitch / 2)};
+    return mul(qp, qr);
+  }
+};
+
+const std::vector<Vec3> kAnchors = {{-4, -4, 0.2}, {-4, 4, 2.9}, {4, 4, 0.2}, {4, -4, 2.9},
+                                    {-4, -4, 2.9}, {-4, 4, 0.2}, {4, 4, 2.9}, {4, -4, 0.2}};
+constexpr double kSigmaTdoa = 0.05;
+
+Vec3 tag_of(double t) {
+  const Vec3 p = Path::p(t), l = realflight::rotate(Path::q(t), realflight::kTagLeverBody_m);
+  return {p.x + l.x, p.y + l.y, p.z + l.z};
+}
+
+// Writes the synthetic flight; `flip_sign` writes the TDOA with the opposite sign.
+std::string write_flight(const std::string& name, bool flip_sign = false) {
+  const std::string d = test::temp_dir(name);
+  std::ofstream an(d + "/anchors.csv"), imu(d + "/imu.csv"), td(d + "/tdoa.csv"), gt(d + "/gt_pose.csv"), tof(d + "/tof.csv");
+  an << "id,x_m,y_m,z_m,qx,qy,qz,qw\n";
+  for (size_t i = 0; i < kAnchors.size(); ++i)
+    an << i << "," << kAnchors[i].x << "," << kAnchors[i].y << "," << kAnchors[i].z << ",0,0,0,1\n";
+  imu << "t_s,acc_x_mps2,acc_y_mps2,acc_z_mps2,gyro_x_radps,gyro_y_radps,gyro_z_radps\n";
+  td << "t_s,idA,idB,tdoa_m\n";
+  gt << "t_s,x_m,y_m,z_m,qx,qy,qz,qw\n";
+  tof << "t_s,tof_m\n";
+  Rng noise(7, 0, Purpose::kTdoaNoise);
+  char b[256];
+  const double dt = 0.001;
+  for (int k = 0; k * dt <= Path::kEnd; ++k) {
+    const double t = k * dt;
+    const Quat q = Path::q(t), q1 = Path::q(t + dt);
+    const Vec3 a = Path::a(t);
+    // Specific force in the body frame: R^T (a + g z).
+    const Vec3 f = realflight::rotate(conj(q), {a.x, a.y, a.z + kG});
+    const Quat dq = mul(conj(q), q1);  // body rates: 2 vec(q^-1 q(t + dt)) / dt
+    std::snprintf(b, sizeof b, "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", t, f.x, f.y, f.z, 2 * dq.x / dt, 2 * dq.y / dt, 2 * dq.z / dt);
+    imu << b;
+    if (k % 10 == 5) {  // TDOA at 100 Hz over consecutive anchors (TDoA2-like), the documented sign
+      const int i = (k / 10) % 8, j = (i + 1) % 8;
+      double dd = realflight::tdoa_model_m(tag_of(t), kAnchors[static_cast<size_t>(i)], kAnchors[static_cast<size_t>(j)]) +
+                  noise.normal(kSigmaTdoa);
+      if (flip_sign) dd = -dd;
+      std::snprintf(b, sizeof b, "%.6f,%d,%d,%.6f\n", t, i, j, dd);
+      td << b;
+    }
+    if (k % 5 == 0) {
+      const Vec3 p = Path::p(t);
+      std::snprintf(b, sizeof b, "%.6f,%.6f,%.6f,%.6f,%.8f,%.8f,%.8f,%.8f\n", t, p.x, p.y, p.z, q.x, q.y, q.z, q.w);
+      gt << b;
+    }
+    if (k % 50 == 0) {  // ToF: the range along the body z axis
+      std::snprintf(b, sizeof b, "%.6f,%.6f\n", t, Path::p(t).z / realflight::r22_of(q));
+      tof << b;
+    }
+  }
+  return d;
+}
+
+std::shared_ptr<const Scenario> filter_scenario(std::initializer_list<std::string> extra = {}) {
+  // The IMU is exact, but the attitude filter is not: on the circle its tilt lags (the accelerometer of a
+  // quadrotor only sees thrust), so the world acceleration misses part of the centripetal one. The bias
+  // states absorb that slowly varying leak (docs/real_flights.md "Attitude"), as on the real flights.
+  std::vector<std::string> sets = {"ekf_sigma_tdoa_m=0.05", "sigma_tdoa_m=0.05", "ekf_accel_noise_sigma_mps2=0.05",
+                                   "ekf_accel_model_mps2=0.3", "ekf_bias_walk_mps2_sqrt_s=0.05", "ekf_accel_bias_sigma_mps2=0.1"};
+  Params p = test::params();
+  for (const std::string& s : sets) apply_override(p, s, "test");
+  for (const std::string& s : extra) apply_override(p, s, "test");
+  return compile_scenario(p, "test");
+}
+
+TEST(RealFlight, SyntheticFlightIsRecoveredWithinItsNoise) {
+  const std::string d = write_flight("rf_synth");
+  const realflight::Flight f = realflight::load_flight(d);
+  const auto s = filter_scenario();
+  const realflight::Inputs in = realflight::from_flight(f, realflight::build_settings(s->prefs), "test");
+  // Take-off found from the ToF (0.2 m is reached ~0.7 s into the climb), never before the climb.
+  EXPECT_GT(in.takeoff_s, Path::kRest + 0.3);
+  EXPECT_LT(in.takeoff_s, Path::kRest + 1.2);
+  const realflight::FlightResult r = realflight::run_estimator(*s, in, false);
+  // The residuals against the truth are the written noise: median 0, MAD-sigma 0.05 (n ~ 3000: +-5 %).
+  EXPECT_NEAR(r.all_pairs.median_m, 0.0, 0.005);
+  EXPECT_NEAR(r.all_pairs.mad_sigma_m, kSigmaTdoa, 0.006);
+  EXPECT_EQ(in.tdoa_impossible, 0);
+  EXPECT_EQ(r.tdoa_rejected, 0);
+  // The position within the noise: 100 Hz of 5 cm TDOA over 8 anchors gives ~1-2 cm; NEES near 2.
+  EXPECT_LT(r.rmse_m, 0.04) << "nees " << r.nees;
+  EXPECT_GT(r.nees, 0.3);
+  EXPECT_LT(r.nees, 6.0);
+  EXPECT_GT(r.airborne_s, 30.0);
+}
+
+TEST(RealFlight, TdoaSignIsBMinusA) {
+  // tdoa_m = |p - a_B| - |p - a_A| (util-flights.md).
+  const Vec3 p{0, 0, 0}, a{1, 0, 0}, b{3, 0, 0};
+  EXPECT_DOUBLE_EQ(realflight::tdoa_model_m(p, a, b), 2.0);
+  // The flipped file is far from the model: its residual MAD is many times the noise, and the fit fails.
+  const std::string d = write_flight("rf_flip", true);
+  const auto s = filter_scenario();
+  const realflight::Flight f = realflight::load_flight(d);
+  const realflight::FlightResult r =
+      realflight::run_estimator(*s, realflight::from_flight(f, realflight::build_settings(s->prefs), "test"), false);
+  EXPECT_GT(r.all_pairs.mad_sigma_m, 10 * kSigmaTdoa);
+  EXPECT_GT(r.rmse_m, 0.3);
+}
+
+TEST(RealFlight, LeverArmIsRotatedFromTheBodyFrame) {
+  // Yaw +90 deg: body x -> world y, body y -> world -x; z unchanged.
+  const Quat yaw90{0, 0, std::sin(kPi / 4), std::cos(kPi / 4)};
+  const Vec3 l = realflight::rotate(yaw90, realflight::kTagLeverBody_m);
+  EXPECT_NEAR(l.x, -0.00127, 1e-12);
+  EXPECT_NEAR(l.y, -0.01245, 1e-12);
+  EXPECT_NEAR(l.z, 0.0908, 1e-12);
+  // In the inputs: at rest (level, yaw 0) the step's lever is the body lever's horizontal part and the
+  // tag's height is the ToF's plus 0.0908 m.
+  const std::string d = write_flight("rf_lever");
+  const auto s = filter_scenario();
+  const realflight::Inputs in =
+      realflight::from_flight(realflight::load_flight(d), realflight::build_settings(s->prefs), "test");
+  const realflight::StepInput& st = in.steps.back();  // the circle: level within ~1.5 deg
+  EXPECT_NEAR(std::hypot(st.lever_x_m, st.lever_y_m), std::hypot(-0.01245, 0.00127), 0.002);
+  EXPECT_NEAR(st.tag_z_m, 1.2 + 0.0908, 0.01);
+}
+
+TEST(RealFlight, MahonyFindsTiltAndYawSense) {
+  // A static IMU pitched +10 deg about +y (its specific force R^T g reads -g sin(pitch) on body x) converges to it.
+  const double pitch = 10 * kPi / 180;
+  const Vec3 f{-kG * std::sin(pitch), 0, kG * std::cos(pitch)};  // R^T g for q = pitch about +y
+  realflight::Mahony m;
+  m.init_from_accel({0, 0, kG});  // start level: the filter must find the tilt
+  for (int k = 0; k < 20000; ++k) m.update({0, 0, 0}, f, 0.001);
+  const Vec3 up = realflight::rotate(m.q(), f);  // the measured specific force in the world: straight up
+  EXPECT_NEAR(up.x / kG, 0.0, 2e-3);
+  EXPECT_NEAR(up.y / kG, 0.0, 2e-3);
+  // A positive body z rate turns the yaw positive (counter-clockwise seen from above).
+  realflight::Mahony y;
+  y.init_from_accel({0, 0, kG});
+  for (int k = 0; k < 1000; ++k) y.update({0, 0, 0.5}, {0, 0, kG}, 0.001);
+  EXPECT_NEAR(realflight::yaw_of(y.q()), 0.5, 1e-6);
+}
+
+TEST(RealFlight, WorldAccelerationHasGravityRemoved) {
+  const std::string d = write_flight("rf_acc");
+  const auto s = filter_scenario();
+  const realflight::Inputs in =
+      realflight::from_flight(realflight::load_flight(d), realflight::build_settings(s->prefs), "test");
+  // In the hover (level, at rest in the air) the world-frame acceleration is 0: gravity is removed.
+  int n = 0;
+  for (const realflight::StepInput& st : in.steps) {
+    if (st.t_s < Path::kRest + Path::kClimb + 0.5 || st.t_s > Path::kRest + Path::kClimb + Path::kHover - 0.1) continue;
+    EXPECT_LT(std::hypot(st.ax_mps2, st.ay_mps2), 0.02) << st.t_s;
+    ++n;
+  }
+  EXPECT_GT(n, 300);
+  // On the circle it points inward (centripetal), though the attitude filter's lag leaves only part of it.
+  double dot = 0;
+  for (const realflight::StepInput& st : in.steps) {
+    if (st.t_s < 20) continue;
+    const Vec3 p = Path::p(st.t_s);
+    dot += -(p.x * st.ax_mps2 + p.y * st.ay_mps2);
+  }
+  EXPECT_GT(dot, 0);
+}
+
+TEST(RealFlight, BodyFrameGoesToTheWorldFrameThroughTheYaw) {
+  // Yawed +90 deg by the gyro, a specific force along body x (a forward push of 1 m/s^2 on top of g, the
+  // body level) is a world +y acceleration.
+  realflight::Mahony m;
+  m.init_from_accel({0, 0, kG});
+  for (int k = 0; k < 1000; ++k) m.update({0, 0, kPi / 2}, {0, 0, kG}, 0.001);
+  EXPECT_NEAR(realflight::yaw_of(m.q()), kPi / 2, 1e-6);
+  const Vec3 a = realflight::rotate(m.q(), {1.0, 0, kG});
+  EXPECT_NEAR(a.x, 0.0, 1e-6);
+  EXPECT_NEAR(a.y, 1.0, 1e-6);
+  EXPECT_NEAR(a.z, kG, 1e-6);
+}
+
+TEST(RealFlight, TwinTrajectoryIsTheTruthPath) {
+  const std::string d = write_flight("rf_twin");
+  const realflight::Flight f = realflight::load_flight(d);
+  const std::vector<Waypoint> w = realflight::truth_waypoints(f, false);
+  const Trajectory path(w);
+  size_t h = 0;
+  for (const Waypoint& k : w) {  // the knots are the truth
+    const realflight::PoseSample p = realflight::truth_at(f, k.t_s, h);
+    EXPECT_DOUBLE_EQ(k.x_m, p.p_m.x);
+    EXPECT_DOUBLE_EQ(k.y_m, p.p_m.y);
+  }
+  double worst = 0;  // and between them the spline stays on the truth samples (but the last second: the
+  // open spline ends at rest, where a real flight ends, and this synthetic one is still on its circle)
+  for (const realflight::PoseSample& p : f.truth) {
+    if (p.t_s > Path::kEnd - 1) break;
+    const TrajSample s = path.sample(p.t_s);
+    worst = std::max(worst, std::hypot(s.x_m - p.p_m.x, s.y_m - p.p_m.y));
+  }
+  EXPECT_LT(worst, 0.002);
+  // The twin flies it: its scored truth is the path at the tag.
+  const auto s = filter_scenario({"seed=3"});
+  const realflight::Inputs in = realflight::twin_inputs(*s, f, realflight::build_settings(s->prefs), "test");
+  for (size_t k = 0; k < in.steps.size(); k += 997) {
+    const Vec3 t = tag_of(in.steps[k].t_s);
+    EXPECT_NEAR(in.steps[k].truth_tag_x_m, t.x, 0.003);
+    EXPECT_NEAR(in.steps[k].truth_tag_y_m, t.y, 0.003);
+  }
+  // Its TDOA residuals follow the preferences' law (sigma_tdoa_m = 0.05) and the filter recovers it.
+  const realflight::FlightResult r = realflight::run_estimator(*s, in, false);
+  EXPECT_NEAR(r.all_pairs.mad_sigma_m, kSigmaTdoa, 0.006);
+  EXPECT_LT(r.rmse_m, 0.04);
+  // Deterministic: the same seed gives the same bits, another seed other ones.
+  const realflight::FlightResult again = realflight::run_estimator(*s, realflight::twin_inputs(*s, f, realflight::build_settings(s->prefs), "test"), false);
+  EXPECT_EQ(again.rmse_m, r.rmse_m);
+  const auto s4 = filter_scenario({"seed=4"});
+  EXPECT_NE(realflight::run_estimator(*s4, realflight::twin_inputs(*s4, f, realflight::build_settings(s4->prefs), "test"), false).rmse_m,
+            r.rmse_m);
+}
+
+void replace_line(const std::string& path, int line, const std::string& text) {
+  std::ifstream in(path);
+  std::string all, l;
+  for (int k = 1; std::getline(in, l); ++k) all += (k == line ? text : l) + "\n";
+  in.close();
+  std::ofstream(path) << all;
+}
+
+TEST(RealFlight, BadFlightFilesExit2NamingFileLineColumnAndWriteNothing) {
+  const std::string d = write_flight("rf_bad");
+  const std::string sum = d + "/out.json", log = d + "/out.csv";
+  auto run = [&]() {
+    return test::run_binary("--real-flight '" + d + "' --summary '" + sum + "' --log '" + log + "' --quiet");
+  };
+  const test::Proc ok = run();
+  ASSERT_EQ(ok.status, 0) << ok.out;
+  std::remove(sum.c_str());
+  std::remove(log.c_str());
+  const std::string tdoa = test::slurp(d + "/tdoa.csv");
+  replace_line(d + "/tdoa.csv", 5, "0.100000,1,2,abc");  // malformed: line 5, column 4
+  test::Proc r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("tdoa.csv:5:4"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tdoa_m"), std::string::npos) << r.out;
+  replace_line(d + "/tdoa.csv", 5, "0.100000,1");  // truncated row: 2 fields
+  r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("tdoa.csv:5:3"), std::string::npos) << r.out;
+  replace_line(d + "/tdoa.csv", 5, "0.100000,1,9,0.5");  // an anchor that is not surveyed
+  r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("tdoa.csv:5:3"), std::string::npos) << r.out;
+  std::ofstream(d + "/tdoa.csv") << tdoa;
+  std::rename((d + "/gt_pose.csv").c_str(), (d + "/gt.moved").c_str());  // missing
+  r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("gt_pose.csv"), std::string::npos) << r.out;
+  std::rename((d + "/gt.moved").c_str(), (d + "/gt_pose.csv").c_str());
+  std::ofstream(d + "/imu.csv") << "t_s,acc_x_mps2,acc_y_mps2\n";  // wrong header
+  r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("imu.csv:1:1"), std::string::npos) << r.out;
+  std::ofstream(d + "/imu.csv") << "";  // empty (truncated to nothing)
+  r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("imu.csv:1"), std::string::npos) << r.out;
+  // Nothing was written by any failed run.
+  EXPECT_FALSE(std::ifstream(sum).good());
+  EXPECT_FALSE(std::ifstream(log).good());
+  // A flight without a ToF needs its commanded height.
+  const std::string d2 = write_flight("rf_notof");
+  std::remove((d2 + "/tof.csv").c_str());
+  r = test::run_binary("--real-flight '" + d2 + "' --quiet");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("real_height_m"), std::string::npos) << r.out;
+  r = test::run_binary("--real-flight '" + d2 + "' --set real_height_m=1.2 --quiet");
+  EXPECT_EQ(r.status, 0) << r.out;
+}
+
+}  // namespace
+}  // namespace uwbsim
