@@ -19,6 +19,14 @@ int real_flight_main(Params prefs, const RealFlightOptions& o) {
   for (const NamedPath& p : outs) check_output_path(p.second, p.first);
   check_outputs_distinct(outs, ins);
   const realflight::Flight f = realflight::load_flight(o.dir);
+  // The flight's surveyed anchors are the scenario's (x, y; their heights stay with the flight): the
+  // persistent errors (errors=measured) and the channel see the flight's geometry.
+  {
+    std::string a;
+    for (const realflight::Anchor& an : f.anchors)
+      a += (a.empty() ? "" : "; ") + std::to_string(an.p_m.x) + "," + std::to_string(an.p_m.y);
+    apply_override(prefs, "anchors=" + a, o.dir + "/anchors.csv");
+  }
   // The flight's obstacles are the channel's (SPEC 10): the twin draws NLOS errors on them, nlos_map knows them.
   if (!f.obstacles.empty() && prefs.channel == "fitted" && prefs.obstacles.empty())
     apply_override(prefs, "obstacles=" + realflight::obstacles_preference(f, o.dir), o.dir + "/obstacles.csv");
@@ -28,15 +36,10 @@ int real_flight_main(Params prefs, const RealFlightOptions& o) {
                                        : realflight::from_flight(f, b, "command line");
   realflight::FlightResult r = realflight::run_estimator(*s, in, !o.log.empty());
   r.seed = s->prefs.seed;
-  if (!o.log.empty()) write_file_atomically(o.log, realflight::result_log_csv(r));
-  if (!o.summary.empty()) {
-    try {
-      write_file_atomically(o.summary, realflight::result_json(*s, r));
-    } catch (...) {
-      if (!o.log.empty()) std::remove(o.log.c_str());  // all or nothing
-      throw;
-    }
-  }
+  OutputTransaction files;  // all or nothing; older files untouched on failure (src/io/outputs.h)
+  if (!o.log.empty()) files.text(o.log, realflight::result_log_csv(r));
+  if (!o.summary.empty()) files.text(o.summary, realflight::result_json(*s, r));
+  files.commit();
   if (!o.quiet) std::fputs(realflight::result_table(r).c_str(), stdout);
   return 0;
 }

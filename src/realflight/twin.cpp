@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../errors/persistent_errors.h"
 #include "../radio/channel/channel.h"
+#include "../sensors/accelerometer.h"
 #include "../sensors/flow.h"
 #include "attitude.h"
 #include "uwbsim/error.h"
@@ -66,10 +68,15 @@ Inputs twin_inputs(const Scenario& s, const Flight& f, const BuildSettings& b, c
   }
   in.height_source = b.height_m > 0 ? "commanded " + std::to_string(b.height_m) + " m (true climb)" : "tof";
   // The twin's sensors, each on its own stream (agent 0): accelerometer (SPEC 3.4), TDOA (3.5/3.6), ToF, flow.
-  Rng bias(p.seed, 0, Purpose::kAccelBias), acc(p.seed, 0, Purpose::kAccelNoise), walk(p.seed, 0, uint64_t{40});  // 40: the twin's bias walk
+  // The accelerometer is the simulator's (noise, bias, walk and, with errors=measured, the attitude error's
+  // gravity leak), sampled at the flight's IMU times (~1 kHz = sim_hz).
+  Accelerometer accel(s, 0);
   Rng tdoa(p.seed, 0, Purpose::kTdoaNoise), chan(p.seed, 0, Purpose::kChannelTdoa), tof(p.seed, 0, Purpose::kTofNoise),
       flow(p.seed, 0, Purpose::kFlowNoise);
-  double bx = bias.normal(p.accel_bias_sigma_mps2), by = bias.normal(p.accel_bias_sigma_mps2);
+  // Errors that persist (issue 20, src/errors/): anchor survey and clock offsets, link bias fields, LOS pair bias.
+  std::vector<errors::LinkField> fields;
+  if (s.errors && s.errors->link_fields())
+    for (int j = 0; j < static_cast<int>(f.anchors.size()); ++j) fields.push_back(errors::draw_link_field(p, 0, j));
 
   auto tag_at = [&](double t, size_t& h, Quat* q_out) {
     const TrajSample xy = path.sample(t), zz = zpath.sample(t);
@@ -92,7 +99,7 @@ Inputs twin_inputs(const Scenario& s, const Flight& f, const BuildSettings& b, c
     }
     while (itof < f.tof.size() && f.tof[itof].t_s <= t) {
       const double z = std::max(0.0, zpath.sample(f.tof[itof].t_s).x_m);
-      tof_h = z + tof.normal(tof_sigma_m(z));
+      tof_h = z + p.err_tof_bias_m + tof.normal(tof_sigma_m(z));
       tof_have = true;
       ++itof;
     }
@@ -121,7 +128,6 @@ Inputs twin_inputs(const Scenario& s, const Flight& f, const BuildSettings& b, c
   tof_have = reached = false;
 
   const double T = 1.0 / b.ekf_hz;
-  const double walk_sigma = p.accel_bias_walk_mps2_sqrt_s;
   size_t ii = i0 + 1, it = 0, ifl = 0;
   in.tdoa_rows = static_cast<int64_t>(f.tdoa.size());
   while (it < f.tdoa.size() && f.tdoa[it].t_s <= in.takeoff_s) {
@@ -135,30 +141,22 @@ Inputs twin_inputs(const Scenario& s, const Flight& f, const BuildSettings& b, c
     ++in.flow_before_takeoff;
     ++ifl;
   }
-  double last_imu_t = in.takeoff_s;
   for (int64_t k = 1;; ++k) {
     const double t1 = in.takeoff_s + static_cast<double>(k) * T;
     if (t1 > f.imu.back().t_s) break;
     StepInput st;
     st.t_s = t1;
     st.dt_s = T;
-    double sx = 0, sy = 0;
     while (ii < f.imu.size() && f.imu[ii].t_s <= t1) {
-      const double t = f.imu[ii].t_s, dt = t - last_imu_t;
-      last_imu_t = t;
-      if (walk_sigma > 0 && dt > 0) {
-        bx += walk.normal(walk_sigma * std::sqrt(dt));
-        by += walk.normal(walk_sigma * std::sqrt(dt));
-      }
-      const TrajSample a = path.sample(t);
-      sx += a.ax_mps2 + bx + acc.normal(p.accel_noise_sigma_mps2);
-      sy += a.ay_mps2 + by + acc.normal(p.accel_noise_sigma_mps2);
+      const TrajSample a = path.sample(f.imu[ii].t_s);
+      accel.sample(a.ax_mps2, a.ay_mps2);
       ++st.imu_samples;
       ++ii;
     }
     if (st.imu_samples > 0) {
-      st.ax_mps2 = sx / st.imu_samples;
-      st.ay_mps2 = sy / st.imu_samples;
+      const AccelReading m = accel.take_mean();
+      st.ax_mps2 = m.ax_mps2;
+      st.ay_mps2 = m.ay_mps2;
     } else if (!in.steps.empty()) {
       st.ax_mps2 = in.steps.back().ax_mps2;
       st.ay_mps2 = in.steps.back().ay_mps2;
@@ -182,10 +180,20 @@ Inputs twin_inputs(const Scenario& s, const Flight& f, const BuildSettings& b, c
       const Vec3 &pa = in.anchors[static_cast<size_t>(a)], &pb = in.anchors[static_cast<size_t>(bb)];
       size_t h2 = th;
       const Vec3 pt = tag_at(m.t_s, h2, nullptr);
-      const double truth = tdoa_model_m(pt, pa, pb);
-      const double err = s.channel ? s.channel->tdoa_error_m({pt.x, pt.y}, {pa.x, pa.y}, {pb.x, pb.y}, chan)
-                                   : tdoa.normal(p.sigma_tdoa_m);
-      const double d = truth + err;
+      // The radios are where the anchors really are (survey error, errors=measured); the filter knows the survey.
+      Vec3 ta = pa, tb = pb;
+      if (s.errors) {
+        const Point2 ea = s.errors->true_anchor(a), eb = s.errors->true_anchor(bb);
+        ta = {ea.x_m, ea.y_m, pa.z};
+        tb = {eb.x_m, eb.y_m, pb.z};
+      }
+      const double truth = tdoa_model_m(pt, ta, tb);
+      double err = s.channel ? s.channel->tdoa_error_m({pt.x, pt.y}, {ta.x, ta.y}, {tb.x, tb.y}, chan)
+                             : tdoa.normal(p.sigma_tdoa_m);
+      if (s.errors) err += errors::tdoa_persistent_m(*s.errors, fields, a, bb, pt.x, pt.y);
+      // The residual the scoring sees is against the surveyed anchors, as on the real flight.
+      err += truth - tdoa_model_m(pt, pa, pb);
+      const double d = tdoa_model_m(pt, pa, pb) + err;
       if (std::fabs(d) > norm3(pa.x - pb.x, pa.y - pb.y, pa.z - pb.z)) {
         ++in.tdoa_impossible;
         continue;
