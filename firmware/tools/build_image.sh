@@ -30,7 +30,7 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # measured 100,272 / 7,041 (+ 96 B of CCM for the task's control block).
 FLASH_BUDGET=${FLASH_BUDGET:-344064}        # 336 KiB of the 1008 KiB upstream gives the app
 RAM_BUDGET=${RAM_BUDGET:-102400}            # 100 KiB of 128 KiB: the rest is main stack / ISR headroom
-APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-28672} # our code, params, logs, constants, the shared scheme code, frame authentication
+APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-24576} # our code, params, logs, constants, the shared scheme code
 APP_RAM_BUDGET=${APP_RAM_BUDGET:-7680}      # our .data + .bss (engine state, SPI buffers, pairwise factors, deck-B stack)
 
 die() { echo "firmware-image: $*" >&2; exit 2; }

@@ -53,7 +53,7 @@ class FakeDrone:
     """State of one fake Crazyflie with deck B; tests read and steer it."""
 
     def __init__(self, name, peer_distances_m=(2.0, 3.0), true_antenna_delay_ticks=32951 + 40,
-                 ow_image=b'', traj_mem_size=4096):
+                 ow_image=b'', traj_mem_size=4096, swarm_key=bytes(range(16, 32))):
         self.name = name
         self.lock = threading.RLock()
         self.peer_distances_m = list(peer_distances_m)
@@ -61,7 +61,8 @@ class FakeDrone:
         self.param_writes = []          # (group.name, value) in arrival order
         self.persistent_store = {}      # group.name -> value stored (survives reboot())
         self.hl_commands = []           # raw high-level commander packets
-        self._swarm_key = None          # deck B's key (RAM only: gone at reboot, in no param or log)
+        # deck B's key (RAM only: gone at reboot, in no param or log); a drone in flight has been given one
+        self._swarm_key = swarm_key
         self.app_packets = []           # app-channel packets received (tests check the key never leaks back)
         self.t0 = time.monotonic()
         # params: name -> [type, value, read_only, persistent]

@@ -69,7 +69,8 @@ class SwarmKey(unittest.TestCase):
         self.assertEqual(cfswarm.key_id(bytes(16)), 0)
 
     def test_key_given_write_only_to_every_drone_and_never_stored_as_a_param(self):
-        a, b = drones('key_a', 'key_b')
+        a, b = drones('key_a', 'key_b', swarm_key=None)  # freshly booted: no key yet
+        self.assertEqual(a.log_value('uwbB.health', 0), 4)
         with tempfile.TemporaryDirectory() as d:
             path = os.path.join(d, 'swarm.key')
             rc, out, err = run(swarm_config.main, ['fake://key_a', 'fake://key_b', '--new-key', path])
