@@ -74,6 +74,14 @@ INDIRECT_TARGETS = {
     # estimatorEnqueue > eventTrigger: the only registration in the image is usddeck.c's (the micro-SD
     # deck cannot be stacked with deck B, IO4; counted anyway: it is linked).
     "eventtrigger.c:callbacks": ["usddeck.c:usddeckEventtriggerCallback"],
+    # upstream's persistent storage (storage.c), which deck B calls for its frame-counter reservation
+    # (issue 24): the key-value store's memory backend is the EEPROM's, the only one storage.c sets.
+    "kve_storage.c:write": ["storage.c:writeEeprom"],
+    "kve_storage.c:read": ["storage.c:readEeprom"],
+    "kve_storage.c:flush": ["storage.c:flushEeprom"],
+    "kve.c:write": ["storage.c:writeEeprom"],
+    "kve.c:read": ["storage.c:readEeprom"],
+    "kve.c:flush": ["storage.c:flushEeprom"],
     # upstream's fatal path (assertFail > motorsStop): motors_def.c's MotorPerifDef tables.
     "motors.c:setCompare": ["TIM_SetCompare1", "TIM_SetCompare2", "TIM_SetCompare3", "TIM_SetCompare4"],
 }
