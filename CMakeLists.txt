@@ -112,6 +112,9 @@ add_library(uwbsim_core STATIC
   src/realflight/inputs.cpp
   src/realflight/twin.cpp
   src/realflight/estimate.cpp
+  src/adversary/adversary.cpp
+  src/adversary/peer_check.cpp
+  src/adversary/bystander.cpp
   ${PLUGIN_SOURCES}
   ${CMAKE_BINARY_DIR}/generated/plugins_generated.cpp)
 target_include_directories(uwbsim_core PUBLIC include ${PUGIXML_INCLUDE} PRIVATE src)

@@ -242,4 +242,33 @@
   <real_rest_s>1</real_rest_s>
   <!-- flow=on: PMW3901 counts per radian of flow the real-flight flow model uses [counts/rad] (1 .. 10000) -->
   <real_flow_counts_per_rad>488.3</real_flow_counts_per_rad>
+  <!-- ===== Adversary and peer defences (issue 24, src/adversary/, docs/security.md): off by default ===== -->
+  <!-- attack on the inter-agent exchange (docs/security.md): liar: false position/covariance; replay: old frames resent; forge: frames without the key; range_offset: ranges lengthened/shortened; jam: exchanges dropped (off | liar | replay | forge | range_offset | jam) -->
+  <adversary>off</adversary>
+  <!-- comma-separated agent ids: the liars (liar), the agents whose links are attacked (range_offset, jam), or whose frames are replayed/forged (replay, forge); at least one, not all; unused while adversary=off -->
+  <adversary_agents></adversary_agents>
+  <!-- liar/forge: false position offset along adversary_angle_deg; range_offset: added to every attacked range [m] (-10000 .. 10000) -->
+  <adversary_offset_m>5</adversary_offset_m>
+  <!-- liar/forge: claimed position variance per axis (no correlation); 0 = the liar's true covariance (forge: 1e-4) [m^2] (0 .. 10000) -->
+  <adversary_var_m2>0</adversary_var_m2>
+  <!-- direction of the false position offset (0 = +x) [deg] (-360 .. 360) -->
+  <adversary_angle_deg>0</adversary_angle_deg>
+  <!-- liar: the false offset grows by this per second after adversary_start_s (a drifting liar) [m/s] (-100 .. 100) -->
+  <adversary_drift_mps>0</adversary_drift_mps>
+  <!-- simulated time the attack starts; before the end of the run [s] (0 .. 1e+06) -->
+  <adversary_start_s>0</adversary_start_s>
+  <!-- jam: probability that an exchange with an attacked agent is lost (0 .. 1) -->
+  <adversary_jam_loss>0.5</adversary_jam_loss>
+  <!-- replay/forge: injected frames per second per victim [Hz] (0 .. 1000) -->
+  <adversary_rate_hz>10</adversary_rate_hz>
+  <!-- replay: age of the frames resent [s] (0 .. 10000) -->
+  <adversary_delay_s>2</adversary_delay_s>
+  <!-- on: per-peer windowed innovation test; a peer whose ranges fail is excluded (not fused, still tested) and readmitted when they pass (off | on) -->
+  <peer_check>off</peer_check>
+  <!-- peer_check: ranges of one peer in the test window (1 .. 1000) -->
+  <peer_check_window>5</peer_check_window>
+  <!-- peer_check: exclude a peer when the NIS sum of its window exceeds peer_check_window times this (0.1 .. 1e+06) -->
+  <peer_check_nis>50</peer_check_nis>
+  <!-- peer_check: an excluded peer keeps every this-th of its ranging turns (probes that can readmit it); the others go to the next peer (1 .. 1000000) -->
+  <peer_check_probe>4</peer_check_probe>
 </parameters>

@@ -19,7 +19,8 @@ file(GLOB core_tests CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/beacons/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/reference/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/replay/test_*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/realflight/test_*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/realflight/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/adversary/test_*.cpp)
 add_executable(uwbsim_tests ${core_tests})
 target_include_directories(uwbsim_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(uwbsim_tests PRIVATE uwbsim_core GTest::gtest_main)

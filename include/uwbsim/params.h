@@ -138,6 +138,21 @@ struct Params {
   double real_takeoff_m = 0.2;   // the filter starts when the height source first exceeds this
   double real_rest_s = 1.0;      // the drone rests this long at the log's start (gyro bias, gravity)
   double real_flow_counts_per_rad = 488.3;  // flow counts per radian of the real PMW3901 (C N / theta by default)
+  // --- adversary and peer defences (issue 24, src/adversary/, docs/security.md) --
+  std::string adversary = "off";      // off|liar|replay|forge|range_offset|jam
+  std::string adversary_agents;       // comma-separated agent ids (the liars, or the impersonated)
+  double adversary_offset_m = 5.0;    // liar/forge: false position offset; range_offset: range change
+  double adversary_var_m2 = 0.0;      // liar/forge: claimed variance per axis; 0 = the true covariance
+  double adversary_angle_deg = 0.0;   // direction of the false offset
+  double adversary_drift_mps = 0.0;   // liar: the offset grows by this per second after the start
+  double adversary_start_s = 0.0;     // the attack starts at this simulated time
+  double adversary_jam_loss = 0.5;    // jam: loss probability of an exposed exchange
+  double adversary_rate_hz = 10.0;    // replay/forge: injected frames per second per victim
+  double adversary_delay_s = 2.0;     // replay: age of the resent frames
+  std::string peer_check = "off";     // off|on: the per-peer windowed NIS test (src/adversary/peer_check.h)
+  int peer_check_window = 5;          // ranges per peer in the window
+  double peer_check_nis = 50.0;       // block when the window's NIS sum exceeds window * this
+  int peer_check_probe = 4;           // an excluded peer gets every this-th of its ranging turns
 
   double dt_s() const { return 1.0 / sim_hz; }
 

@@ -30,6 +30,8 @@ enum class Purpose : uint64_t {
   kErrTwrDelay = 43,      // antenna delay, per radio (agent)
   kErrAttitude = 44,      // attitude error process, per agent
   kErrFlow = 45,          // flow scale and gyro errors, per agent
+  // The adversary model (issue 24, src/adversary/): drawn from only when adversary != off.
+  kAdversary = 50,  // jam losses (per dynamic anchor), injected frames (the bystander)
 };
 
 inline uint64_t splitmix64(uint64_t& x) {

@@ -22,6 +22,8 @@ namespace errors {
 class ErrorModel;
 }
 struct RobustSettings;
+struct AdversarySettings;
+struct PeerCheckSettings;
 
 enum class Coverage { kFull, kLimited };
 enum class EngineKind { kPool, kThreads, kSerial };
@@ -74,6 +76,8 @@ struct Scenario {
   std::shared_ptr<const channel::Channel> channel;  // the UWB channel (SPEC 3.6); null when channel=off
   std::shared_ptr<const RobustSettings> robust;     // robust updates (src/estimator/robust.h); mode off by default
   std::shared_ptr<const errors::ErrorModel> errors;  // errors that persist (issue 20); null when all are off
+  std::shared_ptr<const AdversarySettings> adversary;  // the attack (src/adversary/adversary.h); off by default
+  std::shared_ptr<const PeerCheckSettings> peer_check;  // the per-peer test (src/adversary/peer_check.h); off by default
 
   int n_agents() const { return prefs.agents; }
   int n_anchors() const { return static_cast<int>(prefs.anchors.size()); }

@@ -28,6 +28,16 @@ struct AgentResult {
   int64_t twr_no_reply_lost = 0, tdoa_lost = 0;
   // Robust updates (robust != off): rejected, down-weighted (|e| > k), applied by the recovery rule.
   int64_t robust_rejected = 0, robust_downweighted = 0, robust_recovered = 0;
+  // Peer defences (issue 24, docs/security.md): peer frames dropped for a bad MAC (forged) or a stale
+  // counter (replayed), ranges of excluded peers not fused (peer_check), and each exclusion episode.
+  int64_t frames_forged_dropped = 0, frames_replayed_dropped = 0, twr_excluded = 0;
+  int64_t frames_injected = 0;  // frames a bystander sent to this agent (adversary = replay | forge)
+  double peer_nis_max = 0;      // peer_check: the largest NIS of any peer's range (what the threshold is chosen on)
+  struct BlockedPeer {
+    int peer = -1;
+    double at_s = 0, until_s = -1;  // simulated seconds; until_s < 0: still excluded at the end
+  };
+  std::vector<BlockedPeer> blocked_peers;
 };
 
 struct GroupResult {
@@ -49,6 +59,9 @@ struct RunResult {
   bool oracle = false;              // oracle=on: the fields below are filled
   double oracle_rmse_m = 0, oracle_nees = 0, bound_m = 0, rmse_over_bound = 0;
   int64_t oracle_rejected = 0;      // measurements the oracle could not apply (degenerate geometry or gated)
+  // adversary != off or peer_check = on (issue 24): the summary's security keys are written.
+  bool security = false;
+  std::string adversary, peer_check;
 };
 
 /// A read-only view of one agent for observers (animation, telemetry).

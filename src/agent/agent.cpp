@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../adversary/peer_check.h"
 #include "../metrics/trace_hash.h"
 #include "../radio/channel/channel.h"
 #include "uwbsim/measurement.h"
@@ -89,13 +90,22 @@ namespace {
 void apply_twr(const Scenario& s, const EpochInput& in, AgentSim& a, const TwrDelivery& d, int64_t t) {
   Ekf& ekf = a.ekf;
   if (a.pw.on) {  // pairwise: our half of the joint update the responder already applied
-    const bool ok = pairwise_finish(s, a.pw, ekf, d, a.totals.counts);
+    const bool ok = pairwise_finish(s, a.pw, ekf, d, a.totals.counts, a.check, t);
     if (ok) a.last_peer = d.sender;
     if (in.record_events) a.events.push_back({t, MeasurementEvent::kTwr, a.id, d.sender, a.id, d.range_m, 0.0, ok});
     return;
   }
   double z = 0, r = 0;
   AgentResult& c = a.totals.counts;
+  if (s.peer_check->on) {  // issue 24: tested before the scheme weighs it; an excluded peer's range is not fused
+    const double nis = peer_nis(d.range_m, s.prefs.ekf_sigma_twr_m, ekf.px(), ekf.py(), ekf.pxx(), ekf.pxy(), ekf.pyy(),
+                                d.peer_x_m, d.peer_y_m, d.peer_pxx, d.peer_pxy, d.peer_pyy);
+    if (!peer_check(*s.peer_check, a.check, d.sender, t, s.prefs.sim_hz, nis)) {
+      ++c.twr_excluded;
+      if (in.record_events) a.events.push_back({t, MeasurementEvent::kTwr, a.id, d.sender, a.id, d.range_m, 0.0, false});
+      return;
+    }
+  }
   const TwrOutcome o = filter_twr(s, ekf, d, a.robust_twr, a.robust_counts, z, r);
   if (o == TwrOutcome::kSkipped) {
     ++c.twr_skipped;
@@ -239,9 +249,13 @@ void agent_act(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t, 
     const Kinematics& kin = a.vehicle->kin();
     a.pubs.push_back({kin.x_m, kin.y_m, a.ekf.px(), a.ekf.py(), a.ekf.pxx(), a.ekf.pxy(), a.ekf.pyy()});
     int to = 0;
-    if (a.twr.due(t, a.neighbours, in.ranging_all_peers, to)) {
+    bool due = a.twr.due(t, a.neighbours, in.ranging_all_peers, to);
+    // peer_check: an excluded peer's turn goes to the next peer, but for its probes (peer_check.h).
+    for (int tries = 0; due && s.peer_check->on && !peer_turn(*s.peer_check, a.check, to) && tries < s.n_agents(); ++tries)
+      due = a.twr.pass_on(a.neighbours, in.ranging_all_peers, to);
+    if (due) {
       a.requests.push_back({t, a.id, to, kin.x_m, kin.y_m});
-      if (a.pw.on && !pairwise_begin(a.pw, a.ekf, a.id, a.requests.back())) {
+      if (a.pw.on && !pairwise_begin(s, a.pw, a.ekf, a.id, a.requests.back())) {
         a.requests.pop_back();  // the previous exchange is still in flight
         ++a.totals.counts.twr_skipped;
       }

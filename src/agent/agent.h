@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "../adversary/peer_check.h"
 #include "../estimator/robust.h"
 #include "../metrics/metrics.h"
 #include "../radio/tdoa_anchor.h"
@@ -57,6 +58,7 @@ struct AgentSim {
   int last_peer = -1;                    // peer of the latest applied TWR update in the last epoch
   PairwiseLink pw;                       // cross-covariance factors, when the scheme tracks them (SPEC 5.2)
 
+  PeerCheckState check;                 // the per-peer consistency test (peer_check = on)
   RobustState robust_tdoa, robust_twr;  // the recovery rule's run of rejections, per stream
   RobustCounts robust_counts;           // copied into totals.counts at the end of each step
 

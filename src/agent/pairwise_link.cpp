@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "../adversary/adversary.h"
 #include "uwbsim/error.h"
 #include "uwbsim/scenario.h"
 
@@ -14,6 +15,22 @@ Ekf::Row row_of(const uwb_real* h) {
   Ekf::Row r;
   for (int i = 0; i < Ekf::kN; ++i) r(i) = h[i];
   return r;
+}
+
+// A liar's position and covariance in a v2 frame (floats); `cross` (n values: the position columns'
+// velocity/bias rows) are zeroed with a false covariance, so the claim stays a covariance.
+void lie_in(const AdversarySettings& adv, int64_t tick, float& x, float& y, float& pxx, float& pxy, float& pyy, float* cross,
+            int n) {
+  double dx = x, dy = y, cxx = pxx, cxy = pxy, cyy = pyy;
+  adv.lie(tick, dx, dy, cxx, cxy, cyy);
+  x = static_cast<float>(dx);
+  y = static_cast<float>(dy);
+  if (adv.var_m2 > 0) {
+    pxx = static_cast<float>(cxx);
+    pxy = static_cast<float>(cxy);
+    pyy = static_cast<float>(cyy);
+    for (int i = 0; i < n; ++i) cross[i] = 0.0f;
+  }
 }
 
 }  // namespace
@@ -56,7 +73,7 @@ void pairwise_applied(PairwiseLink& l, const PairwisePrior& p) {
   uwb_pw_private_update(&l.pw, p.k.data(), p.H.data());
 }
 
-bool pairwise_begin(PairwiseLink& l, const Ekf& ekf, int self, TwrRequest& req) {
+bool pairwise_begin(const Scenario& s, PairwiseLink& l, const Ekf& ekf, int self, TwrRequest& req) {
   l.pw.peers = l.peers.data();
   uwb_pw_request_t rq{};
   if (uwb_pw_begin(&l.pw, peer_index(self, req.to), l.seq++, ekf.x().data(), ekf.P().data(), &rq) != UWB_PW_OK)
@@ -64,6 +81,7 @@ bool pairwise_begin(PairwiseLink& l, const Ekf& ekf, int self, TwrRequest& req) 
   uwb_pw_req_a_msg_t a;
   uwb_pw_req_b_msg_t b;
   uwb_pw_request_to_wire(&rq, &a, &b);
+  if (s.adversary->lies(self, req.tick)) lie_in(*s.adversary, req.tick, a.x_m, a.y_m, a.pcol[0], a.pcol[1], a.pcol[2], a.pcol + 3, 8);
   // The DS-TWR timestamps of the Final are the radio's business; the simulator's range comes from the
   // true positions (SPEC 3.5), so they travel as zeros.
   if (uwb_pw_req_a_encode(&a, req.pw_frame_a.data(), req.pw_frame_a.size()) < 0 ||
@@ -76,7 +94,8 @@ bool pairwise_begin(PairwiseLink& l, const Ekf& ekf, int self, TwrRequest& req) 
 }
 
 TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& resp_ekf, AgentResult& resp_counts,
-                             PairwiseLink& req_link, const TwrRequest& r, TwrRefusal why, TwrDelivery& d) {
+                             PeerCheckState& resp_check, PairwiseLink& req_link, const TwrRequest& r, TwrRefusal why,
+                             TwrDelivery& d) {
   req_link.pw.peers = req_link.peers.data();
   resp_link.pw.peers = resp_link.peers.data();
   if (!r.pairwise) return why;
@@ -94,6 +113,15 @@ TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& re
     return TwrRefusal::kLink;
   }
   uwb_pw_observe(&resp_link.pw, a.h.sender_id, a.h.gen, a.h.flags);
+  if (s.peer_check->on) {  // the requester's claim against our estimate, before anything is committed
+    const double nis = peer_nis(d.range_m, s.prefs.ekf_sigma_twr_m, resp_ekf.px(), resp_ekf.py(), resp_ekf.pxx(),
+                                resp_ekf.pxy(), resp_ekf.pyy(), rq.x_m, rq.y_m, rq.pcol[0][0], rq.pcol[1][0], rq.pcol[1][1]);
+    if (!peer_check(*s.peer_check, resp_check, r.from, r.tick, s.prefs.sim_hz, nis)) {
+      ++resp_counts.twr_excluded;
+      uwb_pw_abort(&req_link.pw, 0);  // refused before committing: nothing changed at either end
+      return TwrRefusal::kExcluded;
+    }
+  }
   uwb_pw_report_t rep{};
   uwb_pw_scalar_t u{};
   const uwb_pw_status_t st = uwb_pw_respond(&resp_link.pw, &rq, d.range_m, s.prefs.ekf_sigma_twr_m, resp_ekf.x().data(),
@@ -110,6 +138,7 @@ TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& re
   }
   uwb_pw_report_msg_t m;
   uwb_pw_report_to_wire(&rep, &m);
+  if (s.adversary->lies(d.sender, r.tick)) lie_in(*s.adversary, r.tick, m.x_m, m.y_m, m.pxx_m2, m.pxy_m2, m.pyy_m2, nullptr, 0);
   if (uwb_pw_report_encode(&m, d.pw_report.data(), d.pw_report.size()) < 0) {
     uwb_pw_abort(&req_link.pw, 1);
     return TwrRefusal::kLink;
@@ -118,7 +147,8 @@ TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& re
   return TwrRefusal::kNone;
 }
 
-bool pairwise_finish(const Scenario& s, PairwiseLink& l, Ekf& ekf, const TwrDelivery& d, AgentResult& c) {
+bool pairwise_finish(const Scenario& s, PairwiseLink& l, Ekf& ekf, const TwrDelivery& d, AgentResult& c,
+                     PeerCheckState& check, int64_t tick) {
   l.pw.peers = l.peers.data();
   uwb_pw_report_msg_t m;
   if (uwb_pw_report_decode(d.pw_report.data(), d.pw_report.size(), &m) != 0) {
@@ -128,6 +158,15 @@ bool pairwise_finish(const Scenario& s, PairwiseLink& l, Ekf& ekf, const TwrDeli
   }
   uwb_pw_report_t rep{};
   uwb_pw_report_from_wire(&m, &rep);
+  if (s.peer_check->on && (rep.flags & UWB_PW_FLAG_COMMITTED)) {
+    const double nis = peer_nis(rep.range_m, s.prefs.ekf_sigma_twr_m, ekf.px(), ekf.py(), ekf.pxx(), ekf.pxy(), ekf.pyy(),
+                                rep.x_m, rep.y_m, rep.pxx_m2, rep.pxy_m2, rep.pyy_m2);
+    if (!peer_check(*s.peer_check, check, d.sender, tick, s.prefs.sim_hz, nis)) {
+      uwb_pw_abort(&l.pw, 1);  // as if the Report was lost: the pair resolves at the peer's next frame
+      ++c.twr_excluded;
+      return false;
+    }
+  }
   uwb_pw_scalar_t u{};
   if (uwb_pw_finish(&l.pw, &rep, s.prefs.ekf_sigma_twr_m, ekf.P().data(), &u) != UWB_PW_OK) {
     ++c.twr_skipped;  // refused by the peer, or our half degenerate (the peer's half stands)

@@ -9,6 +9,7 @@
 #include <optional>
 #include <vector>
 
+#include "../adversary/peer_check.h"
 #include "../radio/twr_measurement.h"
 #include "uwb_pairwise.h"
 #include "uwbsim/ekf.h"
@@ -43,16 +44,22 @@ void pairwise_applied(PairwiseLink& l, const PairwisePrior& p);
 
 /// Requester, at the request tick: snapshot and the two request frames into `req`. False (nothing sent)
 /// while the previous exchange is still in flight.
-bool pairwise_begin(PairwiseLink& l, const Ekf& ekf, int self, TwrRequest& req);
+/// A liar (adversary = liar) puts its false position and covariance in REQ_A.
+bool pairwise_begin(const Scenario& s, PairwiseLink& l, const Ekf& ekf, int self, TwrRequest& req);
 
 /// Radio medium, between epochs: the responder `resp` measured `d.range_m` for request `r` (why ==
 /// kNone) and applies its half to its EKF now; the report travels in `d`. A request that got no reply
-/// ends the requester's exchange. Returns the refusal to count (kLink if a frame did not decode).
+/// ends the requester's exchange. Returns the refusal to count (kLink if a frame did not decode). With
+/// peer_check on, the responder tests the request against `resp_check` first and refuses (kExcluded,
+/// nothing committed) while the requester is excluded; a lying responder puts its lie in the Report.
 TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& resp_ekf, AgentResult& resp_counts,
-                             PairwiseLink& req_link, const TwrRequest& r, TwrRefusal why, TwrDelivery& d);
+                             PeerCheckState& resp_check, PairwiseLink& req_link, const TwrRequest& r, TwrRefusal why,
+                             TwrDelivery& d);
 
 /// Requester, at the first EKF tick after the report arrived: our half into the EKF. Counts applied /
-/// skipped (refused by the peer, degenerate) in `c`; true if applied.
-bool pairwise_finish(const Scenario& s, PairwiseLink& l, Ekf& ekf, const TwrDelivery& d, AgentResult& c);
+/// skipped (refused by the peer, degenerate) in `c`; true if applied. With peer_check on, a committed
+/// Report from an excluded peer is tested, not fused: the exchange ends as if the Report was lost.
+bool pairwise_finish(const Scenario& s, PairwiseLink& l, Ekf& ekf, const TwrDelivery& d, AgentResult& c,
+                     PeerCheckState& check, int64_t tick);
 
 }  // namespace uwbsim

@@ -397,6 +397,31 @@ std::vector<Entry> make_table() {
        "--real-flight/--twin: the drone rests this long at the log's start (gyro bias and gravity are taken there)");
   real("real_flow_counts_per_rad", &Params::real_flow_counts_per_rad, "counts/rad", 1, 10000,
        "--real-flight/--twin with flow=on: PMW3901 counts per radian of flow the real-flight flow model uses");
+  // Adversary and peer defences (issue 24, src/adversary/, docs/security.md)
+  choice("adversary", &Params::adversary, "off|liar|replay|forge|range_offset|jam",
+         "attack on the inter-agent exchange (docs/security.md): liar: false position/covariance; replay: old frames resent; "
+         "forge: frames without the key; range_offset: ranges lengthened/shortened; jam: exchanges dropped");
+  text("adversary_agents", &Params::adversary_agents,
+       "comma-separated agent ids: the liars (liar), the agents whose links are attacked (range_offset, jam), or whose frames are "
+       "replayed/forged (replay, forge); at least one, not all");
+  real("adversary_offset_m", &Params::adversary_offset_m, "m", -1e4, 1e4,
+       "liar/forge: false position offset along adversary_angle_deg; range_offset: added to every attacked range");
+  real("adversary_var_m2", &Params::adversary_var_m2, "m^2", 0, 1e4,
+       "liar/forge: claimed position variance per axis (no correlation); 0 = the liar's true covariance (forge: 1e-4)");
+  real("adversary_angle_deg", &Params::adversary_angle_deg, "deg", -360, 360, "direction of the false position offset (0 = +x)");
+  real("adversary_drift_mps", &Params::adversary_drift_mps, "m/s", -100, 100,
+       "liar: the false offset grows by this per second after adversary_start_s (a drifting liar)");
+  real("adversary_start_s", &Params::adversary_start_s, "s", 0, 1e6, "simulated time the attack starts; before the end of the run");
+  real("adversary_jam_loss", &Params::adversary_jam_loss, "", 0, 1, "jam: probability that an exchange with an attacked agent is lost");
+  real("adversary_rate_hz", &Params::adversary_rate_hz, "Hz", 0, 1000, "replay/forge: injected frames per second per victim");
+  real("adversary_delay_s", &Params::adversary_delay_s, "s", 0, 1e4, "replay: age of the frames resent");
+  choice("peer_check", &Params::peer_check, "off|on",
+         "on: per-peer windowed innovation test; a peer whose ranges fail is excluded (not fused, still tested) and readmitted when they pass");
+  integer("peer_check_window", &Params::peer_check_window, "", 1, 1000, "peer_check: ranges of one peer in the test window");
+  real("peer_check_nis", &Params::peer_check_nis, "", 0.1, 1e6,
+       "peer_check: exclude a peer when the NIS sum of its window exceeds peer_check_window times this");
+  integer("peer_check_probe", &Params::peer_check_probe, "", 1, 1000000,
+          "peer_check: an excluded peer keeps every this-th of its ranging turns (probes that can readmit it); the others go to the next peer");
   return t;
 }
 

@@ -6,6 +6,8 @@
 #include <cstdio>
 
 #include "../errors/persistent_errors.h"
+#include "../adversary/adversary.h"
+#include "../adversary/peer_check.h"
 #include "../estimator/robust.h"
 #include "../radio/channel/channel.h"
 #include "../radio/tdoa_anchor.h"
@@ -104,6 +106,15 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
       }
     }
     s->robust = r;
+  }
+  s->adversary = compile_adversary(q, where);
+  {
+    auto c = std::make_shared<PeerCheckSettings>();
+    c->on = q.peer_check == "on";
+    c->window = q.peer_check_window;
+    c->nis_mean = q.peer_check_nis;
+    c->probe_every = q.peer_check_probe;
+    s->peer_check = c;
   }
   for (auto& [name, ids] : parse_groups(q, where)) s->groups.push_back({name, ids});
 

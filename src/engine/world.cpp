@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../adversary/adversary.h"
 #include "../beacons/central/central_step.h"
 #include "uwbsim/geometry.h"
 
@@ -62,25 +63,41 @@ void refresh_neighbours(World& w) {
   }
 }
 
+void answer_buckets(World& w, int64_t k, size_t total);
+void inject_frames(World& w, int64_t k);
+
 // The dynamic anchors answer epoch k's requests: bucketed by target once (O(n + requests)), each
 // bucket in (tick, requester) order so every anchor consumes its noise stream deterministically.
 void answer_requests(World& w, int64_t k) {
   const Scenario& s = w.S;
   const int n = s.n_agents();
-  const int64_t t0 = k * s.epoch_ticks;
   w.bucket_start.assign(static_cast<size_t>(n) + 1, 0);
   size_t total = 0;
   for (const AgentSim& a : w.agents) {
     for (const TwrRequest& r : a.requests) ++w.bucket_start[static_cast<size_t>(r.to) + 1];
     total += a.requests.size();
   }
-  if (total == 0) return;
+  w.touched.clear();
+  if (total > 0) answer_buckets(w, k, total);
+  if (w.bystander) inject_frames(w, k);
+  for (int i : w.touched) {
+    auto& in = w.agents[static_cast<size_t>(i)].inbox;
+    std::sort(in.begin(), in.end(), [](const TwrDelivery& x, const TwrDelivery& y) {
+      return x.deliver_tick != y.deliver_tick ? x.deliver_tick < y.deliver_tick : x.sender < y.sender;
+    });
+  }
+}
+
+// Every request of epoch k answered by its target, in (target, tick, requester) order.
+void answer_buckets(World& w, int64_t k, size_t total) {
+  const Scenario& s = w.S;
+  const int n = s.n_agents();
+  const int64_t t0 = k * s.epoch_ticks;
   for (int j = 0; j < n; ++j) w.bucket_start[static_cast<size_t>(j) + 1] += w.bucket_start[static_cast<size_t>(j)];
   w.bucket_fill.assign(w.bucket_start.begin(), w.bucket_start.end() - 1);
   w.bucketed.resize(total);
   for (const AgentSim& a : w.agents)  // requesters in id order, each in tick order
     for (const TwrRequest& r : a.requests) w.bucketed[static_cast<size_t>(w.bucket_fill[static_cast<size_t>(r.to)]++)] = r;
-  w.touched.clear();
   for (int j = 0; j < n; ++j) {
     const auto b = w.bucketed.begin() + w.bucket_start[static_cast<size_t>(j)];
     const auto e = w.bucketed.begin() + w.bucket_start[static_cast<size_t>(j) + 1];
@@ -92,29 +109,58 @@ void answer_requests(World& w, int64_t k) {
       const TwrRequest& r = *it;
       AgentSim& from = w.agents[static_cast<size_t>(r.from)];
       TwrDelivery d{};
-      TwrRefusal why = w.dyn[static_cast<size_t>(j)].answer(s, r, target.pubs[static_cast<size_t>(r.tick - t0)], neighbourhood, d);
+      PeerFrame frame;
+      TwrRefusal why = w.dyn[static_cast<size_t>(j)].answer(s, r, target.pubs[static_cast<size_t>(r.tick - t0)], neighbourhood,
+                                                            d, w.bystander ? &frame : nullptr);
       if (r.pairwise) {  // the responder applies its half now; the report rides in d (SPEC 5.2)
         AgentSim& resp = w.agents[static_cast<size_t>(j)];
-        why = pairwise_exchange(s, resp.pw, resp.ekf, resp.totals.counts, from.pw, r, why, d);
+        why = pairwise_exchange(s, resp.pw, resp.ekf, resp.totals.counts, resp.check, from.pw, r, why, d);
       }
       switch (why) {
         case TwrRefusal::kNone:
           if (from.inbox.empty()) w.touched.push_back(r.from);
           from.inbox.push_back(d);
+          if (w.bystander && !r.pairwise) w.bystander->overhear(r.from, d, frame);
           break;
         case TwrRefusal::kBudget: ++from.totals.counts.twr_no_reply_budget; break;
         case TwrRefusal::kOutOfRange: ++from.totals.counts.twr_no_reply_range; break;
         case TwrRefusal::kLink: ++from.totals.counts.twr_no_reply_range; break;
         case TwrRefusal::kLost: ++from.totals.counts.twr_no_reply_lost; break;
+        case TwrRefusal::kExcluded: break;  // counted by the responder (twr_excluded)
       }
     }
   }
-  for (int i : w.touched) {
-    auto& in = w.agents[static_cast<size_t>(i)].inbox;
-    std::sort(in.begin(), in.end(), [](const TwrDelivery& x, const TwrDelivery& y) {
-      return x.deliver_tick != y.deliver_tick ? x.deliver_tick < y.deliver_tick : x.sender < y.sender;
-    });
-  }
+}
+
+// adversary = replay | forge: the bystander's frames of epoch k + 1, opened by their victims like any
+// Final (src/radio/peer_link.h): what opens is delivered, what is refused is counted.
+void inject_frames(World& w, int64_t k) {
+  const Scenario& s = w.S;
+  const int64_t t0 = (k + 1) * s.epoch_ticks, t1 = t0 + s.epoch_ticks;
+  auto estimate = [&w](int j, double& x, double& y) {
+    const AgentSim& a = w.agents[static_cast<size_t>(j)];
+    x = a.pubs.empty() ? a.ekf.px() : a.pubs.back().est_x_m;
+    y = a.pubs.empty() ? a.ekf.py() : a.pubs.back().est_y_m;
+  };
+  auto emit = [&w](int victim, const TwrDelivery& sent, const PeerFrame& frame) {
+    AgentSim& v = w.agents[static_cast<size_t>(victim)];
+    ++v.totals.counts.frames_injected;
+    TwrDelivery d = sent;
+    PeerState st{};
+    uint8_t from = 0;
+    if (peer_link_open(frame, st, from) != PeerOpen::kOk) {
+      ++v.totals.counts.frames_forged_dropped;
+      return;
+    }
+    d.peer_x_m = st.x_m;
+    d.peer_y_m = st.y_m;
+    d.peer_pxx = st.pxx;
+    d.peer_pxy = st.pxy;
+    d.peer_pyy = st.pyy;
+    if (v.inbox.empty()) w.touched.push_back(victim);
+    v.inbox.push_back(d);
+  };
+  w.bystander->inject(s, t0, t1, estimate, emit);
 }
 
 }  // namespace
@@ -132,6 +178,8 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
     for (int j = 0; j < n; ++j) w->dyn.emplace_back(s, j);
   }
   w->neighbour_count.assign(static_cast<size_t>(n), n);
+  if (s.ranging && (s.adversary->mode == AdversaryMode::kReplay || s.adversary->mode == AdversaryMode::kForge))
+    w->bystander = std::make_unique<Bystander>(s);
   if (s.scheme->joint) w->joint = make_joint_filter(s, w->agents);
   if (s.prefs.oracle == "on") {
     std::vector<Ekf> initial;
@@ -165,6 +213,13 @@ RunResult world_results(const World& w) {
   t.reserve(w.agents.size());
   for (const AgentSim& a : w.agents) t.push_back(a.totals);
   RunResult r = finish_results(w.S, t);
+  r.adversary = w.S.prefs.adversary;
+  r.peer_check = w.S.prefs.peer_check;
+  r.security = r.adversary != "off" || r.peer_check != "off";
+  for (size_t i = 0; i < w.agents.size(); ++i) {  // the exclusion episodes of peer_check (issue 24)
+    for (const PeerBlock& b : w.agents[i].check.blocks) r.per_agent[i].blocked_peers.push_back({b.peer, b.at_s, b.until_s});
+    r.per_agent[i].peer_nis_max = w.agents[i].check.max_nis;
+  }
   if (w.reference) w.reference->fill(r);
   return r;
 }

@@ -14,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "../adversary/bystander.h"
 #include "../agent/agent.h"
 #include "../radio/tdoa_anchor.h"
 #include "../radio/twr_measurement.h"
@@ -40,6 +41,7 @@ struct World {
   std::vector<int> grid_next;
   std::unique_ptr<Reference> reference;  // oracle=on: the oracle and the bound, fed between epochs
   std::unique_ptr<CentralEkf> joint;     // scheme central: the one filter of the swarm (src/beacons/central/)
+  std::unique_ptr<Bystander> bystander;  // adversary = replay | forge (src/adversary/bystander.h)
 
   explicit World(const Scenario& s) : S(s) {}
   int64_t epochs() const { return (S.total_ticks + S.epoch_ticks - 1) / S.epoch_ticks; }

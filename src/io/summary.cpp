@@ -70,6 +70,21 @@ std::string summary_json(const RunResult& r) {
   // Exchanges asked for but never answered: over the peer's packet budget, or beyond twr_range_m.
   o << "  \"twr_no_reply_budget\": " << budget << ",\n";
   o << "  \"twr_no_reply_range\": " << range << ",\n";
+  if (r.security) {  // issue 24 (docs/security.md): the attack, the defences' drops and exclusions
+    int64_t forged = 0, replayed = 0, excluded = 0, episodes = 0;
+    for (const auto& a : r.per_agent) {
+      forged += a.frames_forged_dropped;
+      replayed += a.frames_replayed_dropped;
+      excluded += a.twr_excluded;
+      episodes += static_cast<int64_t>(a.blocked_peers.size());
+    }
+    o << "  \"adversary\": " << str(r.adversary) << ",\n";
+    o << "  \"peer_check\": " << str(r.peer_check) << ",\n";
+    o << "  \"frames_forged_dropped\": " << forged << ",\n";
+    o << "  \"frames_replayed_dropped\": " << replayed << ",\n";
+    o << "  \"twr_excluded\": " << excluded << ",\n";
+    o << "  \"exclusions\": " << episodes << ",\n";
+  }
   o << "  \"per_agent\": [\n";
   for (size_t i = 0; i < r.per_agent.size(); ++i) {
     const AgentResult& a = r.per_agent[i];
@@ -81,6 +96,17 @@ std::string summary_json(const RunResult& r) {
       << ", \"flow_rejected\": " << a.flow_rejected << ", \"flow_dropped\": " << a.flow_dropped << ", \"tdoa_lost\": " << a.tdoa_lost
       << ", \"twr_lost\": " << a.twr_no_reply_lost << ", \"robust_rejected\": " << a.robust_rejected
       << ", \"robust_downweighted\": " << a.robust_downweighted << ", \"robust_recovered\": " << a.robust_recovered;
+    if (r.security) {
+      o << ", \"frames_forged_dropped\": " << a.frames_forged_dropped << ", \"frames_replayed_dropped\": "
+        << a.frames_replayed_dropped << ", \"frames_injected\": " << a.frames_injected << ", \"twr_excluded\": " << a.twr_excluded
+        << ", \"peer_nis_max\": " << num(a.peer_nis_max) << ", \"blocked_peers\": [";
+      for (size_t k = 0; k < a.blocked_peers.size(); ++k) {
+        const AgentResult::BlockedPeer& b = a.blocked_peers[k];
+        o << (k ? ", " : "") << "{\"peer\": " << b.peer << ", \"at_s\": " << num(b.at_s)
+          << ", \"until_s\": " << (b.until_s < 0 ? std::string("null") : num(b.until_s)) << "}";
+      }
+      o << "]";
+    }
     if (r.oracle)
       o << ", \"oracle_rmse_m\": " << num(a.oracle_rmse_m) << ", \"oracle_nees\": " << num(a.oracle_nees)
         << ", \"bound_m\": " << num(a.bound_m) << ", \"rmse_over_bound\": " << num(a.rmse_over_bound);

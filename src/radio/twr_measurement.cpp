@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "../adversary/adversary.h"
 #include "channel/channel.h"
 #include "channel/clock_drift.h"
 #include "../errors/persistent_errors.h"
@@ -17,10 +18,11 @@ DynamicAnchor::DynamicAnchor(const Scenario& s, int id)
     : id_(id),
       noise_(s.prefs.seed, kDynamicAnchorEntity + static_cast<uint64_t>(id), Purpose::kTwrNoise),
       channel_error_(s.prefs.seed, kDynamicAnchorEntity + static_cast<uint64_t>(id), Purpose::kChannelTwr),
-      channel_loss_(s.prefs.seed, kDynamicAnchorEntity + static_cast<uint64_t>(id), Purpose::kChannelLoss) {}
+      channel_loss_(s.prefs.seed, kDynamicAnchorEntity + static_cast<uint64_t>(id), Purpose::kChannelLoss),
+      jam_(s.prefs.seed, kDynamicAnchorEntity + static_cast<uint64_t>(id), Purpose::kAdversary) {}
 
 TwrRefusal DynamicAnchor::answer(const Scenario& s, const TwrRequest& r, const AgentPub& pub, int neighbours,
-                                 TwrDelivery& out) {
+                                 TwrDelivery& out, PeerFrame* on_air) {
   const Params& p = s.prefs;
   // Token bucket for budget/|neighbourhood| packets per second: it holds one second of budget,
   // so no one-second window carries more than the budget plus the bucket's start.
@@ -48,13 +50,22 @@ TwrRefusal DynamicAnchor::answer(const Scenario& s, const TwrRequest& r, const A
     out.range_m = dist + noise_.normal(p.sigma_twr_m);
   }
   if (s.errors) out.range_m += s.errors->twr_bias_m(r.from, id_);  // issue 20: the radios' antenna delays
+  const AdversarySettings& adv = *s.adversary;  // issue 24: nothing changes with adversary = off
+  if (adv.jams(r.from, id_, r.tick) && jam_.uniform() < adv.jam_loss) return TwrRefusal::kLost;
+  out.range_m = adv.range_m(r.from, id_, r.tick, out.range_m);
   // The ids are the message's 8-bit address fields; the simulator delivers by index, so they wrap
   // harmlessly for swarms above 256.
   PeerState peer{};
   if (r.pairwise) return TwrRefusal::kNone;  // the pairwise exchange carries its own v2 frames (SPEC 5.2)
-  if (!peer_link_transfer(static_cast<uint8_t>(id_ & 0xFF), static_cast<uint8_t>(r.from & 0xFF), seq_++,
-                          s.scheme->peer_covariance, {pub.est_x_m, pub.est_y_m, pub.pxx, pub.pxy, pub.pyy}, peer))
+  PeerState sent{pub.est_x_m, pub.est_y_m, pub.pxx, pub.pxy, pub.pyy};
+  if (adv.lies(id_, r.tick)) adv.lie(r.tick, sent.x_m, sent.y_m, sent.pxx, sent.pxy, sent.pyy);
+  PeerFrame frame;
+  uint8_t from_id = 0;
+  if (!peer_link_seal(static_cast<uint8_t>(id_ & 0xFF), static_cast<uint8_t>(r.from & 0xFF), seq_++,
+                      s.scheme->peer_covariance, sent, frame) ||
+      peer_link_open(frame, peer, from_id) != PeerOpen::kOk)
     return TwrRefusal::kLink;
+  if (on_air) *on_air = frame;
   out.peer_x_m = peer.x_m;
   out.peer_y_m = peer.y_m;
   out.peer_pxx = peer.pxx;
@@ -71,6 +82,15 @@ TwrScheduler::TwrScheduler(const Scenario& s, int id) : id_(id), n_(s.n_agents()
 bool TwrScheduler::due(int64_t t, const std::vector<int>& neighbours, bool all, int& to) {
   if (static_cast<double>(t) < next_tick_) return false;
   next_tick_ += period_ticks_;
+  return pick(neighbours, all, to);
+}
+
+bool TwrScheduler::pass_on(const std::vector<int>& neighbours, bool all, int& to) {
+  const int was = to;
+  return pick(neighbours, all, to) && to != was;
+}
+
+bool TwrScheduler::pick(const std::vector<int>& neighbours, bool all, int& to) {
   if (all) {
     to = rr_next_;
     rr_next_ = (rr_next_ + 1) % n_;

@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "peer_link.h"
 #include "uwb_peer_msg.h"
 
 #include "uwbsim/rng.h"
@@ -45,7 +46,8 @@ struct TwrDelivery {
 };
 
 /// Why a request got no reply (counted per requester).
-enum class TwrRefusal { kNone, kBudget, kOutOfRange, kLink, kLost };  // kLost: the UWB channel (SPEC 3.6)
+// kLost: the UWB channel (SPEC 3.6) or a jammer; kExcluded: the responder excludes the requester (peer_check).
+enum class TwrRefusal { kNone, kBudget, kOutOfRange, kLink, kLost, kExcluded };
 
 /// The responder side of agent j: its range-noise stream and its packet budget.
 class DynamicAnchor {
@@ -53,13 +55,16 @@ class DynamicAnchor {
   DynamicAnchor() = default;
   DynamicAnchor(const Scenario& s, int id);
   /// Answers one request (requests must come in (tick, from) order). `pub` is j's state at the
-  /// request tick; `neighbours` the size of j's neighbourhood (the peers sharing its budget).
-  TwrRefusal answer(const Scenario& s, const TwrRequest& r, const AgentPub& pub, int neighbours, TwrDelivery& out);
+  /// request tick; `neighbours` the size of j's neighbourhood (the peers sharing its budget). `on_air`
+  /// (optional) gets the v1 frame sent (what a bystander records, src/adversary/bystander.h).
+  TwrRefusal answer(const Scenario& s, const TwrRequest& r, const AgentPub& pub, int neighbours, TwrDelivery& out,
+                    PeerFrame* on_air = nullptr);
 
  private:
   int id_ = 0;
   Rng noise_;
   Rng channel_error_, channel_loss_;  // the UWB channel's streams (drawn from only when it is on)
+  Rng jam_;                           // the jammer's losses (adversary = jam only)
   double tokens_ = 1.0;
   int64_t last_tick_ = 0;
   uint8_t seq_ = 0;
@@ -73,8 +78,12 @@ class TwrScheduler {
   /// True if a request is due at tick t; then `to` is the next peer in round-robin order among
   /// `neighbours` (sorted ids, i excluded), or among all agents when `all` is set.
   bool due(int64_t t, const std::vector<int>& neighbours, bool all, int& to);
+  /// After due(): the round-robin's next peer instead of `to` (the slot is given on; issue 24's
+  /// peer_check skips an excluded peer so). False if there is no other peer.
+  bool pass_on(const std::vector<int>& neighbours, bool all, int& to);
 
  private:
+  bool pick(const std::vector<int>& neighbours, bool all, int& to);  // the next peer in round-robin order
   int id_ = 0, n_ = 1;
   double period_ticks_ = 0, next_tick_ = 0;
   int rr_next_ = 0;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "../../adversary/peer_check.h"
 #include "central_step.h"
 #include "uwbsim/error.h"
 #include "uwbsim/measurement.h"
@@ -85,6 +86,15 @@ void central_step(World& w, int64_t k) {
       for (int i = 0; i < n; ++i) {
         AgentSim& a = w.agents[static_cast<size_t>(i)];
         for (const TwrDelivery& d : a.twr_pending) {
+          if (s.peer_check->on) {  // issue 24: the same per-peer test on the joint filter's blocks
+            const double nis = peer_nis(d.range_m, p.ekf_sigma_twr_m, f.px(i), f.py(i), f.pxx(i), f.pxy(i), f.pyy(i),
+                                        f.px(d.sender), f.py(d.sender), f.pxx(d.sender), f.pxy(d.sender), f.pyy(d.sender));
+            if (!peer_check(*s.peer_check, a.check, d.sender, t, p.sim_hz, nis)) {
+              ++a.totals.counts.twr_excluded;
+              if (in.record_events) a.events.push_back({t, MeasurementEvent::kTwr, i, d.sender, i, d.range_m, r_twr, false});
+              continue;
+            }
+          }
           // d = |p_i - p_j| + n: one scalar update of both blocks (H_i = u^T, H_j = -u^T), R = sigma_twr^2.
           const bool ok = f.update_range(i, d.sender, d.range_m, r_twr, p.gate_sigma) == UpdateOutcome::kApplied;
           if (ok) {
