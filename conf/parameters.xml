@@ -263,12 +263,14 @@
   <adversary_rate_hz>10</adversary_rate_hz>
   <!-- replay: age of the frames resent [s] (0 .. 10000) -->
   <adversary_delay_s>2</adversary_delay_s>
+  <!-- on: every v1 peer frame carries a frame counter and a SipHash-2-4 tag under the swarm key (firmware/include/uwb_auth.h); forged and replayed frames are dropped and counted; off: the CRC only (the drone before issue 24) (on | off) -->
+  <peer_auth>on</peer_auth>
   <!-- on: per-peer windowed innovation test; a peer whose ranges fail is excluded (not fused, still tested) and readmitted when they pass (off | on) -->
   <peer_check>off</peer_check>
   <!-- peer_check: ranges of one peer in the test window (1 .. 1000) -->
   <peer_check_window>5</peer_check_window>
   <!-- peer_check: exclude a peer when the NIS sum of its window exceeds peer_check_window times this (0.1 .. 1e+06) -->
-  <peer_check_nis>50</peer_check_nis>
+  <peer_check_nis>20</peer_check_nis>
   <!-- peer_check: an excluded peer keeps every this-th of its ranging turns (probes that can readmit it); the others go to the next peer (1 .. 1000000) -->
   <peer_check_probe>4</peer_check_probe>
 </parameters>

@@ -149,9 +149,10 @@ struct Params {
   double adversary_jam_loss = 0.5;    // jam: loss probability of an exposed exchange
   double adversary_rate_hz = 10.0;    // replay/forge: injected frames per second per victim
   double adversary_delay_s = 2.0;     // replay: age of the resent frames
+  std::string peer_auth = "on";       // on|off: MAC (SipHash-2-4) and counter on every v1 peer frame, as on the drone
   std::string peer_check = "off";     // off|on: the per-peer windowed NIS test (src/adversary/peer_check.h)
   int peer_check_window = 5;          // ranges per peer in the window
-  double peer_check_nis = 50.0;       // block when the window's NIS sum exceeds window * this
+  double peer_check_nis = 20.0;       // block when the window's NIS sum exceeds window * this (docs/security.md)
   int peer_check_probe = 4;           // an excluded peer gets every this-th of its ranging turns
 
   double dt_s() const { return 1.0 / sim_hz; }

@@ -24,6 +24,7 @@ class ErrorModel;
 struct RobustSettings;
 struct AdversarySettings;
 struct PeerCheckSettings;
+struct PeerAuth;
 
 enum class Coverage { kFull, kLimited };
 enum class EngineKind { kPool, kThreads, kSerial };
@@ -78,6 +79,7 @@ struct Scenario {
   std::shared_ptr<const errors::ErrorModel> errors;  // errors that persist (issue 20); null when all are off
   std::shared_ptr<const AdversarySettings> adversary;  // the attack (src/adversary/adversary.h); off by default
   std::shared_ptr<const PeerCheckSettings> peer_check;  // the per-peer test (src/adversary/peer_check.h); off by default
+  std::shared_ptr<const PeerAuth> auth;                 // peer-frame MAC and counter (src/radio/peer_link.h); on by default
 
   int n_agents() const { return prefs.agents; }
   int n_anchors() const { return static_cast<int>(prefs.anchors.size()); }

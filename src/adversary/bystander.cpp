@@ -14,7 +14,9 @@ Bystander::Bystander(const Scenario& s)
     : next_tick_(static_cast<size_t>(s.n_agents()), s.adversary->start_tick),
       rng_(s.prefs.seed, kBystanderEntity, Purpose::kAdversary) {}
 
-void Bystander::overhear(int dest, const TwrDelivery& d, const PeerFrame& frame) { captured_.push_back({dest, d, frame}); }
+void Bystander::overhear(const Scenario& s, int dest, const TwrDelivery& d, const PeerFrame& frame) {
+  if (s.adversary->mode == AdversaryMode::kReplay && s.adversary->involves(d.sender)) captured_.push_back({dest, d, frame});
+}
 
 void Bystander::inject(const Scenario& s, int64_t t0, int64_t t1, const Estimate& estimate, const Emit& emit) {
   const AdversarySettings& adv = *s.adversary;
@@ -46,8 +48,10 @@ void Bystander::inject(const Scenario& s, int64_t t0, int64_t t1, const Estimate
       // victim expects from j's true broadcast, so the innovation is the offset's projection.
       PeerState claim{jx + adv.offset_m * std::cos(adv.angle_rad), jy + adv.offset_m * std::sin(adv.angle_rad),
                       adv.var_m2 > 0 ? adv.var_m2 : 1e-4, 0.0, adv.var_m2 > 0 ? adv.var_m2 : 1e-4};
-      PeerFrame f;
-      if (!peer_link_seal(static_cast<uint8_t>(j & 0xFF), static_cast<uint8_t>(v & 0xFF), seq_++, true, claim, f)) continue;
+      PeerFrame f;  // sealed without the key: the codec's CRC, then a trailer it cannot compute
+      if (!peer_link_seal(PeerAuth{}, static_cast<uint8_t>(j & 0xFF), static_cast<uint8_t>(v & 0xFF), seq_++, true, claim, 0, 0, f))
+        continue;
+      peer_link_forge_trailer(*s.auth, f, rng_);
       TwrDelivery d{};
       d.deliver_tick = next;
       d.sender = j;

@@ -20,7 +20,7 @@ class Bystander {
  public:
   explicit Bystander(const Scenario& s);
   /// A Final `d` (on air as `frame`) that d.sender sent to `dest`: recorded when replay targets d.sender.
-  void overhear(int dest, const TwrDelivery& d, const PeerFrame& frame);
+  void overhear(const Scenario& s, int dest, const TwrDelivery& d, const PeerFrame& frame);
   /// The frames it sends with delivery ticks in [t0, t1), in tick order: emit(victim, delivery, frame).
   /// `estimate(j, x, y)` is what agent j broadcast last (forge: the impersonated and the victim's).
   using Emit = std::function<void(int victim, const TwrDelivery& d, const PeerFrame& frame)>;

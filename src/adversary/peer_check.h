@@ -14,9 +14,11 @@
 //             round-robin (the others go to the next peer), so the slots it would waste serve the
 //             honest peers while it is still tested often enough to come back;
 //   readmit:  the window is full and its sum is back under window * nis_mean.
-// nis_mean is far above chi2's mean of 1 because the simple, CU and CI-CU schemes are
-// over-confident (SPEC 5: NEES 40-160): its default comes from the false-exclusion rate measured
-// in honest runs (docs/security.md).
+// nis_mean = 20 (a window sum of 100 for 5 ranges; chi2(5) passes it with probability 5e-20) is far
+// above chi2's mean of 1 because the range innovations of the simple, CU and CI-CU schemes are not
+// chi2 (their filters are over-confident, SPEC 5; their largest honest NIS is 12-27 in 10 runs of
+// 8 agents): the default is the lowest of {10, 20} with no false exclusion in 30 honest runs of every
+// scheme (docs/security.md); a liar 5 m off with variance 1e-6 scores ~1000 per range.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -26,7 +28,7 @@ namespace uwbsim {
 struct PeerCheckSettings {
   bool on = false;
   int window = 5;
-  double nis_mean = 50;
+  double nis_mean = 20;
   int probe_every = 4;
 };
 

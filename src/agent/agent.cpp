@@ -255,6 +255,7 @@ void agent_act(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t, 
       due = a.twr.pass_on(a.neighbours, in.ranging_all_peers, to);
     if (due) {
       a.requests.push_back({t, a.id, to, kin.x_m, kin.y_m});
+      a.requests.back().ctr = ++a.request_ctr;
       if (a.pw.on && !pairwise_begin(s, a.pw, a.ekf, a.id, a.requests.back())) {
         a.requests.pop_back();  // the previous exchange is still in flight
         ++a.totals.counts.twr_skipped;

@@ -59,6 +59,8 @@ struct AgentSim {
   PairwiseLink pw;                       // cross-covariance factors, when the scheme tracks them (SPEC 5.2)
 
   PeerCheckState check;                 // the per-peer consistency test (peer_check = on)
+  PeerRx rx;                            // replay windows of the peers whose frames it opened (peer_auth = on)
+  uint32_t request_ctr = 0;             // frame counter of its requests (the replies are bound to it)
   RobustState robust_tdoa, robust_twr;  // the recovery rule's run of rejections, per stream
   RobustCounts robust_counts;           // copied into totals.counts at the end of each step
 

@@ -415,6 +415,9 @@ std::vector<Entry> make_table() {
   real("adversary_jam_loss", &Params::adversary_jam_loss, "", 0, 1, "jam: probability that an exchange with an attacked agent is lost");
   real("adversary_rate_hz", &Params::adversary_rate_hz, "Hz", 0, 1000, "replay/forge: injected frames per second per victim");
   real("adversary_delay_s", &Params::adversary_delay_s, "s", 0, 1e4, "replay: age of the frames resent");
+  choice("peer_auth", &Params::peer_auth, "on|off",
+         "on: every v1 peer frame carries a frame counter and a SipHash-2-4 tag under the swarm key (firmware/include/uwb_auth.h); "
+         "forged and replayed frames are dropped and counted; off: the CRC only (the drone before issue 24)");
   choice("peer_check", &Params::peer_check, "off|on",
          "on: per-peer windowed innovation test; a peer whose ranges fail is excluded (not fused, still tested) and readmitted when they pass");
   integer("peer_check_window", &Params::peer_check_window, "", 1, 1000, "peer_check: ranges of one peer in the test window");

@@ -10,8 +10,10 @@
 #include "../adversary/peer_check.h"
 #include "../estimator/robust.h"
 #include "../radio/channel/channel.h"
+#include "../radio/peer_link.h"
 #include "../radio/tdoa_anchor.h"
 #include "uwbsim/error.h"
+#include "uwbsim/rng.h"
 
 namespace uwbsim {
 
@@ -115,6 +117,19 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
     c->nis_mean = q.peer_check_nis;
     c->probe_every = q.peer_check_probe;
     s->peer_check = c;
+  }
+  {
+    // The swarm key: provisioned to every member alike (scripts/crazyflie/swarm_config.py on the drones); here
+    // drawn from the run seed, so a run is reproducible. A bystander never has it (src/adversary/bystander.h).
+    auto a = std::make_shared<PeerAuth>();
+    a->on = q.peer_auth == "on";
+    uint8_t key[UWB_AUTH_KEY_BYTES];
+    for (unsigned i = 0; i < UWB_AUTH_KEY_BYTES; i += 8) {
+      const uint64_t w = hash3(q.seed, 0x5EC24u, i);
+      for (unsigned b = 0; b < 8; ++b) key[i + b] = static_cast<uint8_t>(w >> (8 * b));
+    }
+    uwb_auth_key_from_bytes(&a->key, key);
+    s->auth = a;
   }
   for (auto& [name, ids] : parse_groups(q, where)) s->groups.push_back({name, ids});
 

@@ -107,11 +107,11 @@ void answer_buckets(World& w, int64_t k, size_t total) {
     const int neighbourhood = w.neighbour_count[static_cast<size_t>(j)];
     for (auto it = b; it != e; ++it) {
       const TwrRequest& r = *it;
-      AgentSim& from = w.agents[static_cast<size_t>(r.from)];
       TwrDelivery d{};
       PeerFrame frame;
+      AgentSim& from = w.agents[static_cast<size_t>(r.from)];
       TwrRefusal why = w.dyn[static_cast<size_t>(j)].answer(s, r, target.pubs[static_cast<size_t>(r.tick - t0)], neighbourhood,
-                                                            d, w.bystander ? &frame : nullptr);
+                                                            d, &from.rx, w.bystander ? &frame : nullptr);
       if (r.pairwise) {  // the responder applies its half now; the report rides in d (SPEC 5.2)
         AgentSim& resp = w.agents[static_cast<size_t>(j)];
         why = pairwise_exchange(s, resp.pw, resp.ekf, resp.totals.counts, resp.check, from.pw, r, why, d);
@@ -120,7 +120,7 @@ void answer_buckets(World& w, int64_t k, size_t total) {
         case TwrRefusal::kNone:
           if (from.inbox.empty()) w.touched.push_back(r.from);
           from.inbox.push_back(d);
-          if (w.bystander && !r.pairwise) w.bystander->overhear(r.from, d, frame);
+          if (w.bystander && !r.pairwise) w.bystander->overhear(s, r.from, d, frame);
           break;
         case TwrRefusal::kBudget: ++from.totals.counts.twr_no_reply_budget; break;
         case TwrRefusal::kOutOfRange: ++from.totals.counts.twr_no_reply_range; break;
@@ -142,13 +142,18 @@ void inject_frames(World& w, int64_t k) {
     x = a.pubs.empty() ? a.ekf.px() : a.pubs.back().est_x_m;
     y = a.pubs.empty() ? a.ekf.py() : a.pubs.back().est_y_m;
   };
-  auto emit = [&w](int victim, const TwrDelivery& sent, const PeerFrame& frame) {
+  auto emit = [&w, &s](int victim, const TwrDelivery& sent, const PeerFrame& frame) {
     AgentSim& v = w.agents[static_cast<size_t>(victim)];
     ++v.totals.counts.frames_injected;
     TwrDelivery d = sent;
     PeerState st{};
-    uint8_t from = 0;
-    if (peer_link_open(frame, st, from) != PeerOpen::kOk) {
+    // Checked against the victim's latest request: the one a reply would answer.
+    const PeerOpen o = peer_link_open(*s.auth, frame, d.sender, v.request_ctr, v.rx, st);
+    if (o == PeerOpen::kReplayed) {
+      ++v.totals.counts.frames_replayed_dropped;
+      return;
+    }
+    if (o != PeerOpen::kOk) {  // a bad tag (or a frame that does not decode)
       ++v.totals.counts.frames_forged_dropped;
       return;
     }

@@ -1,9 +1,13 @@
 #include "peer_link.h"
 
+#include <algorithm>
+
+#include "uwbsim/rng.h"
+
 namespace uwbsim {
 
-bool peer_link_seal(uint8_t sender_id, uint8_t dest_id, uint8_t seq, bool with_covariance, const PeerState& in,
-                    PeerFrame& out) {
+bool peer_link_seal(const PeerAuth& auth, uint8_t sender_id, uint8_t dest_id, uint8_t seq, bool with_covariance,
+                    const PeerState& in, uint32_t ctr, uint32_t reply_to, PeerFrame& out) {
   uwb_peer_msg_t m{};
   m.sender_id = sender_id;
   m.dest_id = dest_id;
@@ -20,22 +24,54 @@ bool peer_link_seal(uint8_t sender_id, uint8_t dest_id, uint8_t seq, bool with_c
   const int len = uwb_peer_msg_encode(&m, out.bytes.data(), out.bytes.size());
   if (len < 0) return false;
   out.len = static_cast<uint8_t>(len);
+  if (!auth.on) return true;
+  const int n = uwb_auth_seal(&auth.key, out.bytes.data(), static_cast<size_t>(len), out.bytes.size(), ctr, reply_to);
+  if (n < 0) return false;
+  out.len = static_cast<uint8_t>(n);
   return true;
 }
 
-PeerOpen peer_link_open(const PeerFrame& f, PeerState& out, uint8_t& sender_id) {
+PeerOpen peer_link_open(const PeerAuth& auth, const PeerFrame& f, int sender, uint32_t reply_to, PeerRx& rx,
+                        PeerState& out) {
+  size_t body = f.len;
+  uwb_replay_t* win = nullptr;
+  uint32_t ctr = 0;
+  if (auth.on) {
+    auto it = std::lower_bound(rx.windows.begin(), rx.windows.end(), sender,
+                               [](const std::pair<int, uwb_replay_t>& w, int s) { return w.first < s; });
+    if (it == rx.windows.end() || it->first != sender) it = rx.windows.insert(it, {sender, uwb_replay_t{}});
+    win = &it->second;
+    if (uwb_replay_check(win, uwb_auth_peek_ctr(f.bytes.data(), f.len)) != 0) return PeerOpen::kReplayed;
+    const int b = uwb_auth_open(&auth.key, f.bytes.data(), f.len, reply_to, &ctr);
+    if (b == UWB_AUTH_ERR_FORGED) return PeerOpen::kForged;
+    if (b < 0) return PeerOpen::kMalformed;
+    body = static_cast<size_t>(b);
+  }
   uwb_peer_msg_t r{};
-  if (uwb_peer_msg_decode(f.bytes.data(), f.len, &r) != 0) return PeerOpen::kMalformed;
+  if (uwb_peer_msg_decode(f.bytes.data(), body, &r) != 0) return PeerOpen::kMalformed;
+  if (win) uwb_replay_accept(win, ctr);  // only a frame with a good tag that decodes moves the window
   out = {r.x_m, r.y_m, r.pxx_m2, r.pxy_m2, r.pyy_m2};
-  sender_id = r.sender_id;
   return PeerOpen::kOk;
+}
+
+void peer_link_forge_trailer(const PeerAuth& auth, PeerFrame& f, Rng& rng) {
+  if (!auth.on) return;  // without authentication the CRC the codec wrote is all a receiver checks
+  const size_t body = f.len;
+  if (body + UWB_AUTH_TRAILER_BYTES > f.bytes.size()) return;
+  const uint64_t ctr = (rng.next_u64() & 0x7FFFFFFFu) | 0x40000000u;  // far ahead: passes any window
+  const uint64_t tag = rng.next_u64();
+  for (unsigned i = 0; i < UWB_AUTH_CTR_BYTES; ++i) f.bytes[body + i] = static_cast<uint8_t>(ctr >> (8 * i));
+  for (unsigned i = 0; i < UWB_AUTH_TAG_BYTES; ++i)
+    f.bytes[body + UWB_AUTH_CTR_BYTES + i] = static_cast<uint8_t>(tag >> (8 * i));
+  f.len = static_cast<uint8_t>(body + UWB_AUTH_TRAILER_BYTES);
 }
 
 bool peer_link_transfer(uint8_t sender_id, uint8_t dest_id, uint8_t seq, bool with_covariance, const PeerState& in,
                         PeerState& out) {
   PeerFrame f;
-  uint8_t from = 0;
-  return peer_link_seal(sender_id, dest_id, seq, with_covariance, in, f) && peer_link_open(f, out, from) == PeerOpen::kOk;
+  PeerRx rx;
+  return peer_link_seal(PeerAuth{}, sender_id, dest_id, seq, with_covariance, in, 0, 0, f) &&
+         peer_link_open(PeerAuth{}, f, sender_id, 0, rx, out) == PeerOpen::kOk;
 }
 
 }  // namespace uwbsim

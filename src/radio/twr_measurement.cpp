@@ -22,7 +22,7 @@ DynamicAnchor::DynamicAnchor(const Scenario& s, int id)
       jam_(s.prefs.seed, kDynamicAnchorEntity + static_cast<uint64_t>(id), Purpose::kAdversary) {}
 
 TwrRefusal DynamicAnchor::answer(const Scenario& s, const TwrRequest& r, const AgentPub& pub, int neighbours,
-                                 TwrDelivery& out, PeerFrame* on_air) {
+                                 TwrDelivery& out, PeerRx* rx, PeerFrame* on_air) {
   const Params& p = s.prefs;
   // Token bucket for budget/|neighbourhood| packets per second: it holds one second of budget,
   // so no one-second window carries more than the budget plus the bucket's start.
@@ -60,10 +60,11 @@ TwrRefusal DynamicAnchor::answer(const Scenario& s, const TwrRequest& r, const A
   PeerState sent{pub.est_x_m, pub.est_y_m, pub.pxx, pub.pxy, pub.pyy};
   if (adv.lies(id_, r.tick)) adv.lie(r.tick, sent.x_m, sent.y_m, sent.pxx, sent.pxy, sent.pyy);
   PeerFrame frame;
-  uint8_t from_id = 0;
-  if (!peer_link_seal(static_cast<uint8_t>(id_ & 0xFF), static_cast<uint8_t>(r.from & 0xFF), seq_++,
-                      s.scheme->peer_covariance, sent, frame) ||
-      peer_link_open(frame, peer, from_id) != PeerOpen::kOk)
+  PeerRx fresh;
+  const PeerAuth& auth = *s.auth;
+  if (!peer_link_seal(auth, static_cast<uint8_t>(id_ & 0xFF), static_cast<uint8_t>(r.from & 0xFF), seq_++,
+                      s.scheme->peer_covariance, sent, auth.on ? uwb_auth_tx_next(&tx_) : 0, r.ctr, frame) ||
+      peer_link_open(auth, frame, id_, r.ctr, rx ? *rx : fresh, peer) != PeerOpen::kOk)
     return TwrRefusal::kLink;
   if (on_air) *on_air = frame;
   out.peer_x_m = peer.x_m;

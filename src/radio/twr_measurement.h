@@ -29,6 +29,7 @@ struct TwrRequest {
   int64_t tick;
   int from, to;
   double true_x_m, true_y_m;
+  uint32_t ctr = 0;  // the requester's frame counter of this request: the reply is bound to it (uwb_auth.h)
   // Pairwise scheme (SPEC 5.2): the requester's Poll and Final payloads, v2 frames (uwb_peer_msg.h).
   bool pairwise = false;
   std::array<uint8_t, UWB_PW_REQ_A_BYTES> pw_frame_a{};
@@ -57,8 +58,9 @@ class DynamicAnchor {
   /// Answers one request (requests must come in (tick, from) order). `pub` is j's state at the
   /// request tick; `neighbours` the size of j's neighbourhood (the peers sharing its budget). `on_air`
   /// (optional) gets the v1 frame sent (what a bystander records, src/adversary/bystander.h).
+  /// `rx`: the requester's replay windows (null: a fresh set, for tests).
   TwrRefusal answer(const Scenario& s, const TwrRequest& r, const AgentPub& pub, int neighbours, TwrDelivery& out,
-                    PeerFrame* on_air = nullptr);
+                    PeerRx* rx = nullptr, PeerFrame* on_air = nullptr);
 
  private:
   int id_ = 0;
@@ -68,6 +70,7 @@ class DynamicAnchor {
   double tokens_ = 1.0;
   int64_t last_tick_ = 0;
   uint8_t seq_ = 0;
+  uwb_auth_tx_t tx_{1, UINT32_MAX};  // frame counter of its replies (peer_auth = on)
 };
 
 /// The requester side of agent i: when to range next and with whom.

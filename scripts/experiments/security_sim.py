@@ -1,0 +1,193 @@
+#!/usr/bin/env python3
+"""Peers that lie and frames that are forged, in the simulator (issue 24 items 2-3, docs/security.md
+"In the simulator"): every attack of the preference `adversary` against every scheme, the honest agents'
+RMSE and NEES with the defences off and on, the detection time, the false exclusions, and the cost.
+
+Scenario: 8 agents, limited coverage, 10 Hz ranging, 65 s, seeds 1..S (30 by default); the attacker
+is agent 3 (`adversary_agents=3`). The defence is the pair peer_auth (MAC and counter) + peer_check
+(the per-peer windowed NIS test); "off" turns both off, "on" both on (the MAC changes no result of an
+honest run, tests/adversary). Per run, the honest agents' RMSE is sqrt(mean over agents != 3 of their
+rmse^2) and their NEES the mean of theirs; per configuration the median RMSE over seeds with a 95 %
+percentile-bootstrap CI (2,000 resamples of the seeds), and the mean NEES. Detection time of a run:
+the latest, over the honest agents, of the first time each excluded agent 3, after the attack's start.
+Acceptance (issue 24): one liar (offset 5 m, variance 1e-6): median honest RMSE with the defence within
+1.25x of the liar-free run (defence off) for every scheme, with the CI of the ratio (seeds paired),
+the liar excluded within 2 s, and no honest peer excluded in the liar-free runs. Beside it, the ratio
+to the run where agent 3 is heard by nobody ("agent 3 silent", every exchange with it jammed): what
+the honest agents keep once a liar is excluded, the floor of any exclusion defence.
+
+The cost: the liar-free run of each scheme timed with the defence off and on, alternating, best of
+--reps in-process wall_s, in this one invocation: the ratio on/off.
+
+Usage (repository root): scripts/experiments/security_sim.py [--seeds 30] [--jobs 2] [--reps 5]
+                         [--swarmulator PATH] [--out results.json]
+"""
+import argparse
+import concurrent.futures as cf
+import json
+import math
+import os
+import random
+import statistics
+import subprocess
+import sys
+import tempfile
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BASE = ["agents=8", "coverage=limited", "ranging_hz=10", "duration_s=65"]
+LIAR = 3
+ATTACKS = {  # name: (preferences, schemes it applies to, start_s)
+    "none": ([], ["simple", "cu", "cicu", "pairwise", "central"], 0.0),
+    "liar": (["adversary=liar", "adversary_agents=3", "adversary_offset_m=5", "adversary_var_m2=1e-6"],
+             ["simple", "cu", "cicu", "pairwise"], 0.0),
+    "drifting liar": (["adversary=liar", "adversary_agents=3", "adversary_offset_m=0", "adversary_drift_mps=0.2",
+                       "adversary_start_s=20"], ["simple", "cu", "cicu", "pairwise"], 20.0),
+    "range_offset": (["adversary=range_offset", "adversary_agents=3", "adversary_offset_m=1"],
+                     ["simple", "cu", "cicu", "pairwise", "central"], 0.0),
+    "jam": (["adversary=jam", "adversary_agents=3", "adversary_jam_loss=0.5"],
+            ["simple", "cu", "cicu", "pairwise", "central"], 0.0),
+    # Agent 3 heard by nobody (every exchange with it lost): what the honest agents have once a liar is
+    # excluded for good, the best any exclusion can do.
+    "agent 3 silent": (["adversary=jam", "adversary_agents=3", "adversary_jam_loss=1"],
+                       ["simple", "cu", "cicu", "pairwise"], 0.0),
+    "replay": (["adversary=replay", "adversary_agents=3", "adversary_delay_s=2", "adversary_rate_hz=10"],
+               ["simple", "cu", "cicu"], 0.0),
+    "forge": (["adversary=forge", "adversary_agents=3", "adversary_offset_m=5", "adversary_rate_hz=10"],
+              ["simple", "cu", "cicu"], 0.0),
+}
+DEFENCE = {"off": ["peer_auth=off", "peer_check=off"], "on": ["peer_auth=on", "peer_check=on"]}
+
+
+def run(binary, sets, tmp):
+    fd, out = tempfile.mkstemp(suffix=".json", dir=tmp)
+    os.close(fd)
+    cmd = [binary, "--engine", "serial", "--quiet", "--no-window", "--summary", out]
+    for s in sets:
+        cmd += ["--set", s]
+    p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(f"run failed (exit {p.returncode}): {' '.join(cmd)}\n{p.stdout}{p.stderr}")
+    with open(out) as f:
+        j = json.load(f)
+    os.remove(out)
+    return j
+
+
+def reduce(j, start_s):
+    honest = [a for a in j["per_agent"] if a["id"] != LIAR]
+    rmse = math.sqrt(sum(a["rmse_m"] ** 2 for a in honest) / len(honest))
+    nees = sum(a["nees"] for a in honest) / len(honest)
+    det, false_excl = 0.0, 0
+    for a in honest:
+        blocks = a.get("blocked_peers", [])
+        first = [b["at_s"] for b in blocks if b["peer"] == LIAR]
+        det = max(det, (first[0] - start_s) if first else math.inf)
+        false_excl += sum(1 for b in blocks if b["peer"] != LIAR)
+    return {"rmse": rmse, "nees": nees, "detect_s": det, "false_excl": false_excl,
+            "forged_dropped": j.get("frames_forged_dropped", 0), "replayed_dropped": j.get("frames_replayed_dropped", 0),
+            "injected": sum(a.get("frames_injected", 0) for a in j["per_agent"]), "wall_s": j["wall_s"]}
+
+
+def boot(xs, stat, rng, n=2000):
+    vals = sorted(stat([xs[rng.randrange(len(xs))] for _ in xs]) for _ in range(n))
+    return vals[int(0.025 * n)], vals[int(0.975 * n) - 1]
+
+
+def ratio_ci(num, den, rng, n=2000):
+    """Median(num)/median(den) with seeds paired (num[i], den[i] share seed i): percentile bootstrap."""
+    k = len(num)
+    vals = []
+    for _ in range(n):
+        idx = [rng.randrange(k) for _ in range(k)]
+        vals.append(statistics.median(num[i] for i in idx) / statistics.median(den[i] for i in idx))
+    vals.sort()
+    return statistics.median(num) / statistics.median(den), vals[int(0.025 * n)], vals[int(0.975 * n) - 1]
+
+
+def fmt_det(d):
+    return "never" if math.isinf(d) else f"{d:.2f}"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--swarmulator", default=os.path.join(REPO, "swarmulator"))
+    ap.add_argument("--out", default="")
+    a = ap.parse_args()
+    rng = random.Random(24)
+    res = {}
+    with tempfile.TemporaryDirectory() as tmp, cf.ThreadPoolExecutor(a.jobs) as ex:
+        futs = {}
+        for att, (sets, schemes, start) in ATTACKS.items():
+            for sc in schemes:
+                for dname, dsets in DEFENCE.items():
+                    for seed in range(1, a.seeds + 1):
+                        cfg = BASE + [f"scheme={sc}", f"seed={seed}"] + sets + dsets
+                        futs[ex.submit(run, a.swarmulator, cfg, tmp)] = (att, sc, dname, seed, start)
+        for f in cf.as_completed(futs):
+            att, sc, dname, seed, start = futs[f]
+            res.setdefault((att, sc, dname), {})[seed] = reduce(f.result(), start)
+        # The cost: liar-free runs, defence off and on alternating, best of reps (in-process wall_s).
+        cost = {}
+        for sc in ATTACKS["none"][1]:
+            best = {"off": math.inf, "on": math.inf}
+            for _ in range(a.reps):
+                for dname, dsets in DEFENCE.items():
+                    best[dname] = min(best[dname], run(a.swarmulator, BASE + [f"scheme={sc}", "seed=1"] + dsets, tmp)["wall_s"])
+            cost[sc] = best
+    seeds = list(range(1, a.seeds + 1))
+
+    def col(att, sc, d, key):
+        return [res[(att, sc, d)][s][key] for s in seeds]
+
+    print(f"# Security in the simulator: 8 agents, limited, 10 Hz, 65 s, {a.seeds} seeds, attacker agent {LIAR}\n")
+    print("| attack | scheme | defence | honest median RMSE [m] (95 % CI) | honest mean NEES | detection s (median / max) |"
+          " runs excluded <= 2 s | false exclusions (runs) | forged / replayed dropped of injected |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for att, (_, schemes, _) in ATTACKS.items():
+        for sc in schemes:
+            for d in DEFENCE:
+                r = col(att, sc, d, "rmse")
+                lo, hi = boot(r, statistics.median, rng)
+                nees = statistics.mean(col(att, sc, d, "nees"))
+                det = col(att, sc, d, "detect_s")
+                fe = col(att, sc, d, "false_excl")
+                inj = sum(col(att, sc, d, "injected"))
+                drop = sum(col(att, sc, d, "forged_dropped")) + sum(col(att, sc, d, "replayed_dropped"))
+                if d == "off" or att == "none":
+                    det_s, within = "-", "-"
+                else:
+                    det_s = f"{fmt_det(statistics.median(det))} / {fmt_det(max(det))}"
+                    within = f"{sum(1 for x in det if x <= 2.0)}/{len(det)}"
+                print(f"| {att} | {sc} | {d} | {statistics.median(r):.3f} ({lo:.3f}-{hi:.3f}) | {nees:.1f} | {det_s} | {within} |"
+                      f" {sum(fe)} ({sum(1 for x in fe if x)}) | {drop} / {inj} |")
+    print("\n## Acceptance: one liar (5 m, 1e-6) vs the liar-free run (defence off), seeds paired\n")
+    print("| scheme | liar, defence on / liar-free (95 % CI) | liar, defence off / liar-free | agent 3 silent / liar-free |"
+          " liar, defence on / agent 3 silent | liar excluded <= 2 s | max detection s |"
+          " honest peers excluded in liar-free runs (defence on) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for sc in ATTACKS["liar"][1]:
+        ref = col("none", sc, "off", "rmse")
+        on = ratio_ci(col("liar", sc, "on", "rmse"), ref, rng)
+        off = ratio_ci(col("liar", sc, "off", "rmse"), ref, rng)
+        silent = ratio_ci(col("agent 3 silent", sc, "off", "rmse"), ref, rng)
+        vs_silent = ratio_ci(col("liar", sc, "on", "rmse"), col("agent 3 silent", sc, "off", "rmse"), rng)
+        det = col("liar", sc, "on", "detect_s")
+        fe = col("none", sc, "on", "false_excl")
+        print(f"| {sc} | {on[0]:.2f} ({on[1]:.2f}-{on[2]:.2f}) | {off[0]:.1f} ({off[1]:.1f}-{off[2]:.1f}) |"
+              f" {silent[0]:.2f} ({silent[1]:.2f}-{silent[2]:.2f}) | {vs_silent[0]:.2f} ({vs_silent[1]:.2f}-{vs_silent[2]:.2f}) |"
+              f" {sum(1 for x in det if x <= 2.0)}/{len(det)} | {fmt_det(max(det))} | {sum(fe)} in {sum(1 for x in fe if x)} of {len(fe)} runs |")
+    print("\n## Cost: liar-free run, defence on / off, best of", a.reps, "in-process wall_s, this invocation\n")
+    print("| scheme | off [ms] | on [ms] | ratio |")
+    print("|---|---|---|---|")
+    for sc, b in cost.items():
+        print(f"| {sc} | {1e3 * b['off']:.1f} | {1e3 * b['on']:.1f} | {b['on'] / b['off']:.3f} |")
+    if a.out:
+        with open(a.out, "w") as f:
+            json.dump({"|".join(map(str, k)): v for k, v in res.items()} | {"cost": cost}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
