@@ -28,6 +28,7 @@ import json
 import math
 import os
 import random
+import resource
 import statistics
 import subprocess
 import sys
@@ -56,6 +57,11 @@ ATTACKS = {  # name: (preferences, schemes it applies to, start_s)
               ["simple", "cu", "cicu"], 0.0),
 }
 DEFENCE = {"off": ["peer_auth=off", "peer_check=off"], "on": ["peer_auth=on", "peer_check=on"]}
+
+
+def cpu_s():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def run(binary, sets, tmp):
@@ -108,6 +114,16 @@ def fmt_det(d):
     return "never" if math.isinf(d) else f"{d:.2f}"
 
 
+def print_cost(cost, reps):
+    print("\n## Cost: liar-free run, defence on / off, best of", reps, "in-process wall_s and median process CPU time,"
+          " this invocation\n")
+    print("| scheme | wall off [ms] | wall on [ms] | wall ratio | CPU off [ms] | CPU on [ms] | CPU ratio |")
+    print("|---|---|---|---|---|---|---|")
+    for sc, b in cost.items():
+        print(f"| {sc} | {1e3 * b['off']:.1f} | {1e3 * b['on']:.1f} | {b['on'] / b['off']:.3f} |"
+              f" {1e3 * b['cpu_off']:.1f} | {1e3 * b['cpu_on']:.1f} | {b['cpu_on'] / b['cpu_off']:.3f} |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=30)
@@ -115,12 +131,13 @@ def main():
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--swarmulator", default=os.path.join(REPO, "swarmulator"))
     ap.add_argument("--out", default="")
+    ap.add_argument("--cost-only", action="store_true", help="only the cost table (the runs take long on a busy machine)")
     a = ap.parse_args()
     rng = random.Random(24)
     res = {}
     with tempfile.TemporaryDirectory() as tmp, cf.ThreadPoolExecutor(a.jobs) as ex:
         futs = {}
-        for att, (sets, schemes, start) in ATTACKS.items():
+        for att, (sets, schemes, start) in ({} if a.cost_only else ATTACKS).items():
             for sc in schemes:
                 for dname, dsets in DEFENCE.items():
                     for seed in range(1, a.seeds + 1):
@@ -130,18 +147,28 @@ def main():
             att, sc, dname, seed, start = futs[f]
             res.setdefault((att, sc, dname), {})[seed] = reduce(f.result(), start)
         # The cost: liar-free runs, defence off and on alternating, best of reps (in-process wall_s).
+        # Also the CPU time of each run (getrusage of the children, one run at a time): on a shared machine
+        # the wall time measures the other jobs more than this one.
         cost = {}
         for sc in ATTACKS["none"][1]:
             best = {"off": math.inf, "on": math.inf}
+            cpu = {"off": [], "on": []}
             for _ in range(a.reps):
                 for dname, dsets in DEFENCE.items():
+                    c0 = cpu_s()
                     best[dname] = min(best[dname], run(a.swarmulator, BASE + [f"scheme={sc}", "seed=1"] + dsets, tmp)["wall_s"])
-            cost[sc] = best
+                    cpu[dname].append(cpu_s() - c0)
+            cost[sc] = best | {"cpu_off": statistics.median(cpu["off"]), "cpu_on": statistics.median(cpu["on"])}
     seeds = list(range(1, a.seeds + 1))
+    if a.cost_only:
+        res = None
 
     def col(att, sc, d, key):
         return [res[(att, sc, d)][s][key] for s in seeds]
 
+    if res is None:
+        print_cost(cost, a.reps)
+        return
     print(f"# Security in the simulator: 8 agents, limited, 10 Hz, 65 s, {a.seeds} seeds, attacker agent {LIAR}\n")
     print("| attack | scheme | defence | honest median RMSE [m] (95 % CI) | honest mean NEES | detection s (median / max) |"
           " runs excluded <= 2 s | false exclusions (runs) | forged / replayed dropped of injected |")
@@ -179,11 +206,7 @@ def main():
         print(f"| {sc} | {on[0]:.2f} ({on[1]:.2f}-{on[2]:.2f}) | {off[0]:.1f} ({off[1]:.1f}-{off[2]:.1f}) |"
               f" {silent[0]:.2f} ({silent[1]:.2f}-{silent[2]:.2f}) | {vs_silent[0]:.2f} ({vs_silent[1]:.2f}-{vs_silent[2]:.2f}) |"
               f" {sum(1 for x in det if x <= 2.0)}/{len(det)} | {fmt_det(max(det))} | {sum(fe)} in {sum(1 for x in fe if x)} of {len(fe)} runs |")
-    print("\n## Cost: liar-free run, defence on / off, best of", a.reps, "in-process wall_s, this invocation\n")
-    print("| scheme | off [ms] | on [ms] | ratio |")
-    print("|---|---|---|---|")
-    for sc, b in cost.items():
-        print(f"| {sc} | {1e3 * b['off']:.1f} | {1e3 * b['on']:.1f} | {b['on'] / b['off']:.3f} |")
+    print_cost(cost, a.reps)
     if a.out:
         with open(a.out, "w") as f:
             json.dump({"|".join(map(str, k)): v for k, v in res.items()} | {"cost": cost}, f, indent=1)

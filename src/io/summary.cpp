@@ -153,6 +153,18 @@ void print_table(const RunResult& r, std::FILE* out) {
   if (nb + nr > 0)  // never silently: the budget and the range limit cost exchanges
     std::fprintf(out, "TWR exchanges not answered: %" PRId64 " over the radio budget (radio_budget_pps), %" PRId64
                       " beyond twr_range_m\n", nb, nr);
+  if (r.security) {  // issue 24: what the defences dropped and excluded, never silently
+    int64_t forged = 0, replayed = 0, excluded = 0, episodes = 0;
+    for (const AgentResult& a : r.per_agent) {
+      forged += a.frames_forged_dropped;
+      replayed += a.frames_replayed_dropped;
+      excluded += a.twr_excluded;
+      episodes += static_cast<int64_t>(a.blocked_peers.size());
+    }
+    std::fprintf(out, "adversary %s, peer_check %s: %" PRId64 " forged and %" PRId64 " replayed frames dropped, %" PRId64
+                      " ranges of excluded peers not fused, %" PRId64 " exclusions\n",
+                 r.adversary.c_str(), r.peer_check.c_str(), forged, replayed, excluded, episodes);
+  }
   if (r.oracle)
     std::fprintf(out, "oracle  %10.4f %9.3f   bound_m %.4f, rmse/bound %.2f, oracle rejected %" PRId64 "\n",
                  r.oracle_rmse_m, r.oracle_nees, r.bound_m, r.rmse_over_bound, r.oracle_rejected);

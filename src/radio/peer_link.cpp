@@ -55,7 +55,7 @@ PeerOpen peer_link_open(const PeerAuth& auth, const PeerFrame& f, int sender, ui
 }
 
 void peer_link_forge_trailer(const PeerAuth& auth, PeerFrame& f, Rng& rng) {
-  if (!auth.on) return;  // without authentication the CRC the codec wrote is all a receiver checks
+  if (!auth.on) return;  // without authentication a receiver checks nothing but that the body decodes
   const size_t body = f.len;
   if (body + UWB_AUTH_TRAILER_BYTES > f.bytes.size()) return;
   const uint64_t ctr = (rng.next_u64() & 0x7FFFFFFFu) | 0x40000000u;  // far ahead: passes any window

@@ -260,13 +260,11 @@ TEST(PeerAuth, OpenRefusesABadTagAStaleCounterAndAnotherReply) {
   ASSERT_EQ(peer_link_open(auth, f, 2, 9, rx, st), PeerOpen::kOk);
   EXPECT_NEAR(st.x_m, 1.5, 1e-6);
   EXPECT_EQ(peer_link_open(auth, f, 2, 9, rx, st), PeerOpen::kReplayed);  // the same frame again
-  PeerFrame g = f;
-  g.bytes[5] ^= 1;  // one byte altered (and its CRC wrong too: the tag fails first)
   PeerFrame h;
   ASSERT_TRUE(peer_link_seal(auth, 2, 0, 8, true, {1.5, -2, 0.1, 0.01, 0.2}, 42, 9, h));
   h.bytes[20] ^= 0x80;
   EXPECT_EQ(peer_link_open(auth, h, 2, 9, rx, st), PeerOpen::kForged);
-  // A forger's frame: the codec's valid CRC, a trailer without the key.
+  // A forger's frame: a well-formed body, a trailer without the key.
   PeerFrame forged;
   ASSERT_TRUE(peer_link_seal(PeerAuth{}, 2, 0, 9, true, {9, 9, 1e-4, 0, 1e-4}, 0, 0, forged));
   Rng rng(1, 2, Purpose::kAdversary);
