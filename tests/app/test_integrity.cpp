@@ -173,14 +173,22 @@ test::Proc run_with(const std::string& prefix, const std::string& args) {
                          "' --no-window --quiet " + args + " 2>&1");
 }
 
+// A 4 GB address-space limit: the sanitizers' shadow memory cannot be mapped under it, so their builds
+// run without it (the refusal comes before any allocation, so the check is the same).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr const char* kAddressLimit = "";
+#else
+constexpr const char* kAddressLimit = "ulimit -v 4000000;";
+#endif
+
 TEST(Integrity24, JointFiltersRefuseWhatWillNotFit) {
   // Before: 4,096 agents with oracle=on ended in std::bad_alloc (exit 1); 257 with scheme=central ran
   // (O(n^3) per simulated second). A 4 GB address-space limit makes the old allocation fail fast.
-  test::Proc r = run_with("ulimit -v 4000000;", "4096 --set oracle=on --set duration_s=0.01");
+  test::Proc r = run_with(kAddressLimit, "4096 --set oracle=on --set duration_s=0.01");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("at most 256 agents with scheme=central or oracle=on"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("MB"), std::string::npos) << r.out;  // says why
-  r = run_with("ulimit -v 4000000;", "257 --set scheme=central --set duration_s=0.001");
+  r = run_with(kAddressLimit, "257 --set scheme=central --set duration_s=0.001");
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("'agents': 257 agents with scheme=central"), std::string::npos) << r.out;
   r = run_with("", "256 --set scheme=central --set duration_s=0.001 --set ranging_hz=0");
