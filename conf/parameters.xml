@@ -273,4 +273,6 @@
   <peer_check_nis>20</peer_check_nis>
   <!-- peer_check: an excluded peer keeps every this-th of its ranging turns (probes that can readmit it); the others go to the next peer (1 .. 1000000) -->
   <peer_check_probe>4</peer_check_probe>
+  <!-- channel=fitted: the placement laws of scripts/channel/fit_persistent.py; a blocked link's error is then a bias per (link, obstacle), smooth in the tag's position (err_link_bias_corr_m), plus noise and the clustered gross errors; empty = the pooled laws of channel_file -->
+  <channel_placement_file></channel_placement_file>
 </parameters>

@@ -6,6 +6,8 @@
      file's later values win). The filter's settings at the end are chosen once, for every scenario
      and scheme (docs/errors.md, "What the filter is told"). -->
 <parameters>
+  <!-- with channel=fitted: each blocked link's error is a bias per (link, obstacle) plus noise (static data) -->
+  <channel_placement_file>../channel/util_placement.xml</channel_placement_file>
   <!-- TDoA3 flight: the variogram's nugget (per-pair noise at zero displacement) -->
   <sigma_tdoa_m>0.12152</sigma_tdoa_m>
   <!-- TDoA3 flight: spread of the per-anchor offsets fitted to 56 pair medians (TDoA2 flight: 0.063) -->
@@ -62,6 +64,8 @@
   <ekf_bias_walk_mps2_sqrt_s>0.077557</ekf_bias_walk_mps2_sqrt_s>
   <!-- told: the firmware model's residual 2.26 counts, and the scale error on the flight's typical 2.27 counts shared by 100 frames (1 s) -->
   <ekf_flow_sigma_counts>5.0949</ekf_flow_sigma_counts>
-  <!-- told: heavy-tailed in-flight TDOA; Cauchy kernel, gate 5 sigma -->
-  <robust>cauchy</robust>
+  <!-- told: NOT from data - the one value chosen on the headline grid (docs/errors.md): 0.18 (MILUV sd) let n = 6-8 swarms at 15-20 Hz run away -->
+  <ekf_sigma_twr_m>0.3</ekf_sigma_twr_m>
+  <!-- told: no robust kernel (1.6 % of the in-flight TDOA beyond 1 m; cauchy raised the NEES) -->
+  <robust>off</robust>
 </parameters>

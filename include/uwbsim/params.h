@@ -154,6 +154,7 @@ struct Params {
   int peer_check_window = 5;          // ranges per peer in the window
   double peer_check_nis = 20.0;       // block when the window's NIS sum exceeds window * this (docs/security.md)
   int peer_check_probe = 4;           // an excluded peer gets every this-th of its ranging turns
+  std::string channel_placement_file;         // channel=fitted: placement laws (a bias per link and obstacle); "" = off
 
   double dt_s() const { return 1.0 / sim_hz; }
 

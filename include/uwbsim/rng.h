@@ -32,6 +32,7 @@ enum class Purpose : uint64_t {
   kErrFlow = 45,          // flow scale and gyro errors, per agent
   // The adversary model (issue 24, src/adversary/): drawn from only when adversary != off.
   kAdversary = 50,  // jam losses (per dynamic anchor), injected frames (the bystander)
+  kErrNlosPlacement = 46, // the NLOS bias field of one (link, obstacle), keyed by both
 };
 
 inline uint64_t splitmix64(uint64_t& x) {

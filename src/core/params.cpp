@@ -99,6 +99,7 @@ void check_range(const ParamInfo& info, double v, const std::string& text, const
 
 void set_value(Params& p, const std::string& key, const std::string& value, const std::string& where);
 void apply_errors_preset(Params& p, const std::string& name, const std::string& where);
+const Entry* find(const std::string& key);
 
 std::vector<Entry> make_table() {
   std::vector<Entry> t;
@@ -425,6 +426,10 @@ std::vector<Entry> make_table() {
        "peer_check: exclude a peer when the NIS sum of its window exceeds peer_check_window times this");
   integer("peer_check_probe", &Params::peer_check_probe, "", 1, 1000000,
           "peer_check: an excluded peer keeps every this-th of its ranging turns (probes that can readmit it); the others go to the next peer");
+  path("channel_placement_file", &Params::channel_placement_file,
+       "channel=fitted: the placement laws of scripts/channel/fit_persistent.py; a blocked link's error is then a bias per "
+       "(link, obstacle), smooth in the tag's position (err_link_bias_corr_m), plus noise and the clustered gross errors; "
+       "empty = the pooled laws of channel_file");
   return t;
 }
 
@@ -482,7 +487,9 @@ void apply_errors_preset(Params& p, const std::string& name, const std::string& 
     if (n.type() != pugi::node_element) continue;
     const std::string key = n.name();
     if (key == "errors") throw InputError(at(n.offset_debug()), key, "a preset cannot set errors", "the preset's own values");
-    set_value(p, key, trim(n.text().as_string()), at(n.offset_debug()));
+    std::string value = trim(n.text().as_string());
+    if (const Entry* e = find(key); e && e->info.type == "path") value = resolve_against(value, folder_of(path));
+    set_value(p, key, value, at(n.offset_debug()));
   }
 }
 

@@ -15,7 +15,8 @@ bool in_zone(const Scenario& s, double x, double y) {
 }
 
 TdoaReceiver::TdoaReceiver(const Scenario& s, uint64_t agent_id)
-    : noise_(s.prefs.seed, agent_id, Purpose::kTdoaNoise),
+    : agent_id_(agent_id),
+      noise_(s.prefs.seed, agent_id, Purpose::kTdoaNoise),
       channel_error_(s.prefs.seed, agent_id, Purpose::kChannelTdoa),
       channel_loss_(s.prefs.seed, agent_id, Purpose::kChannelLoss) {
   if (s.channel) drift_ = channel::agent_clock_drift(*s.channel, s.prefs.seed, agent_id);
@@ -57,7 +58,10 @@ bool TdoaReceiver::take(const Scenario& s, TdoaPair& out) {
   const double persistent = s.errors ? errors::tdoa_persistent_m(*s.errors, link_fields_, pair_i_, pair_j_, x, y) : 0.0;
   if (s.channel) {
     // SPEC 3.6: the fitted LOS/NLOS error of the links' state, the tag's clock scaling the difference.
-    out = {pair_i_, pair_j_, channel::tdoa_with_drift_m(rj - ri, drift_) + s.channel->tdoa_error_m({x, y}, ai, aj, channel_error_)};
+    const double x_err = s.channel->settings().placements
+                             ? s.channel->tdoa_error_placement_m({x, y}, ai, aj, agent_id_, pair_i_, pair_j_, channel_error_)
+                             : s.channel->tdoa_error_m({x, y}, ai, aj, channel_error_);
+    out = {pair_i_, pair_j_, channel::tdoa_with_drift_m(rj - ri, drift_) + x_err};
   } else {
     out = {pair_i_, pair_j_, rj - ri + noise_.normal(p.sigma_tdoa_m)};
   }

@@ -37,6 +37,7 @@ class TdoaReceiver {
   bool take(const Scenario& s, TdoaPair& out);
 
  private:
+  uint64_t agent_id_ = 0;
   int last_anchor_ = -1;
   int64_t last_tick_ = 0;
   bool pending_ = false;

@@ -45,7 +45,8 @@ TwrRefusal DynamicAnchor::answer(const Scenario& s, const TwrRequest& r, const A
     const double ea = channel::agent_clock_drift(*s.channel, seed, static_cast<uint64_t>(r.from));
     const double eb = channel::agent_clock_drift(*s.channel, seed, static_cast<uint64_t>(id_));
     out.range_m = channel::ds_twr_range_m(dist, ea, eb, channel::kReplyDelayS, channel::kReplyDelayS) +
-                  s.channel->twr_error_m(a, b, channel_error_);
+                  (s.channel->settings().placements ? s.channel->twr_error_placement_m(a, b, r.from, id_, channel_error_)
+                                                    : s.channel->twr_error_m(a, b, channel_error_));
   } else {
     out.range_m = dist + noise_.normal(p.sigma_twr_m);
   }

@@ -3,10 +3,12 @@
 // antenna delays in TWR); the preset applies its file and is deterministic in every engine.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "errors/persistent_errors.h"
+#include "radio/channel/channel.h"
 #include "radio/tdoa_measurement.h"
 #include "test_util.h"
 #include "uwbsim/error.h"
@@ -113,6 +115,48 @@ TEST(PersistentErrors, MeasuredRunIsTheSameInEveryEngineAndDiffers) {
   off.duration_s = 20;
   EXPECT_NE(serial.trace_hash, test::run(off).trace_hash);
   EXPECT_TRUE(std::isfinite(serial.rmse_m));
+}
+
+}  // namespace
+}  // namespace uwbsim
+
+namespace uwbsim {
+namespace {
+
+// The placement laws (conf/channel/util_placement.xml): a blocked link keeps one bias per (link, obstacle),
+// its draws scatter by the within-placement noise, and the biases of many links have the placements' spread.
+TEST(PersistentErrors, PlacementLawKeepsOneBiasPerLinkAndObstacle) {
+  Params p = test::params({"channel=fitted", "channel_placement_file=conf/channel/util_placement.xml"});
+  Obstacle box;
+  box.ring = {{-0.5, -0.5}, {0.5, -0.5}, {0.5, 0.5}, {-0.5, 0.5}, {-0.5, -0.5}};
+  box.material = "metal";
+  box.where = "test";
+  p.obstacles = {box};
+  auto s = compile_scenario(p, "test");
+  const channel::Channel& ch = *s->channel;
+  ASSERT_TRUE(ch.settings().placements);
+  const Point2 tag{-3, 0}, ai{-3, 5}, aj{3, 0};  // p-a_j crosses the box, p-a_i does not
+  ASSERT_GE(ch.blocking_obstacle(tag, aj), 0);
+  ASSERT_LT(ch.blocking_obstacle(tag, ai), 0);
+  std::vector<double> biases;
+  for (uint64_t agent = 0; agent < 300; ++agent) {
+    Rng rng(7, agent, Purpose::kChannelTdoa);
+    std::vector<double> x;
+    for (int k = 0; k < 201; ++k) x.push_back(ch.tdoa_error_placement_m(tag, ai, aj, agent, 0, 1, rng));
+    std::sort(x.begin(), x.end());
+    biases.push_back(x[100]);
+    if (agent == 0) {
+      EXPECT_NEAR((x[150] - x[50]) / 1.349, 0.064, 0.02);  // IQR / 1.349: the noise's sigma
+    }
+  }
+  double m = 0, v = 0;
+  for (double b : biases) m += b / static_cast<double>(biases.size());
+  for (double b : biases) v += (b - m) * (b - m) / static_cast<double>(biases.size() - 1);
+  EXPECT_NEAR(m, 0.343, 0.03);          // bias_mean_m of anchor_tag/metal
+  EXPECT_NEAR(std::sqrt(v), 0.148, 0.03);  // bias_sd_m
+  // The same link and obstacle keep their bias for a given run; another seed draws another.
+  Rng r1(1, 0, Purpose::kChannelTdoa), r2(1, 0, Purpose::kChannelTdoa);
+  EXPECT_EQ(ch.tdoa_error_placement_m(tag, ai, aj, 5, 0, 1, r1), ch.tdoa_error_placement_m(tag, ai, aj, 5, 0, 1, r2));
 }
 
 }  // namespace

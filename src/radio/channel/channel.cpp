@@ -166,7 +166,7 @@ ChannelLaws load_channel_laws(const std::string& path) {
     } else if ((link == "anchor_tag" || link == "anchor_anchor") && !material.empty()) {
       int k = laws.find(material);
       if (k < 0) {
-        laws.materials.push_back(Material{material, {}, {}, false});
+        laws.materials.push_back(Material{material, {}, {}, false, {}, {}});
         k = static_cast<int>(laws.materials.size()) - 1;
       }
       Material& m = laws.materials[static_cast<size_t>(k)];
@@ -185,6 +185,60 @@ ChannelLaws load_channel_laws(const std::string& path) {
     if (!seen.count("anchor_tag/" + m.name))
       throw InputError(path, "group", "material '" + m.name + "' has no anchor_tag law", "anchor_tag/" + m.name);
   return laws;
+}
+
+void load_placement_laws(const std::string& path, ChannelLaws& laws) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "channel_placement_file", "cannot open the placement file", "a readable placement XML file");
+  const std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto where_of = [&](ptrdiff_t offset) {
+    int line = 1;
+    for (ptrdiff_t i = 0; i < offset && i < static_cast<ptrdiff_t>(content.size()); ++i)
+      if (content[static_cast<size_t>(i)] == '\n') ++line;
+    return path + ":" + std::to_string(line);
+  };
+  pugi::xml_document doc;
+  const pugi::xml_parse_result r = doc.load_buffer(content.data(), content.size());
+  if (!r) throw InputError(where_of(r.offset), "", std::string("malformed XML: ") + r.description(), "well-formed XML");
+  const pugi::xml_node root = doc.document_element();
+  if (std::string(root.name()) != "placements")
+    throw InputError(where_of(root.offset_debug()), root.name(), "wrong root element", "<placements> as the root element");
+  for (pugi::xml_node n = root.first_child(); n; n = n.next_sibling()) {
+    if (n.type() != pugi::node_element) continue;
+    const std::string where = where_of(n.offset_debug());
+    if (std::string(n.name()) != "placement") throw InputError(where, n.name(), "unknown element", "<placement .../>");
+    const std::string group = n.attribute("group").value();
+    PlacementLaw law;
+    law.have = true;
+    law.bias_mean_m = attr_real(n, "bias_mean_m", where, true, 0);
+    law.bias_sd_m = attr_real(n, "bias_sd_m", where, true, 0);
+    law.noise_sigma_m = attr_real(n, "noise_mad_m", where, true, 0);
+    law.gross_rate = attr_real(n, "gross_rate", where, true, 0);
+    law.cluster_frac = attr_real(n, "cluster_frac", where, true, 0);
+    law.cluster_mean_m = attr_real(n, "cluster_mean_m", where, true, 0);
+    law.cluster_sd_m = attr_real(n, "cluster_sd_m", where, true, 0);
+    law.gross_lo_m = attr_real(n, "gross_lo_m", where, true, 0);
+    law.gross_hi_m = attr_real(n, "gross_hi_m", where, true, 0);
+    law.gross_pos_frac = attr_real(n, "gross_pos_frac", where, true, 0);
+    require(law.bias_sd_m >= 0 && law.noise_sigma_m >= 0 && law.cluster_sd_m >= 0, where, "bias_sd_m", "negative spread",
+            "spreads >= 0");
+    require(law.gross_rate >= 0 && law.gross_rate <= 1 && law.cluster_frac >= 0 && law.cluster_frac <= 1 &&
+                law.gross_pos_frac >= 0 && law.gross_pos_frac <= 1,
+            where, "gross_rate", "not a probability", "gross_rate, cluster_frac, gross_pos_frac in [0, 1]");
+    const size_t slash = group.find('/');
+    if (group == "los") continue;  // LOS keeps the pooled law: its persistence is the link fields (errors.md)
+    if (slash == std::string::npos) throw InputError(where, "group", "'" + group + "' is not a group", "los or <link>/<material>");
+    const std::string link = group.substr(0, slash), material = group.substr(slash + 1);
+    const int k = laws.find(material);
+    if (k < 0) throw InputError(where, "group", "material '" + material + "' is not in the channel file", laws.names());
+    Material& m = laws.materials[static_cast<size_t>(k)];
+    if (link == "anchor_tag") m.placement_at = law;
+    else if (link == "anchor_anchor") m.placement_aa = law;
+    else throw InputError(where, "group", "'" + link + "' is not a link", "anchor_tag or anchor_anchor");
+  }
+  for (const Material& m : laws.materials)
+    if (!m.placement_at.have)
+      throw InputError(path, "group", "material '" + m.name + "' has no anchor_tag placement law", "anchor_tag/" + m.name);
 }
 
 bool segment_crosses_ring(const std::vector<Point2>& ring, Point2 a, Point2 b) {
@@ -214,7 +268,12 @@ Channel::Channel(ChannelLaws laws, std::vector<Obstacle> obstacles, ChannelSetti
 }
 
 int Channel::blocking(Point2 a, Point2 b) const {
-  int best = -1;
+  const int k = blocking_obstacle(a, b);
+  return k < 0 ? -1 : material_of_[static_cast<size_t>(k)];
+}
+
+int Channel::blocking_obstacle(Point2 a, Point2 b) const {
+  int best = -1, best_k = -1;
   for (size_t i = 0; i < obstacles_.size(); ++i) {
     const std::vector<Point2>& ring = obstacles_[i].ring;
     // A radio inside an obstacle (an agent over a plant row) is blocked too.
@@ -222,10 +281,76 @@ int Channel::blocking(Point2 a, Point2 b) const {
     // Several obstacles on one link: the most obstructive material (largest median excess) decides.
     const int m = material_of_[i];
     if (best < 0 || laws_.materials[static_cast<size_t>(m)].anchor_tag.gross_median_m >
-                        laws_.materials[static_cast<size_t>(best)].anchor_tag.gross_median_m)
+                        laws_.materials[static_cast<size_t>(best)].anchor_tag.gross_median_m) {
       best = m;
+      best_k = static_cast<int>(i);
+    }
   }
-  return best;
+  return best_k;
+}
+
+double PlacementLaw::sample_noise(Rng& rng) const {
+  // Two uniforms and a normal per draw, whatever the branch, so the stream's use never depends on the path.
+  const double u = rng.uniform(), v = rng.uniform(), z = rng.normal();
+  if (u < gross_rate) {
+    const double w = u / gross_rate;  // uniform in [0, 1) again
+    if (w < cluster_frac) return cluster_mean_m + cluster_sd_m * z;
+    const double mag = gross_lo_m + (gross_hi_m - gross_lo_m) * v;
+    return (w - cluster_frac) / (1.0 - cluster_frac) < gross_pos_frac ? mag : -mag;
+  }
+  return noise_sigma_m * z;
+}
+
+namespace {
+// The bias of one (link, obstacle) at p: mean + a stationary field with the placements' spread (issue 20).
+double placement_bias_m(const PlacementLaw& law, uint64_t seed, uint64_t link_a, uint64_t link_b, int obstacle,
+                        double corr_m, Point2 p) {
+  Rng r(seed, hash3(link_a, link_b, static_cast<uint64_t>(obstacle)), Purpose::kErrNlosPlacement);
+  if (law.bias_sd_m <= 0) return law.bias_mean_m;
+  constexpr int kFeatures = 16;
+  const double w_sigma = std::sqrt(2.0) / corr_m;
+  double s = 0;
+  for (int k = 0; k < kFeatures; ++k) {
+    const double wx = r.normal(w_sigma), wy = r.normal(w_sigma), ph = 2.0 * M_PI * r.uniform();
+    s += std::cos(wx * p.x_m + wy * p.y_m + ph);
+  }
+  return law.bias_mean_m + law.bias_sd_m * std::sqrt(2.0 / kFeatures) * s;
+}
+constexpr uint64_t kAnchorKey = 1ULL << 40;  // anchor j's end of a link: kAnchorKey + j (agents are below)
+}  // namespace
+
+double Channel::tdoa_error_placement_m(Point2 p, Point2 a_i, Point2 a_j, uint64_t agent, int i, int j, Rng& rng) const {
+  const int ki = blocking_obstacle(p, a_i), kj = blocking_obstacle(p, a_j), kij = blocking_obstacle(a_i, a_j);
+  if (ki < 0 && kj < 0 && kij < 0) return laws_.los.sample(rng);
+  const uint64_t seed = settings_.seed;
+  const double corr = settings_.placement_corr_m;
+  double x = 0.0;
+  auto law_at = [&](int k) -> const PlacementLaw& {
+    return laws_.materials[static_cast<size_t>(material_of_[static_cast<size_t>(k)])].placement_at;
+  };
+  if (kj >= 0) x += placement_bias_m(law_at(kj), seed, agent, kAnchorKey + static_cast<uint64_t>(j), kj, corr, p) +
+                    law_at(kj).sample_noise(rng);
+  if (ki >= 0) x -= placement_bias_m(law_at(ki), seed, agent, kAnchorKey + static_cast<uint64_t>(i), ki, corr, p) +
+                    law_at(ki).sample_noise(rng);
+  if (kij >= 0) {
+    const Material& m = laws_.materials[static_cast<size_t>(material_of_[static_cast<size_t>(kij)])];
+    if (m.placement_aa.have) {
+      const uint64_t lo = kAnchorKey + static_cast<uint64_t>(std::min(i, j)), hi = kAnchorKey + static_cast<uint64_t>(std::max(i, j));
+      x += placement_bias_m(m.placement_aa, seed, lo, hi, kij, corr, p) + m.placement_aa.sample_noise(rng);
+    } else {
+      x += laws_.los.sample(rng);
+    }
+  }
+  return x;
+}
+
+double Channel::twr_error_placement_m(Point2 p, Point2 q, int a, int b, Rng& rng) const {
+  const int k = blocking_obstacle(p, q);
+  if (k < 0) return settings_.sigma_twr_los_m * rng.normal();
+  const PlacementLaw& law = laws_.materials[static_cast<size_t>(material_of_[static_cast<size_t>(k)])].placement_at;
+  const uint64_t lo = static_cast<uint64_t>(std::min(a, b)), hi = static_cast<uint64_t>(std::max(a, b));
+  return placement_bias_m(law, settings_.seed, lo, hi, k, settings_.placement_corr_m, {0.5 * (p.x_m + q.x_m), 0.5 * (p.y_m + q.y_m)}) +
+         law.sample_noise(rng);
 }
 
 double Channel::tdoa_error_m(Point2 p, Point2 a_i, Point2 a_j, Rng& rng) const {
@@ -291,7 +416,14 @@ std::shared_ptr<const Channel> build_channel(const Params& p) {
   s.loss_per_m = p.channel_loss_per_m;
   s.drift_sigma_ppm = p.clock_drift_ppm;
   s.sigma_twr_los_m = p.sigma_twr_m;
-  return std::make_shared<const Channel>(load_channel_laws(p.channel_file), p.obstacles, s);
+  ChannelLaws laws = load_channel_laws(p.channel_file);
+  if (!p.channel_placement_file.empty()) {
+    load_placement_laws(p.channel_placement_file, laws);
+    s.placements = true;
+    s.placement_corr_m = p.err_link_bias_corr_m;
+    s.seed = p.seed;
+  }
+  return std::make_shared<const Channel>(std::move(laws), p.obstacles, s);
 }
 
 double agent_clock_drift(const Channel& ch, uint64_t seed, uint64_t agent) { return ch.agent_drift(seed, agent); }

@@ -14,12 +14,24 @@
 
 namespace uwbsim::channel {
 
+/// A group's placement law (issue 20, conf/channel/util_placement.xml): one bias per (link, obstacle)
+/// from the spread of the placements' medians, the within-placement noise, and clustered gross errors.
+struct PlacementLaw {
+  bool have = false;
+  double bias_mean_m = 0, bias_sd_m = 0, noise_sigma_m = 0;
+  double gross_rate = 0, cluster_frac = 0, cluster_mean_m = 0, cluster_sd_m = 0;
+  double gross_lo_m = 0, gross_hi_m = 0, gross_pos_frac = 0;
+  /// One measurement's part that changes from draw to draw: noise, or a gross error (offset from the bias).
+  double sample_noise(Rng& rng) const;
+};
+
 /// One material's laws: an obstacle on an anchor-tag (or agent-agent) link, and on the anchor-anchor link.
 struct Material {
   std::string name;
   ErrorLaw anchor_tag;
   ErrorLaw anchor_anchor;
   bool has_anchor_anchor = false;  // else the anchor-anchor link uses the LOS law (the data have no such case)
+  PlacementLaw placement_at, placement_aa;  // issue 20: when a placement file is loaded
 };
 
 /// The laws of a channel file (conf/channel/util.xml).
@@ -34,6 +46,8 @@ struct ChannelLaws {
 
 /// Reads a channel file written by scripts/channel/fit_channel.py. Throws InputError (file:line, attribute).
 ChannelLaws load_channel_laws(const std::string& path);
+/// Adds the placement laws of a file written by scripts/channel/fit_persistent.py to `laws` (issue 20).
+void load_placement_laws(const std::string& path, ChannelLaws& laws);
 
 // Obstacles are uwbsim::Obstacle (uwbsim/params.h): preferences, parsed by obstacles.h.
 
@@ -44,6 +58,9 @@ struct ChannelSettings {
   double loss_per_m = 0;       // added loss probability per metre of link length
   double drift_sigma_ppm = 0;  // per-device clock drift ~ N(0, sigma^2), ppm
   double sigma_twr_los_m = 0;  // LOS TWR noise (the data hold no TWR: the thesis's Gaussian)
+  bool placements = false;     // issue 20: blocked links draw from the placement laws
+  double placement_corr_m = 0.5;  // correlation length of a placement's bias field
+  uint64_t seed = 0;
 };
 
 /// True when the segment a-b crosses an edge of the closed polygon `ring` (touching
@@ -85,6 +102,14 @@ class Channel {
   ErrorPrior tdoa_error_prior(Point2 p, Point2 a_i, Point2 a_j) const;
   /// The same for a TWR range p-q; LOS: mean 0, variance 0 (the filter's own sigma_twr stands).
   ErrorPrior twr_error_prior(Point2 p, Point2 q) const;
+  /// Issue 20 (settings().placements): the error of d_ij when a link is blocked is, per blocked link, the
+  /// placement bias of (link, obstacle) at p plus its noise; LOS: the LOS law. `agent` and the anchors'
+  /// indices key the links.
+  double tdoa_error_placement_m(Point2 p, Point2 a_i, Point2 a_j, uint64_t agent, int i, int j, Rng& rng) const;
+  /// The same for a TWR range between agents a (at p) and b (at q).
+  double twr_error_placement_m(Point2 p, Point2 q, int a, int b, Rng& rng) const;
+  /// The obstacle that decides the link a-b (as blocking()), -1 when LOS.
+  int blocking_obstacle(Point2 a, Point2 b) const;
   /// Draws whether a packet on the link a-b is lost (one uniform per call).
   bool lost(Point2 a, Point2 b, Rng& rng) const;
   /// Loss probability of a packet on the link a-b.

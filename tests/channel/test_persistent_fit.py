@@ -1,0 +1,68 @@
+"""Issue 20: the committed leave-one-placement-out validation passes its acceptance, predict.py answers
+for a static recording's geometry in fit_channel.py's sign convention, and bad input exits 2."""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tarfile
+import tempfile
+import unittest
+
+REPO = os.environ.get("UWBSIM_REPO", os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..")))
+PREDICT = os.path.join(REPO, "scripts", "channel", "predict.py")
+LOPO = os.path.join(REPO, "docs", "channel", "lopo.csv")
+DATA = os.path.join(REPO, "..", "shared", "data", "util-static-dataset.tar.xz")
+
+
+def rows():
+    with open(LOPO, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+class Lopo(unittest.TestCase):
+    def test_acceptance_overall_and_per_group(self):
+        r = rows()
+        self.assertGreaterEqual(len(r), 80)
+        both = [x["both"] == "True" for x in r]
+        self.assertGreaterEqual(sum(both) / len(both), 0.80)
+        groups = {}
+        for x in r:
+            groups.setdefault(x["group"], []).append(x["both"] == "True")
+        for g, v in groups.items():
+            self.assertGreaterEqual(sum(v) / len(v), 0.80, g)
+
+    def test_interval_is_ordered(self):
+        for x in rows():
+            self.assertLess(float(x["bias_q025_m"]), float(x["bias_q50_m"]))
+            self.assertLess(float(x["bias_q50_m"]), float(x["bias_q975_m"]))
+
+
+class Predict(unittest.TestCase):
+    def run_predict(self, *args):
+        return subprocess.run([sys.executable, PREDICT, *args], capture_output=True, text=True)
+
+    def test_missing_pose_exits_2(self):
+        p = self.run_predict("--pose", "/no/such/x_pose.txt")
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("x_pose.txt", p.stderr)
+
+    @unittest.skipUnless(os.path.isfile(DATA), "the UTIL static dataset is not beside the tree")
+    def test_lopo_prediction_matches_the_table(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            with tarfile.open(DATA) as t:
+                t.extractall(tmp, filter="data") if hasattr(tarfile, "data_filter") else t.extractall(tmp)
+            pose = os.path.join(tmp, "static-dataset", "nlos", "anTag", "metal", "data2", "metal-anTag-data2_pose.txt")
+            p = self.run_predict("--pose", pose, "--exclude-own")
+            self.assertEqual(p.returncode, 0, p.stderr)
+            out = json.loads(p.stdout)
+            self.assertEqual(list(out), ["group", "noise_mad_m", "bias_q025_m", "bias_q50_m", "bias_q975_m"])
+            self.assertEqual(out["group"], "anchor_tag/metal")
+            row = [x for x in rows() if x["placement"] == "nlos/anTag/metal/data2"][0]
+            for k in ("noise_mad_m", "bias_q025_m", "bias_q50_m", "bias_q975_m"):
+                self.assertAlmostEqual(out[k], float(row[k]), places=4)
+            self.assertGreater(out["bias_q50_m"], 0.1)  # metal lengthens the blocked link: positive excess
+
+
+if __name__ == "__main__":
+    unittest.main()
