@@ -210,16 +210,16 @@ void load_placement_laws(const std::string& path, ChannelLaws& laws) {
     const std::string group = n.attribute("group").value();
     PlacementLaw law;
     law.have = true;
-    law.bias_mean_m = attr_real(n, "bias_mean_m", where, true, 0);
-    law.bias_sd_m = attr_real(n, "bias_sd_m", where, true, 0);
-    law.noise_sigma_m = attr_real(n, "noise_mad_m", where, true, 0);
-    law.gross_rate = attr_real(n, "gross_rate", where, true, 0);
-    law.cluster_frac = attr_real(n, "cluster_frac", where, true, 0);
-    law.cluster_mean_m = attr_real(n, "cluster_mean_m", where, true, 0);
-    law.cluster_sd_m = attr_real(n, "cluster_sd_m", where, true, 0);
-    law.gross_lo_m = attr_real(n, "gross_lo_m", where, true, 0);
-    law.gross_hi_m = attr_real(n, "gross_hi_m", where, true, 0);
-    law.gross_pos_frac = attr_real(n, "gross_pos_frac", where, true, 0);
+    law.bias_mean_m = attr_real(n, "bias_mean_m", where, true, 0, -kMaxBodyM, kMaxBodyM);
+    law.bias_sd_m = attr_real(n, "bias_sd_m", where, true, 0, 0, kMaxBodyM);
+    law.noise_sigma_m = attr_real(n, "noise_mad_m", where, true, 0, 0, kMaxBodyM);
+    law.gross_rate = attr_real(n, "gross_rate", where, true, 0, 0, 1);
+    law.cluster_frac = attr_real(n, "cluster_frac", where, true, 0, 0, 1);
+    law.cluster_mean_m = attr_real(n, "cluster_mean_m", where, true, 0, -kMaxGrossM, kMaxGrossM);
+    law.cluster_sd_m = attr_real(n, "cluster_sd_m", where, true, 0, 0, kMaxBodyM);
+    law.gross_lo_m = attr_real(n, "gross_lo_m", where, true, 0, 0, kMaxGrossM);
+    law.gross_hi_m = attr_real(n, "gross_hi_m", where, true, 0, 0, kMaxGrossM);
+    law.gross_pos_frac = attr_real(n, "gross_pos_frac", where, true, 0, 0, 1);
     require(law.bias_sd_m >= 0 && law.noise_sigma_m >= 0 && law.cluster_sd_m >= 0, where, "bias_sd_m", "negative spread",
             "spreads >= 0");
     require(law.gross_rate >= 0 && law.gross_rate <= 1 && law.cluster_frac >= 0 && law.cluster_frac <= 1 &&
