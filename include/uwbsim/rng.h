@@ -30,9 +30,9 @@ enum class Purpose : uint64_t {
   kErrTwrDelay = 43,      // antenna delay, per radio (agent)
   kErrAttitude = 44,      // attitude error process, per agent
   kErrFlow = 45,          // flow scale and gyro errors, per agent
+  kErrNlosPlacement = 46, // the NLOS bias field of one (link, obstacle), keyed by both
   // The adversary model (issue 24, src/adversary/): drawn from only when adversary != off.
   kAdversary = 50,  // jam losses (per dynamic anchor), injected frames (the bystander)
-  kErrNlosPlacement = 46, // the NLOS bias field of one (link, obstacle), keyed by both
 };
 
 inline uint64_t splitmix64(uint64_t& x) {
