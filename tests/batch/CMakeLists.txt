@@ -21,6 +21,9 @@ foreach(t gridlib sweep_cli plots)
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set_tests_properties(batch.py.${t} PROPERTIES ENVIRONMENT "${batch_env}" TIMEOUT 300)
 endforeach()
+# The figures test draws ~16 matplotlib figures (about 60 s of CPU, nearly all in matplotlib's
+# drawing): on a loaded machine it needs more than the default 300 s, which is not a failure.
+set_tests_properties(batch.py.plots PROPERTIES TIMEOUT 900)
 # Script logic: slow under the sanitizers and adds nothing there (test_batch runs the
 # threaded runner under ASan/UBSan and TSan).
 set_tests_properties(batch.py.plots batch.py.sweep_cli batch.py.gridlib PROPERTIES LABELS "no_sanitize")
