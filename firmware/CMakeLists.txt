@@ -9,6 +9,7 @@ add_library(uwb_schemes STATIC
   src/schemes/uwb_peer_msg.c
   src/schemes/uwb_pairwise.c
   src/security/uwb_auth.c
+  src/ranging/uwb_swarm_ranging.c
 )
 target_include_directories(uwb_schemes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set_target_properties(uwb_schemes PROPERTIES

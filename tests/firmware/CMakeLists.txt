@@ -13,7 +13,8 @@ add_library(uwb_schemes_f32 STATIC
   ${UWB_FW_DIR}/src/schemes/uwb_scheme.c
   ${UWB_FW_DIR}/src/schemes/uwb_peer_msg.c
   ${UWB_FW_DIR}/src/schemes/uwb_pairwise.c
-  ${UWB_FW_DIR}/src/security/uwb_auth.c)
+  ${UWB_FW_DIR}/src/security/uwb_auth.c
+  ${UWB_FW_DIR}/src/ranging/uwb_swarm_ranging.c)
 target_include_directories(uwb_schemes_f32 PUBLIC ${UWB_FW_DIR}/include)
 target_compile_definitions(uwb_schemes_f32 PUBLIC UWB_REAL_IS_FLOAT)
 set_target_properties(uwb_schemes_f32 PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
@@ -59,6 +60,7 @@ set(UWB_DECK_B_SRC ${UWB_FW_DIR}/src/deck/uwb_deck_b.c)
 uwb_fw_test(test_uwb_scheme LIBS uwb_schemes)
 uwb_fw_test(test_uwb_peer_msg LIBS uwb_schemes)
 uwb_fw_test(test_uwb_auth LIBS uwb_schemes)
+uwb_fw_test(test_uwb_swarm_ranging MAIN ranging/test_uwb_swarm_ranging.cpp LIBS uwb_schemes)
 uwb_fw_test(test_uwb_scheme_f32 LIBS uwb_schemes_f32)
 uwb_fw_test(test_uwb_pairwise LIBS uwb_schemes Eigen3::Eigen)
 uwb_fw_test(test_uwb_pairwise_f32 LIBS uwb_schemes_f32 Eigen3::Eigen)

@@ -1,0 +1,340 @@
+/* Broadcast swarm ranging: frame codec, rotation, table, DS-TWR from
+ * consecutive frames. Documented in uwb_swarm_ranging.h. */
+#include "uwb_swarm_ranging.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "uwb_dstwr.h" /* the DW1000 tick constants only: this file links without src/twr */
+
+static uint64_t ticks_diff(uint64_t later, uint64_t earlier) { return (later - earlier) & UWB_DW_TICKS_MASK; }
+
+static void put_u16(uint8_t *p, uint16_t v) {
+  p[0] = (uint8_t)(v & 0xFFu);
+  p[1] = (uint8_t)(v >> 8);
+}
+static uint16_t get_u16(const uint8_t *p) { return (uint16_t)(p[0] | ((uint16_t)p[1] << 8)); }
+static void put_u40(uint8_t *p, uint64_t v) {
+  for (unsigned i = 0; i < 5u; ++i) p[i] = (uint8_t)((v >> (8u * i)) & 0xFFu);
+}
+static uint64_t get_u40(const uint8_t *p) {
+  uint64_t v = 0;
+  for (unsigned i = 0; i < 5u; ++i) v |= (uint64_t)p[i] << (8u * i);
+  return v;
+}
+static void put_f32(uint8_t *p, float f) {
+  uint32_t u;
+  memcpy(&u, &f, sizeof u);
+  for (unsigned i = 0; i < 4u; ++i) p[i] = (uint8_t)((u >> (8u * i)) & 0xFFu);
+}
+static float get_f32(const uint8_t *p) {
+  uint32_t u = 0;
+  for (unsigned i = 0; i < 4u; ++i) u |= (uint32_t)p[i] << (8u * i);
+  float f;
+  memcpy(&f, &u, sizeof f);
+  return f;
+}
+
+int uwb_sr_encode(const uwb_sr_frame_t *f, uint8_t *buf, size_t cap) {
+  if (f == NULL || buf == NULL) return UWB_SR_ERR_ARG;
+  if (f->n_rx > UWB_SR_MAX_SLOTS || f->sender_id == UWB_SR_NO_ID) return UWB_SR_ERR_FIELD;
+  const size_t len = UWB_SR_HEADER_BYTES + (size_t)f->n_rx * UWB_SR_ENTRY_BYTES;
+  if (cap < len) return UWB_SR_ERR_LENGTH;
+  buf[0] = (uint8_t)UWB_SR_FRAME_TYPE;
+  put_u16(buf + 1, f->sender_id);
+  buf[3] = f->seq;
+  put_u40(buf + 4, f->tx_ts & UWB_DW_TICKS_MASK);
+  put_u16(buf + 9, f->period_ms);
+  put_f32(buf + 11, f->state.x_m);
+  put_f32(buf + 15, f->state.y_m);
+  put_f32(buf + 19, f->state.pxx_m2);
+  put_f32(buf + 23, f->state.pxy_m2);
+  put_f32(buf + 27, f->state.pyy_m2);
+  buf[31] = f->n_rx;
+  for (unsigned k = 0; k < f->n_rx; ++k) {
+    uint8_t *e = buf + UWB_SR_HEADER_BYTES + k * UWB_SR_ENTRY_BYTES;
+    put_u16(e, f->rx[k].id);
+    e[2] = f->rx[k].seq;
+    put_u40(e + 3, f->rx[k].rx_ts & UWB_DW_TICKS_MASK);
+  }
+  return (int)len;
+}
+
+int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
+  if (buf == NULL || out == NULL) return UWB_SR_ERR_ARG;
+  if (len < UWB_SR_HEADER_BYTES) return UWB_SR_ERR_LENGTH;
+  if (buf[0] != UWB_SR_FRAME_TYPE) return UWB_SR_ERR_TYPE;
+  const uint8_t n = buf[31];
+  if (n > UWB_SR_MAX_SLOTS) return UWB_SR_ERR_FIELD;
+  if (len != UWB_SR_HEADER_BYTES + (size_t)n * UWB_SR_ENTRY_BYTES) return UWB_SR_ERR_LENGTH;
+  uwb_sr_frame_t f;
+  f.sender_id = get_u16(buf + 1);
+  f.seq = buf[3];
+  f.tx_ts = get_u40(buf + 4);
+  f.period_ms = get_u16(buf + 9);
+  f.state.x_m = get_f32(buf + 11);
+  f.state.y_m = get_f32(buf + 15);
+  f.state.pxx_m2 = get_f32(buf + 19);
+  f.state.pxy_m2 = get_f32(buf + 23);
+  f.state.pyy_m2 = get_f32(buf + 27);
+  f.n_rx = n;
+  if (f.sender_id == UWB_SR_NO_ID || f.period_ms < UWB_SR_MIN_PERIOD_MS || f.period_ms > UWB_SR_MAX_PERIOD_MS)
+    return UWB_SR_ERR_FIELD;
+  const float v[5] = {f.state.x_m, f.state.y_m, f.state.pxx_m2, f.state.pxy_m2, f.state.pyy_m2};
+  for (unsigned i = 0; i < 5u; ++i)
+    if (!isfinite(v[i])) return UWB_SR_ERR_FIELD;
+  for (unsigned k = 0; k < n; ++k) {
+    const uint8_t *e = buf + UWB_SR_HEADER_BYTES + k * UWB_SR_ENTRY_BYTES;
+    f.rx[k].id = get_u16(e);
+    f.rx[k].seq = e[2];
+    f.rx[k].rx_ts = get_u40(e + 3);
+    if (f.rx[k].id == UWB_SR_NO_ID || f.rx[k].id == f.sender_id) return UWB_SR_ERR_FIELD;
+    for (unsigned q = 0; q < k; ++q)
+      if (f.rx[q].id == f.rx[k].id) return UWB_SR_ERR_FIELD; /* one entry per neighbour */
+  }
+  *out = f;
+  return (int)len;
+}
+
+int uwb_sr_init(uwb_sr_t *sr, uint16_t my_id, uint16_t period_ms, uint16_t age_ms, const uwb_auth_key_t *key) {
+  if (sr == NULL || my_id == UWB_SR_NO_ID || period_ms < UWB_SR_MIN_PERIOD_MS || period_ms > UWB_SR_MAX_PERIOD_MS ||
+      age_ms < period_ms)
+    return UWB_SR_ERR_ARG;
+  memset(sr, 0, sizeof *sr);
+  sr->my_id = my_id;
+  sr->period_ms = period_ms;
+  sr->age_ms = age_ms;
+  sr->key = key;
+  sr->auth_tx.next = 1u;
+  sr->auth_tx.limit = UINT32_MAX;
+  uwb_plausible_default(&sr->plausible);
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) sr->nb[i].id = UWB_SR_NO_ID;
+  return 0;
+}
+
+unsigned uwb_sr_neighbours(const uwb_sr_t *sr) {
+  unsigned n = 0;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) n += sr->nb[i].id != UWB_SR_NO_ID;
+  return n;
+}
+
+static void age_table(uwb_sr_t *sr, uint32_t now_ms) {
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+    uwb_sr_neighbour_t *n = &sr->nb[i];
+    if (n->id != UWB_SR_NO_ID && (uint32_t)(now_ms - n->last_heard_ms) > sr->age_ms) {
+      n->id = UWB_SR_NO_ID;
+      ++sr->counts.aged_out;
+    }
+  }
+}
+
+int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_state_t *me, uint8_t *buf, size_t cap) {
+  if (sr == NULL || me == NULL || buf == NULL) return UWB_SR_ERR_ARG;
+  age_table(sr, now_ms);
+  uwb_sr_frame_t f;
+  f.sender_id = sr->my_id;
+  f.seq = sr->seq;
+  f.tx_ts = tx_ts & UWB_DW_TICKS_MASK;
+  f.period_ms = sr->period_ms;
+  f.state = *me;
+  f.n_rx = 0;
+  /* The rotation: among neighbours heard since our last frame, the ones
+   * carried longest ago first; ties in table order from one past the slot
+   * picked last (a fixed tie order would favour the low slots for ever). Selection by repeated
+   * minimum: at most slots x table comparisons, no sort buffer. */
+  uint8_t taken[UWB_SR_MAX_NEIGHBOURS];
+  memset(taken, 0, sizeof taken);
+  const uint32_t frame_no = sr->frames + 1u; /* this frame's number (>= 1) */
+  unsigned last_pick = sr->cursor + UWB_SR_MAX_NEIGHBOURS - 1u;
+  while (f.n_rx < UWB_SR_MAX_SLOTS) {
+    int best = -1;
+    unsigned best_rank = 0;
+    for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+      const uwb_sr_neighbour_t *n = &sr->nb[i];
+      if (n->id == UWB_SR_NO_ID || !n->fresh || taken[i]) continue;
+      const unsigned rank = (i + UWB_SR_MAX_NEIGHBOURS - sr->cursor) % UWB_SR_MAX_NEIGHBOURS;
+      if (best < 0 || n->last_included < sr->nb[best].last_included ||
+          (n->last_included == sr->nb[best].last_included && rank < best_rank)) {
+        best = (int)i;
+        best_rank = rank;
+      }
+    }
+    if (best < 0) break;
+    taken[best] = 1u;
+    last_pick = (unsigned)best;
+    uwb_sr_neighbour_t *n = &sr->nb[best];
+    f.rx[f.n_rx].id = n->id;
+    f.rx[f.n_rx].seq = n->prev_seq;
+    f.rx[f.n_rx].rx_ts = n->prev_rx_ts;
+    ++f.n_rx;
+  }
+  const size_t trailer = sr->key ? UWB_AUTH_TRAILER_BYTES : 0u;
+  const size_t need = UWB_SR_HEADER_BYTES + (size_t)f.n_rx * UWB_SR_ENTRY_BYTES + trailer;
+  if (cap < need) return UWB_SR_ERR_LENGTH;
+  const int body = uwb_sr_encode(&f, buf, cap);
+  if (body < 0) return body;
+  int len = body;
+  if (sr->key) {
+    const uint32_t ctr = uwb_auth_tx_next(&sr->auth_tx);
+    len = uwb_auth_seal(sr->key, buf, (size_t)body, cap, ctr, 0u);
+    if (len < 0) return len;
+  }
+  /* Committed: the carried entries are served, every neighbour waits for its next frame. */
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+    if (taken[i]) sr->nb[i].last_included = frame_no;
+  }
+  /* An entry is useful in our first frame after the neighbour's frame only:
+   * the neighbour pairs it with the frame of ours it heard before its own,
+   * and this one now comes after. Not carried now = not carried for it. */
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) sr->nb[i].fresh = 0u;
+  sr->cursor = (uint16_t)((last_pick + 1u) % UWB_SR_MAX_NEIGHBOURS);
+  const unsigned h = sr->frames % UWB_SR_TX_HISTORY;
+  sr->tx[h].seq = f.seq;
+  sr->tx[h].valid = 1u;
+  sr->tx[h].tx_ts = f.tx_ts;
+  sr->frames = frame_no;
+  ++sr->seq;
+  ++sr->counts.frames_built;
+  return len;
+}
+
+static int tx_lookup(const uwb_sr_t *sr, uint8_t seq, uint64_t *tx_ts) {
+  for (unsigned i = 0; i < UWB_SR_TX_HISTORY; ++i)
+    if (sr->tx[i].valid && sr->tx[i].seq == seq) {
+      *tx_ts = sr->tx[i].tx_ts;
+      return 1;
+    }
+  return 0;
+}
+
+int uwb_sr_dstwr(uint64_t tp, uint64_t rr, uint64_t tf, uint64_t rp, uint64_t tr, uint64_t rf,
+                 float antenna_delay_ticks, float *range_m, float *drift_ppm) {
+  const uint64_t ra = ticks_diff(rr, tp), da = ticks_diff(tf, rr);
+  const uint64_t rb = ticks_diff(rf, tr), db = ticks_diff(tr, rp);
+  if (ra == 0u || da == 0u || rb == 0u || db == 0u || ra >= UWB_SR_MAX_INTERVAL_TICKS ||
+      da >= UWB_SR_MAX_INTERVAL_TICKS || rb >= UWB_SR_MAX_INTERVAL_TICKS || db >= UWB_SR_MAX_INTERVAL_TICKS)
+    return -1;
+  const int64_t a = (int64_t)ra - (int64_t)db, b = (int64_t)rb - (int64_t)da;
+  if (a > UWB_SR_MAX_SKEW_TICKS || a < -UWB_SR_MAX_SKEW_TICKS || b > UWB_SR_MAX_SKEW_TICKS ||
+      b < -UWB_SR_MAX_SKEW_TICKS)
+    return -2;
+  const int64_t ours = (int64_t)(rb + db);
+  const float drift = (float)(a - b) / (float)ours * 1e6f;
+  if (drift > UWB_SR_MAX_DRIFT_PPM || drift < -UWB_SR_MAX_DRIFT_PPM) return -2;
+  /* Ra Rb - Da Db = Db b + Da a + a b; every product < 2^36 x 2^24 = 2^60. */
+  const int64_t num = (int64_t)db * b + (int64_t)da * a + a * b;
+  const int64_t den = (int64_t)(ra + rb + da + db);
+  const float r = ((float)num / (float)den - antenna_delay_ticks) * (float)UWB_DW_METERS_PER_TICK;
+  if (r < -(float)UWB_DSTWR_MAX_NEGATIVE_M) return -3;
+  *range_m = r > 0.0f ? r : 0.0f;
+  *drift_ppm = drift;
+  return 0;
+}
+
+static int refuse(uwb_sr_t *sr, int err) {
+  switch (err) {
+    case UWB_SR_ERR_LENGTH: ++sr->counts.err_length; break;
+    case UWB_SR_ERR_TYPE: ++sr->counts.err_type; break;
+    case UWB_SR_ERR_FIELD: ++sr->counts.err_field; break;
+    case UWB_SR_ERR_IMPLAUSIBLE: ++sr->counts.err_implausible; break;
+    case UWB_SR_ERR_SELF: ++sr->counts.err_self; break;
+    case UWB_SR_ERR_FORGED: ++sr->counts.err_forged; break;
+    case UWB_SR_ERR_REPLAYED: ++sr->counts.err_replayed; break;
+    case UWB_SR_ERR_TABLE_FULL: ++sr->counts.err_table_full; break;
+    case UWB_SR_ERR_DUPLICATE: ++sr->counts.err_duplicate; break;
+    default: ++sr->counts.err_field; break;
+  }
+  return err;
+}
+
+/* The table slot of `id`, or a new one (NULL: full). */
+static uwb_sr_neighbour_t *slot_for(uwb_sr_t *sr, uint16_t id, uint32_t now_ms) {
+  int free_slot = -1, stale = -1;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+    uwb_sr_neighbour_t *n = &sr->nb[i];
+    if (n->id == id) return n;
+    if (n->id == UWB_SR_NO_ID) {
+      if (free_slot < 0) free_slot = (int)i;
+    } else if ((uint32_t)(now_ms - n->last_heard_ms) > 2u * sr->period_ms &&
+               (stale < 0 || (int32_t)(n->last_heard_ms - sr->nb[stale].last_heard_ms) < 0)) {
+      stale = (int)i;
+    }
+  }
+  const int pick = free_slot >= 0 ? free_slot : stale;
+  if (pick < 0) return NULL;
+  uwb_sr_neighbour_t *n = &sr->nb[pick];
+  memset(n, 0, sizeof *n);
+  n->id = id;
+  n->last_included = 0u;
+  return n;
+}
+
+int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts, uint32_t now_ms,
+                   uwb_sr_range_t *out) {
+  if (sr == NULL || buf == NULL || out == NULL) return UWB_SR_ERR_ARG;
+  age_table(sr, now_ms);
+  size_t body = len;
+  uint32_t ctr = 0;
+  if (sr->key) {
+    if (len < UWB_SR_HEADER_BYTES + UWB_AUTH_TRAILER_BYTES) return refuse(sr, UWB_SR_ERR_LENGTH);
+    /* Length and type before the MAC: what is not ours costs no SipHash. */
+    if (buf[0] != UWB_SR_FRAME_TYPE) return refuse(sr, UWB_SR_ERR_TYPE);
+    const int b = uwb_auth_open(sr->key, buf, len, 0u, &ctr);
+    if (b < 0) return refuse(sr, b == UWB_AUTH_ERR_FORGED ? UWB_SR_ERR_FORGED : UWB_SR_ERR_LENGTH);
+    body = (size_t)b;
+  }
+  uwb_sr_frame_t f;
+  const int rc = uwb_sr_decode(buf, body, &f);
+  if (rc < 0) return refuse(sr, rc);
+  if (f.sender_id == sr->my_id) return refuse(sr, UWB_SR_ERR_SELF);
+  if (uwb_plausible_state(&sr->plausible, f.state.x_m, f.state.y_m, f.state.pxx_m2, f.state.pxy_m2,
+                          f.state.pyy_m2) != 0)
+    return refuse(sr, UWB_SR_ERR_IMPLAUSIBLE);
+  uwb_sr_neighbour_t *n = slot_for(sr, f.sender_id, now_ms);
+  if (n == NULL) return refuse(sr, UWB_SR_ERR_TABLE_FULL);
+  if (sr->key) {
+    if (uwb_replay_check(&n->replay, ctr) != 0) return refuse(sr, UWB_SR_ERR_REPLAYED);
+    uwb_replay_accept(&n->replay, ctr);
+  } else if (n->have_prev && n->prev_seq == f.seq && n->prev_tx_ts == f.tx_ts) {
+    return refuse(sr, UWB_SR_ERR_DUPLICATE);
+  }
+  ++sr->counts.rx_ok;
+  int result = 0;
+  int entry = -1;
+  for (unsigned k = 0; k < f.n_rx; ++k)
+    if (f.rx[k].id == sr->my_id) entry = (int)k;
+  uint64_t tr = 0;
+  if (entry < 0) {
+    ++sr->counts.no_entry;
+  } else if (!n->have_prev) {
+    ++sr->counts.no_previous;
+  } else if (!tx_lookup(sr, f.rx[entry].seq, &tr)) {
+    ++sr->counts.stale_tx;
+  } else {
+    float r = 0.0f, drift = 0.0f;
+    const int d = uwb_sr_dstwr(n->prev_tx_ts, f.rx[entry].rx_ts, f.tx_ts, n->prev_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
+                               sr->antenna_delay_ticks, &r, &drift);
+    if (d == -1) {
+      ++sr->counts.bad_order;
+    } else if (d == -2) {
+      ++sr->counts.bad_drift;
+    } else if (d < 0 || uwb_plausible_range(&sr->plausible, r) != 0) {
+      ++sr->counts.bad_range;
+    } else {
+      out->peer_id = f.sender_id;
+      out->range_m = r;
+      out->drift_ppm = drift;
+      out->peer = f.state;
+      n->drift_ppm = drift;
+      ++sr->counts.ranges;
+      result = 1;
+    }
+  }
+  n->have_prev = 1u;
+  n->fresh = 1u;
+  n->prev_seq = f.seq;
+  n->prev_tx_ts = f.tx_ts;
+  n->prev_rx_ts = rx_ts & UWB_DW_TICKS_MASK;
+  n->last_heard_ms = now_ms;
+  return result;
+}

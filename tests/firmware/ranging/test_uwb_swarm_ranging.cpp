@@ -1,0 +1,305 @@
+// Broadcast swarm ranging (firmware/src/ranging/uwb_swarm_ranging.c): ranges
+// from a synthetic exchange with drifting clocks, the rotation's fairness, the
+// table's ageing and bound, malformed and attacked frames refused and counted.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "uwb_dstwr.h"
+#include "uwb_swarm_ranging.h"
+
+namespace {
+
+constexpr double kC = 299792458.0;
+
+// A radio with a drifting clock: local ticks = ((1 + e) t + offset) mod 2^40.
+struct Node {
+  uwb_sr_t sr;
+  double drift, offset_s;
+  double x, y;
+  uint64_t ticks(double t_s) const {
+    const double local = ((1.0 + drift) * t_s + offset_s) * UWB_DW_TICKS_PER_S;
+    return static_cast<uint64_t>(std::fmod(local, 1099511627776.0)) & UWB_DW_TICKS_MASK;
+  }
+  uint32_t ms(double t_s) const { return static_cast<uint32_t>(((1.0 + drift) * t_s + offset_s) * 1e3); }
+};
+
+uwb_sr_state_t state_of(const Node& n) { return {static_cast<float>(n.x), static_cast<float>(n.y), 0.01f, 0.0f, 0.01f}; }
+
+// Sender s broadcasts at true time t; every other node hears it after the time of flight.
+// Returns the ranges produced (receiver, peer, range).
+struct Got {
+  int rx, peer;
+  float range_m, drift_ppm;
+};
+void broadcast(std::vector<Node>& nodes, int s, double t, std::vector<Got>& got, const std::vector<bool>* hears = nullptr) {
+  uint8_t buf[UWB_SR_MAX_FRAME_BYTES];
+  Node& tx = nodes[static_cast<size_t>(s)];
+  const uwb_sr_state_t me = state_of(tx);
+  const int len = uwb_sr_build(&tx.sr, tx.ticks(t), tx.ms(t), &me, buf, sizeof buf);
+  ASSERT_GT(len, 0);
+  for (size_t r = 0; r < nodes.size(); ++r) {
+    if (static_cast<int>(r) == s || (hears && !(*hears)[r])) continue;
+    Node& rx = nodes[r];
+    const double d = std::hypot(rx.x - tx.x, rx.y - tx.y);
+    const double t_rx = t + d / kC;
+    uwb_sr_range_t out{};
+    const int rc = uwb_sr_receive(&rx.sr, buf, static_cast<size_t>(len), rx.ticks(t_rx), rx.ms(t_rx), &out);
+    ASSERT_TRUE(rc >= 0 || rc == UWB_SR_ERR_TABLE_FULL) << rc;
+    if (rc == 1) got.push_back({static_cast<int>(r), static_cast<int>(out.peer_id), out.range_m, out.drift_ppm});
+  }
+}
+
+std::vector<Node> swarm(int n, const uwb_auth_key_t* key, uint16_t period_ms = 50) {
+  std::vector<Node> v(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    Node& x = v[static_cast<size_t>(i)];
+    EXPECT_EQ(uwb_sr_init(&x.sr, static_cast<uint16_t>(i), period_ms, static_cast<uint16_t>(4 * period_ms), key), 0);
+    x.drift = 20e-6 * std::sin(1.7 * i + 0.3);  // within +-20 ppm, all different
+    x.offset_s = 3.1 * i + 17.0;                 // clocks wrap (2^40 ticks = 17.2 s) at different times
+    x.x = 2.0 * std::cos(0.9 * i) + 0.5 * i;
+    x.y = 3.0 * std::sin(0.7 * i);
+  }
+  return v;
+}
+
+TEST(SwarmRanging, TwoDronesWithDriftingClocksRangeAtBothEnds) {
+  uwb_auth_key_t key;
+  const uint8_t kb[16] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+  uwb_auth_key_from_bytes(&key, kb);
+  std::vector<Node> n = swarm(2, &key);
+  n[0].drift = 20e-6;
+  n[1].drift = -15e-6;
+  n[0].offset_s = 17.1;  // A's clock wraps during the run
+  n[1].offset_s = 2.0;
+  const double d = std::hypot(n[0].x - n[1].x, n[0].y - n[1].y);
+  std::vector<Got> got;
+  for (int k = 0; k < 40; ++k) {
+    broadcast(n, 0, 0.050 * k, got);           // A
+    broadcast(n, 1, 0.050 * k + 0.0173, got);  // B, unequal reply delays (17 ms / 33 ms)
+  }
+  // B ranges from A's second frame on, A from B's second: 39 each.
+  int at_a = 0, at_b = 0;
+  for (const Got& g : got) {
+    EXPECT_NEAR(g.range_m, d, 0.005) << "rx " << g.rx;  // float division: 0.3 mm per tick of 4.7 mm
+    const double expect_ppm = g.rx == 1 ? (1 + 20e-6) / (1 - 15e-6) * 1e6 - 1e6 : (1 - 15e-6) / (1 + 20e-6) * 1e6 - 1e6;
+    EXPECT_NEAR(g.drift_ppm, expect_ppm, 0.05);
+    ++(g.rx == 0 ? at_a : at_b);
+  }
+  EXPECT_EQ(at_a, 39);
+  EXPECT_EQ(at_b, 39);
+  // Without the second side the drift would not cancel: single-sided TWR over B's 17 ms reply.
+  const double ss_error_m = 0.5 * (20e-6 - (-15e-6)) * 0.0173 * kC;
+  EXPECT_GT(ss_error_m, 50.0);
+}
+
+TEST(SwarmRanging, DstwrIsExactForLongPeriodsAndRefusesInconsistentStamps) {
+  // 1 s rounds (far beyond uwb_dstwr.h's 33 ms): exact integer evaluation, no overflow.
+  const double tof_s = 10.0 / kC, ea = 30e-6, eb = -30e-6;
+  auto ta = [&](double t) { return static_cast<uint64_t>((1 + ea) * t * UWB_DW_TICKS_PER_S) & UWB_DW_TICKS_MASK; };
+  auto tb = [&](double t) { return static_cast<uint64_t>(((1 + eb) * t + 5.0) * UWB_DW_TICKS_PER_S) & UWB_DW_TICKS_MASK; };
+  const double t1 = 0.0, t2 = 0.4, t3 = 0.9;  // A, B, A
+  float r = 0, drift = 0;
+  ASSERT_EQ(uwb_sr_dstwr(ta(t1), ta(t2 + tof_s), ta(t3), tb(t1 + tof_s), tb(t2), tb(t3 + tof_s), 0.0f, &r, &drift), 0);
+  EXPECT_NEAR(r, 10.0, 0.01);
+  EXPECT_NEAR(drift, 60.0, 0.1);
+  // Rp after Tr (B's frame before A's first): order refused.
+  EXPECT_EQ(uwb_sr_dstwr(ta(t1), ta(t2 + tof_s), ta(t3), tb(t2 + 0.1), tb(t2), tb(t3 + tof_s), 0.0f, &r, &drift), -1);
+  // Stamps of another pairing: A's interval 0.9 s, B's 0.5 s.
+  EXPECT_EQ(uwb_sr_dstwr(ta(t1), ta(t2 + tof_s), ta(t3), tb(t1 + 0.2), tb(t2), tb(t3 + tof_s), 0.0f, &r, &drift), -2);
+  // 150 ppm apart: refused as a drift no crystal has.
+  const double big = 150e-6;
+  auto tc = [&](double t) { return static_cast<uint64_t>((1 + big) * t * UWB_DW_TICKS_PER_S) & UWB_DW_TICKS_MASK; };
+  EXPECT_EQ(uwb_sr_dstwr(tc(t1), tc(t2 + tof_s), tc(t3), tb(t1 + tof_s), tb(t2), tb(t3 + tof_s), 0.0f, &r, &drift), -2);
+}
+
+TEST(SwarmRanging, SixteenDronesRangeEveryPairAtSlotsOverNeighbours) {
+  std::vector<Node> n = swarm(16, nullptr);
+  std::vector<Got> got;
+  const int rounds = 60;
+  for (int k = 0; k < rounds; ++k)
+    for (int s = 0; s < 16; ++s) broadcast(n, s, 0.050 * k + 0.003 * s, got);
+  std::vector<int> per_pair(16 * 16, 0);
+  for (const Got& g : got) {
+    const double d = std::hypot(n[static_cast<size_t>(g.rx)].x - n[static_cast<size_t>(g.peer)].x,
+                                n[static_cast<size_t>(g.rx)].y - n[static_cast<size_t>(g.peer)].y);
+    EXPECT_NEAR(g.range_m, d, 0.005);
+    ++per_pair[static_cast<size_t>(g.rx * 16 + g.peer)];
+  }
+  // 10 slots for 15 neighbours: each ordered pair in 10/15 of the frames (first round gives none).
+  for (int i = 0; i < 16; ++i)
+    for (int j = 0; j < 16; ++j) {
+      if (i == j) continue;
+      const double share = per_pair[static_cast<size_t>(i * 16 + j)] / static_cast<double>(rounds - 2);
+      EXPECT_NEAR(share, 10.0 / 15.0, 0.05) << i << "<-" << j;
+    }
+}
+
+TEST(SwarmRanging, RotationIsFairWhenNeighboursOutnumberSlots) {
+  std::vector<Node> n = swarm(26, nullptr);  // node 0 and 25 neighbours, 10 slots
+  std::vector<int> carried(26, 0), last(26, -1), max_gap(26, 0);
+  std::vector<Got> got;
+  for (int k = 0; k < 250; ++k) {
+    for (int s = 1; s < 26; ++s) broadcast(n, s, 0.050 * k + 0.001 * s, got);
+    uint8_t buf[UWB_SR_MAX_FRAME_BYTES];
+    const uwb_sr_state_t me = state_of(n[0]);
+    const double t = 0.050 * k + 0.040;
+    const int len = uwb_sr_build(&n[0].sr, n[0].ticks(t), n[0].ms(t), &me, buf, sizeof buf);
+    ASSERT_GT(len, 0);
+    uwb_sr_frame_t f;
+    ASSERT_EQ(uwb_sr_decode(buf, static_cast<size_t>(len), &f), len);
+    ASSERT_EQ(f.n_rx, UWB_SR_MAX_SLOTS);
+    for (unsigned e = 0; e < f.n_rx; ++e) {
+      const int id = f.rx[e].id;
+      ++carried[static_cast<size_t>(id)];
+      if (last[static_cast<size_t>(id)] >= 0)
+        max_gap[static_cast<size_t>(id)] = std::max(max_gap[static_cast<size_t>(id)], k - last[static_cast<size_t>(id)]);
+      last[static_cast<size_t>(id)] = k;
+    }
+  }
+  for (int id = 1; id < 26; ++id) {
+    EXPECT_NEAR(carried[static_cast<size_t>(id)], 250 * 10 / 25, 1) << id;
+    EXPECT_LE(max_gap[static_cast<size_t>(id)], 3) << id;  // ceil(25 / 10)
+  }
+}
+
+TEST(SwarmRanging, TableAgesSilentNeighboursOut) {
+  std::vector<Node> n = swarm(3, nullptr);
+  std::vector<Got> got;
+  for (int k = 0; k < 5; ++k)
+    for (int s = 0; s < 3; ++s) broadcast(n, s, 0.050 * k + 0.01 * s, got);
+  EXPECT_EQ(uwb_sr_neighbours(&n[0].sr), 2u);
+  // Node 2 falls silent; after age_ms (200 ms) of node 0's time it is gone.
+  for (int k = 5; k < 8; ++k)
+    for (int s = 0; s < 2; ++s) broadcast(n, s, 0.050 * k + 0.01 * s, got);
+  EXPECT_EQ(uwb_sr_neighbours(&n[0].sr), 2u);
+  for (int k = 8; k < 12; ++k)
+    for (int s = 0; s < 2; ++s) broadcast(n, s, 0.050 * k + 0.01 * s, got);
+  EXPECT_EQ(uwb_sr_neighbours(&n[0].sr), 1u);
+  EXPECT_EQ(n[0].sr.counts.aged_out, 1u);
+}
+
+TEST(SwarmRanging, TableIsBoundedAndCountsTheRefused) {
+  const int extra = 8;
+  std::vector<Node> n = swarm(static_cast<int>(UWB_SR_MAX_NEIGHBOURS) + 1 + extra, nullptr);
+  std::vector<Got> got;
+  std::vector<bool> only0(n.size(), false);
+  only0[0] = true;
+  for (size_t s = 1; s < n.size(); ++s) broadcast(n, static_cast<int>(s), 0.0001 * static_cast<double>(s), got, &only0);
+  EXPECT_EQ(uwb_sr_neighbours(&n[0].sr), UWB_SR_MAX_NEIGHBOURS);
+  EXPECT_EQ(n[0].sr.counts.err_table_full, static_cast<uint32_t>(extra));
+  // The first 32 keep their slots while they are heard; once silent for two periods, newcomers take them.
+  for (size_t s = 1; s <= UWB_SR_MAX_NEIGHBOURS; ++s) broadcast(n, static_cast<int>(s), 0.05 + 0.0001 * static_cast<double>(s), got, &only0);
+  for (size_t s = UWB_SR_MAX_NEIGHBOURS + 1; s < n.size(); ++s)
+    broadcast(n, static_cast<int>(s), 0.06 + 0.0001 * static_cast<double>(s), got, &only0);
+  EXPECT_EQ(n[0].sr.counts.err_table_full, static_cast<uint32_t>(2 * extra));
+  for (size_t s = UWB_SR_MAX_NEIGHBOURS + 1; s < n.size(); ++s)
+    broadcast(n, static_cast<int>(s), 0.2 + 0.0001 * static_cast<double>(s), got, &only0);
+  EXPECT_EQ(n[0].sr.counts.err_table_full, static_cast<uint32_t>(2 * extra));
+  EXPECT_EQ(uwb_sr_neighbours(&n[0].sr), UWB_SR_MAX_NEIGHBOURS);
+}
+
+// A valid frame from node 1 (no auth), to be damaged.
+std::vector<uint8_t> frame_of(uwb_sr_t& s1, uwb_sr_state_t st, uint64_t ts = 1000000) {
+  std::vector<uint8_t> b(UWB_SR_MAX_FRAME_BYTES);
+  const int len = uwb_sr_build(&s1, ts, 0, &st, b.data(), b.size());
+  b.resize(static_cast<size_t>(len));
+  return b;
+}
+
+TEST(SwarmRanging, MalformedFramesAreRefusedWithACountedReason) {
+  uwb_sr_t rx, s1;
+  ASSERT_EQ(uwb_sr_init(&rx, 0, 50, 200, nullptr), 0);
+  ASSERT_EQ(uwb_sr_init(&s1, 1, 50, 200, nullptr), 0);
+  const uwb_sr_state_t good{1.0f, 2.0f, 0.1f, 0.0f, 0.1f};
+  uwb_sr_range_t out{};
+  std::vector<uint8_t> b = frame_of(s1, good);
+  ASSERT_EQ(uwb_sr_receive(&rx, b.data(), b.size(), 5, 0, &out), 0);
+  EXPECT_EQ(rx.counts.rx_ok, 1u);
+
+  std::vector<uint8_t> x = frame_of(s1, good);
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), 10, 5, 0, &out), UWB_SR_ERR_LENGTH);
+  x = frame_of(s1, good);
+  x.push_back(0);
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_LENGTH);
+  x = frame_of(s1, good);
+  x[0] = 0xB1;  // a Poll
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_TYPE);
+  x = frame_of(s1, good);
+  x[31] = UWB_SR_MAX_SLOTS + 1;
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_FIELD);
+  x = frame_of(s1, {NAN, 2.0f, 0.1f, 0.0f, 0.1f});
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_FIELD);
+  x = frame_of(s1, {1.0f, 2.0f, 0.1f, 0.5f, 0.1f});  // not positive definite
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_IMPLAUSIBLE);
+  x = frame_of(s1, {5000.0f, 2.0f, 0.1f, 0.0f, 0.1f});  // outside the area
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_IMPLAUSIBLE);
+  x = frame_of(s1, good);
+  x[1] = 0;  // claims the receiver's id
+  x[2] = 0;
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_SELF);
+  x = frame_of(s1, good);
+  x[9] = 0;  // period 0 ms
+  x[10] = 0;
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_FIELD);
+  // Two entries for one neighbour.
+  uwb_sr_frame_t f{};
+  f.sender_id = 1;
+  f.period_ms = 50;
+  f.state = good;
+  f.n_rx = 2;
+  f.rx[0] = {7, 1, 100};
+  f.rx[1] = {7, 2, 200};
+  uint8_t buf[UWB_SR_MAX_BODY_BYTES];
+  const int len = uwb_sr_encode(&f, buf, sizeof buf);
+  ASSERT_GT(len, 0);
+  EXPECT_EQ(uwb_sr_receive(&rx, buf, static_cast<size_t>(len), 5, 0, &out), UWB_SR_ERR_FIELD);
+  // The same frame twice (no authentication: seq and stamp).
+  EXPECT_EQ(uwb_sr_receive(&rx, b.data(), b.size(), 5, 0, &out), UWB_SR_ERR_DUPLICATE);
+  EXPECT_EQ(rx.counts.err_length, 2u);
+  EXPECT_EQ(rx.counts.err_type, 1u);
+  EXPECT_EQ(rx.counts.err_field, 4u);
+  EXPECT_EQ(rx.counts.err_implausible, 2u);
+  EXPECT_EQ(rx.counts.err_self, 1u);
+  EXPECT_EQ(rx.counts.err_duplicate, 1u);
+  EXPECT_EQ(rx.counts.rx_ok, 1u);
+}
+
+TEST(SwarmRanging, AuthenticatedFramesRefuseForgeriesAndReplays) {
+  uwb_auth_key_t key, other;
+  const uint8_t kb[16] = {9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 1, 2, 3, 4, 5, 6};
+  uint8_t ob[16];
+  std::memcpy(ob, kb, 16);
+  ob[0] ^= 1;
+  uwb_auth_key_from_bytes(&key, kb);
+  uwb_auth_key_from_bytes(&other, ob);
+  uwb_sr_t rx, s1, liar;
+  ASSERT_EQ(uwb_sr_init(&rx, 0, 50, 200, &key), 0);
+  ASSERT_EQ(uwb_sr_init(&s1, 1, 50, 200, &key), 0);
+  ASSERT_EQ(uwb_sr_init(&liar, 1, 50, 200, &other), 0);
+  const uwb_sr_state_t good{1.0f, 2.0f, 0.1f, 0.0f, 0.1f};
+  uwb_sr_range_t out{};
+  std::vector<uint8_t> b = frame_of(s1, good);
+  EXPECT_EQ(b.size(), UWB_SR_HEADER_BYTES + UWB_AUTH_TRAILER_BYTES);
+  ASSERT_EQ(uwb_sr_receive(&rx, b.data(), b.size(), 5, 0, &out), 0);
+  EXPECT_EQ(uwb_sr_receive(&rx, b.data(), b.size(), 5, 0, &out), UWB_SR_ERR_REPLAYED);
+  std::vector<uint8_t> x = frame_of(s1, good, 2000000);
+  x[12] ^= 0x04;  // one bit of the estimate
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_FORGED);
+  x = frame_of(liar, good, 3000000);  // the wrong key
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 5, 0, &out), UWB_SR_ERR_FORGED);
+  x = frame_of(s1, good, 4000000);
+  EXPECT_EQ(uwb_sr_receive(&rx, x.data(), x.size(), 6, 1, &out), 0);  // the next real one still opens
+  EXPECT_EQ(rx.counts.err_replayed, 1u);
+  EXPECT_EQ(rx.counts.err_forged, 2u);
+  EXPECT_EQ(rx.counts.rx_ok, 2u);
+}
+
+TEST(SwarmRanging, FullFrameFitsTheDw1000Payload) {
+  EXPECT_LE(UWB_SR_MAX_FRAME_BYTES, 125u);
+  EXPECT_GT(UWB_SR_MAX_FRAME_BYTES + UWB_SR_ENTRY_BYTES, 125u);  // one more slot would not fit
+}
+
+}  // namespace
