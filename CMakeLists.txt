@@ -143,7 +143,7 @@ if(UWBSIM_UNITY)
 endif()
 
 # Optional parts, each in its own folder with its own CMakeLists.txt.
-foreach(part src/batch src/viz src/telemetry)
+foreach(part src/estimators/crazyflie src/batch src/viz src/telemetry)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()
