@@ -65,7 +65,9 @@ if(EXISTS ${UWBSIM_CF_FIXTURE})
   set_target_properties(crazyflie_fw_step PROPERTIES C_STANDARD 11 C_EXTENSIONS ON POSITION_INDEPENDENT_CODE ON)
 
   # Our side: the per-agent filter with the estimator task's loop, the lifting of the 2-D world.
-  add_library(uwbsim_crazyflie STATIC cf_core.c cf_filter.cpp lift.cpp)
+  add_library(uwbsim_crazyflie STATIC cf_core.c cf_filter.cpp lift.cpp crazyflie_estimator.cpp)
+  target_include_directories(uwbsim_crazyflie PRIVATE ${CMAKE_SOURCE_DIR}/include ${PUGIXML_INCLUDE})
+  target_link_libraries(uwbsim_crazyflie PUBLIC Eigen3::Eigen)
   target_include_directories(uwbsim_crazyflie PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(uwbsim_crazyflie PUBLIC crazyflie_fw_step crazyflie_kalman Threads::Threads)
   set(UWBSIM_HAVE_CRAZYFLIE ON PARENT_SCOPE)

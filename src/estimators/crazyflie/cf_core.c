@@ -85,9 +85,13 @@ void cf_agent_loop_end(cf_agent_t *a, uint32_t now_ms) {
   }
 }
 
-void cf_agent_tdoa(cf_agent_t *a, const tdoaMeasurement_t *m, uint32_t now_ms) {
+int cf_agent_tdoa(cf_agent_t *a, const tdoaMeasurement_t *m, uint32_t now_ms) {
   tdoaMeasurement_t t = *m;
+  /* Upstream does not say whether it applied the sample: an applied scalar update changes P. */
+  float p_before[KC_STATE_DIM][KC_STATE_DIM];
+  memcpy(p_before, a->core.P, sizeof p_before);
   kalmanCoreUpdateWithTdoa(&a->core, &t, now_ms, &a->outlier);
+  return memcmp(p_before, a->core.P, sizeof p_before) != 0;
 }
 
 void cf_agent_distance(cf_agent_t *a, const distanceMeasurement_t *m) {

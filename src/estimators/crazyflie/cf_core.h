@@ -31,7 +31,8 @@ void cf_agent_loop_begin(cf_agent_t *a, uint32_t now_ms);
 void cf_agent_loop_end(cf_agent_t *a, uint32_t now_ms);
 
 /* The queued measurements, as updateQueuedMeasurements applies them. */
-void cf_agent_tdoa(cf_agent_t *a, const tdoaMeasurement_t *m, uint32_t now_ms);
+/* cf_agent_tdoa returns 1 if the filter took it, 0 if upstream's outlier filter (or the geometry) refused it. */
+int cf_agent_tdoa(cf_agent_t *a, const tdoaMeasurement_t *m, uint32_t now_ms);
 void cf_agent_distance(cf_agent_t *a, const distanceMeasurement_t *m);
 void cf_agent_distance_relative(cf_agent_t *a, const distanceMeasurement_t *m); /* anchor relative to the state */
 void cf_agent_tof(cf_agent_t *a, const tofMeasurement_t *m);

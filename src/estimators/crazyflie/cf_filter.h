@@ -38,7 +38,7 @@ class CfFilter {
   void imu(const ImuSample& s) { cf_agent_imu(a_.get(), &s.acc_g, &s.gyro_dps); }
   void loop_begin(uint32_t now_ms) { cf_agent_loop_begin(a_.get(), now_ms); }
   void loop_end(uint32_t now_ms) { cf_agent_loop_end(a_.get(), now_ms); }
-  void tdoa(const tdoaMeasurement_t& m, uint32_t now_ms) { cf_agent_tdoa(a_.get(), &m, now_ms); }
+  bool tdoa(const tdoaMeasurement_t& m, uint32_t now_ms) { return cf_agent_tdoa(a_.get(), &m, now_ms) != 0; }
   void distance(const distanceMeasurement_t& m) { cf_agent_distance(a_.get(), &m); }
   void distance_relative(const distanceMeasurement_t& m) { cf_agent_distance_relative(a_.get(), &m); }
   void tof(const tofMeasurement_t& m) { cf_agent_tof(a_.get(), &m); }

@@ -1,0 +1,187 @@
+#include "crazyflie_estimator.h"
+
+#include <cmath>
+
+#include "lift.h"
+#include "uwb_range_step.h"
+#include "uwbsim/error.h"
+#include "../../estimator/robust.h"
+#include "../../adversary/peer_check.h"
+
+namespace uwbsim::crazyflie {
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+uint32_t tick_ms(const Scenario& s, int64_t t) { return static_cast<uint32_t>(t * 1000 / s.prefs.sim_hz); }
+
+// flowdeck::kCountsPerPixel * kPixels / kThetaPix: counts per radian of flow (sensors/flow.h, upstream mm_flow.c).
+double counts_per_rad() { return flowdeck::kCountsPerPixel * flowdeck::kPixels / flowdeck::kThetaPix; }
+
+}  // namespace
+
+void validate(const Scenario& s) {
+  const std::string where = "estimator=crazyflie";
+  const std::string sch = s.scheme_name();
+  uwb_scheme_t scheme;
+  if (s.ranging && uwb_scheme_from_name(sch.c_str(), &scheme) != 0)
+    throw InputError(where, "scheme", "'" + sch + "' is not run through the drone's filter yet",
+                     "simple, cu or cicu with estimator=crazyflie (pairwise and central: issue 21 item 3)");
+  if (s.robust && s.robust->mode != RobustMode::kOff)
+    throw InputError(where, "robust", "the drone's filter has its own TDoA outlier filter", "robust=off");
+  if (s.peer_check && s.peer_check->on)
+    throw InputError(where, "peer_check", "not wired to the drone's filter", "peer_check=off");
+}
+
+void CrazyflieEstimator::init(const Scenario& s, int id, double x_m, double y_m, double vx_mps, double vy_mps) {
+  const Params& p = s.prefs;
+  id_ = id;
+  last_ms_ = 0;
+  roll_prev_ = pitch_prev_ = 0;
+  wx_ = wy_ = 0;
+  tof_rng_ = Rng(p.seed, static_cast<uint64_t>(id), Purpose::kTofNoise);
+  f_.init(static_cast<float>(x_m), static_cast<float>(y_m), static_cast<float>(p.flow_height_m),
+          static_cast<float>(vx_mps), static_cast<float>(vy_mps), static_cast<float>(p.ekf_init_sigma_pos_m),
+          static_cast<float>(p.ekf_init_sigma_vel_mps), 0);
+  st_ = f_.state();
+}
+
+int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c, std::vector<MeasurementEvent>* events) {
+  int last_peer = -1;
+  const Params& p = s.prefs;
+  const uint32_t now_ms = tick_ms(s, in.tick);
+  const double h = p.flow_height_m;
+  // The IMU over the tick: tilt at mid-tick, rates as the tilt's change over the tick.
+  if (in.acc.samples > 0) {
+    const double dt = in.acc.samples * s.dt_s;
+    const double roll_rate = (in.roll_rad - roll_prev_) / dt, pitch_rate = (in.pitch_rad - pitch_prev_) / dt;
+    const BodyImu b = lift_imu(in.acc.ax_mps2, in.acc.ay_mps2, 0.5 * (in.roll_rad + roll_prev_),
+                               0.5 * (in.pitch_rad + pitch_prev_), roll_rate, pitch_rate, p.gravity_mps2);
+    wx_ = b.wx_radps, wy_ = b.wy_radps;
+    ImuSample imu;
+    imu.acc_g.x = static_cast<float>(b.fx_mps2 / p.gravity_mps2);  // the sensors task's units: g ...
+    imu.acc_g.y = static_cast<float>(b.fy_mps2 / p.gravity_mps2);
+    imu.acc_g.z = static_cast<float>(b.fz_mps2 / p.gravity_mps2);
+    imu.gyro_dps.x = static_cast<float>(b.wx_radps * kRadToDeg);  // ... and deg/s
+    imu.gyro_dps.y = static_cast<float>(b.wy_radps * kRadToDeg);
+    imu.gyro_dps.z = static_cast<float>(b.wz_radps * kRadToDeg);
+    f_.imu(imu);
+  }
+  roll_prev_ = in.roll_rad, pitch_prev_ = in.pitch_rad;
+
+  std::lock_guard<std::mutex> lock(upstream_lock());
+  // The task's loops of the milliseconds before this one had no measurements.
+  for (uint32_t ms = last_ms_ + 1; ms < now_ms; ++ms) {
+    f_.loop_begin(ms);
+    f_.loop_end(ms);
+  }
+  f_.loop_begin(now_ms);
+  last_ms_ = now_ms;
+
+  if (in.tdoa) {  // anchors at the held height (2-D world); distanceDiff = |p - a1| - |p - a0|
+    const Point2& ai = p.anchors[static_cast<size_t>(in.tdoa->anchor_i)];
+    const Point2& aj = p.anchors[static_cast<size_t>(in.tdoa->anchor_j)];
+    tdoaMeasurement_t m{};
+    m.anchorPositions[0].x = static_cast<float>(ai.x_m), m.anchorPositions[0].y = static_cast<float>(ai.y_m);
+    m.anchorPositions[0].z = static_cast<float>(h);
+    m.anchorPositions[1].x = static_cast<float>(aj.x_m), m.anchorPositions[1].y = static_cast<float>(aj.y_m);
+    m.anchorPositions[1].z = static_cast<float>(h);
+    m.anchorIds[0] = static_cast<uint8_t>(in.tdoa->anchor_i), m.anchorIds[1] = static_cast<uint8_t>(in.tdoa->anchor_j);
+    m.distanceDiff = static_cast<float>(in.tdoa->d_m);
+    m.stdDev = static_cast<float>(p.ekf_sigma_tdoa_m);
+    const bool ok = f_.tdoa(m, now_ms);
+    ++(ok ? c.tdoa_applied : c.tdoa_rejected);
+    if (events)
+      events->push_back({in.tick, MeasurementEvent::kTdoa, id_, in.tdoa->anchor_i, in.tdoa->anchor_j, in.tdoa->d_m,
+                         p.ekf_sigma_tdoa_m * p.ekf_sigma_tdoa_m, ok});
+  }
+
+  // ToF: the Flowdeck's reading when flow = on, else the drone's VL53L1x drawn here at its rate.
+  bool tof = false;
+  double tof_m = 0;
+  if (s.flow) {
+    tof = in.tof_new && in.tof_valid;
+    tof_m = in.tof_height_m;
+  } else if (in.tick % s.ticks_per_tof == 0) {
+    tof = true;
+    tof_m = tof_range_m(h, in.roll_rad, in.pitch_rad) + tof_rng_.normal(tof_sigma_m(h));
+  }
+  if (tof) {
+    tofMeasurement_t m{};
+    m.distance = static_cast<float>(tof_m);
+    m.stdDev = static_cast<float>(tof_sigma_m(tof_m));  // upstream zranger2's model of its own noise
+    f_.tof(m);
+  }
+
+  if (in.flow) {  // the counts with the rotation the sensor sees (the simulator's counts leave it out)
+    if (!in.tof_valid) {
+      ++c.flow_dropped;
+    } else {
+      const double k = counts_per_rad() * in.flow->frame_s;
+      flowMeasurement_t m{};
+      m.dpixelx = static_cast<float>(in.flow->count_x - k * wy_);
+      m.dpixely = static_cast<float>(in.flow->count_y + k * wx_);
+      m.stdDevX = m.stdDevY = static_cast<float>(p.ekf_flow_sigma_counts);
+      m.dt = static_cast<float>(in.flow->frame_s);
+      f_.flow(m);
+      ++c.flow_applied;
+    }
+  }
+
+  if (in.twr && !in.twr->empty()) {  // deck B: getEstimate, then uwb_range_step per range, as the image
+    uwb_scheme_t scheme = UWB_SCHEME_OFF;
+    uwb_scheme_from_name(s.scheme_name().c_str(), &scheme);
+    for (const TwrDelivery& d : *in.twr) {
+      const CfState now = f_.state();
+      const uwb_pos_estimate_t self{now.S[0], now.S[1], now.P[0], now.P[1], now.P[10]};
+      uwb_peer_msg_t peer{};
+      peer.sender_id = static_cast<uint8_t>(d.sender);
+      peer.x_m = static_cast<float>(d.peer_x_m), peer.y_m = static_cast<float>(d.peer_y_m);
+      peer.pxx_m2 = static_cast<float>(d.peer_pxx), peer.pxy_m2 = static_cast<float>(d.peer_pxy);
+      peer.pyy_m2 = static_cast<float>(d.peer_pyy);
+      peer.flags = UWB_PEER_MSG_FLAG_POS_VALID | UWB_PEER_MSG_FLAG_COV_VALID;
+      distanceMeasurement_t dist{};
+      uwb_range_meas_t meas{};
+      const uwb_step_result_t r = uwb_range_step(scheme, static_cast<float>(d.range_m),
+                                                 static_cast<float>(p.ekf_sigma_twr_m), &self, now.S[2], &peer, &dist,
+                                                 &meas, nullptr);
+      if (r != UWB_STEP_FUSED) {
+        ++c.twr_skipped;
+        if (events) events->push_back({in.tick, MeasurementEvent::kTwr, id_, d.sender, id_, d.range_m, 0.0, false});
+        continue;
+      }
+      f_.distance(dist);  // upstream's distance update has no gate
+      ++c.twr_applied;
+      last_peer = d.sender;
+      if (events)
+        events->push_back({in.tick, MeasurementEvent::kTwr, id_, d.sender, id_, meas.z_m, meas.r_m2, true});
+    }
+  }
+
+  f_.loop_end(now_ms);
+  st_ = f_.state();
+  return last_peer;
+}
+
+void CrazyflieEstimator::view(Ekf::Vec& x, Ekf::Mat& P) const {
+  const CfState& s = st_;
+  double vx, vy;
+  world_velocity(s, vx, vy);
+  x << s.S[0], s.S[1], vx, vy, 0, 0;
+  // J maps the 9-state error to (x, y, vx, vy): position rows, velocity rows R[0:2, :] on the body velocity.
+  Eigen::Matrix<double, 4, 9> J = Eigen::Matrix<double, 4, 9>::Zero();
+  J(0, 0) = J(1, 1) = 1;
+  for (int k = 0; k < 3; ++k) {
+    J(2, 3 + k) = s.R[static_cast<size_t>(k)];
+    J(3, 3 + k) = s.R[static_cast<size_t>(3 + k)];
+  }
+  Eigen::Matrix<double, 9, 9> P9;
+  for (int i = 0; i < 9; ++i)
+    for (int j = 0; j < 9; ++j) P9(i, j) = s.P[static_cast<size_t>(9 * i + j)];
+  P.setZero();
+  P.topLeftCorner<4, 4>() = J * P9 * J.transpose();
+  P(4, 4) = P(5, 5) = 1e-12;  // no bias state: a tiny variance keeps the view positive definite
+}
+
+}  // namespace uwbsim::crazyflie
