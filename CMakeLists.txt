@@ -80,6 +80,9 @@ add_library(uwbsim_core STATIC
   src/radio/tdoa_measurement.cpp
   src/radio/twr_measurement.cpp
   src/radio/peer_link.cpp
+  src/radio/airtime/airtime.cpp
+  src/radio/airtime/air_medium.cpp
+  src/radio/airtime/broadcast_node.cpp
   src/metrics/metrics.cpp
   src/engine/pool.cpp
   src/trajectory/trajectory.cpp

@@ -106,6 +106,19 @@
   <twr_range_m>0</twr_range_m>
   <!-- shared UWB packet budget; each dynamic anchor sends at most budget/(agents that hear it) replies per second [packets/s] (1 .. 1e+06) -->
   <radio_budget_pps>400</radio_budget_pps>
+  <!-- ===== Broadcast swarm ranging and the air-time radio (issue 23, docs/ranging.md) ===== -->
+  <!-- tdma: request/reply exchanges at ranging_hz (radio_budget_pps); broadcast: swarm ranging, one frame per agent per bcast_period_ms on the air-time radio, ranges from consecutive frames (firmware/src/ranging/, docs/ranging.md) (tdma | broadcast) -->
+  <ranging_protocol>tdma</ranging_protocol>
+  <!-- broadcast: period of each agent's frame [ms] (5 .. 1000) -->
+  <bcast_period_ms>50</bcast_period_ms>
+  <!-- broadcast: adaptive: strictly periodic, a frame moves into the largest free gap when a neighbour's predicted frame would overlap it or its frames go unquoted (uwb_sr_next_tx); random: every period plus a uniform back-off in [0, bcast_jitter_ms) (adaptive | random) -->
+  <bcast_backoff>adaptive</bcast_backoff>
+  <!-- broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms [ms] (0 .. 1000) -->
+  <bcast_jitter_ms>5</bcast_jitter_ms>
+  <!-- air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096) [symbols] (64 .. 4096) -->
+  <airtime_preamble_symbols>128</airtime_preamble_symbols>
+  <!-- air-time radio: DW1000 data rate (110, 850 or 6800) [kbps] (110 .. 6800) -->
+  <airtime_data_kbps>6800</airtime_data_kbps>
 
   <!-- ===== Vehicle: Crazyflie 2.x (SPEC 3.1) ===== -->
   <!-- vehicle mass (Crazyflie 2.1 bare: 0.027) [kg] (0.0001 .. 100) -->

@@ -10,6 +10,7 @@ file(GLOB core_tests CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/estimator/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/radio/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/radio/channel/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/radio/airtime/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/errors/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/metrics/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sensors/test_*.cpp

@@ -23,7 +23,11 @@
  * with every range and a pair whose stamps imply more than
  * UWB_SR_MAX_DRIFT_PPM is refused (inconsistent stamps, not a crystal).
  * A does the same with B's next frame, so each received frame that carries
- * an entry for the receiver's own latest frame gives one range.
+ * an entry for the receiver's own latest frame gives one range. F1 must have
+ * reached B before B sent m; when A heard m only after sending another frame
+ * (a late entry: A processes frames some time after they arrive), B's latest
+ * frame of A came after m, so B pairs the entry with the frame of A before
+ * it: each neighbour keeps its last two frames.
  *
  * ---- Frame (type 0xB8, wire version 3 like uwb_twr_frames.h) ----
  *   0 type | 1..2 sender id (u16 LE) | 3 seq (u8) | 4..8 tx_ts (u40 LE) |
@@ -121,6 +125,7 @@ typedef struct {
   uint32_t bad_range;      /* negative beyond -1 m, or beyond the plausible range */
   uint32_t aged_out;       /* neighbours dropped for silence */
   uint32_t frames_built;
+  uint32_t moves;          /* adaptive back-off: our phase moved to a free gap */
 } uwb_sr_counts_t;
 
 typedef struct {
@@ -134,6 +139,9 @@ typedef struct {
   uint8_t prev_seq;
   uint64_t prev_tx_ts;   /* its clock */
   uint64_t prev_rx_ts;   /* our clock */
+  uint8_t have_older;    /* older_* hold the frame before (a range may need it: below) */
+  uint64_t older_tx_ts, older_rx_ts;
+  uint16_t period_ms;    /* the period its frames announce (adaptive back-off) */
   uint32_t last_heard_ms;
   uint32_t last_included; /* our frame count when we last carried its entry (0: never) */
   float drift_ppm;       /* its clock relative to ours, from the last range */
@@ -156,6 +164,8 @@ typedef struct {
     uint64_t tx_ts;
   } tx[UWB_SR_TX_HISTORY];
   uwb_sr_neighbour_t nb[UWB_SR_MAX_NEIGHBOURS];
+  uint16_t heard_with_entries, quoted; /* since our last frame: frames carrying entries, and quoting a frame of ours */
+  uint16_t last_heard_with_entries, last_quoted; /* the same over the period before our last frame */
   uwb_sr_counts_t counts;
 } uwb_sr_t;
 
@@ -197,6 +207,19 @@ int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts,
 /* Codec without the trailer (body = header + entries). */
 int uwb_sr_encode(const uwb_sr_frame_t *f, uint8_t *buf, size_t cap);
 int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out);
+
+/* Adaptive back-off (optional; the caller may instead add a random delay to
+ * each period): the time (our clock) of our next frame after the one just
+ * built at last_tx_ts. Every neighbour sends once per its announced period,
+ * so its next arrival is predicted from its last. The next frame goes one
+ * period on unless (a) a predicted arrival falls within guard_ticks of it, or
+ * (b) our recent frames went unheard: at least 4 frames carrying entries since
+ * our last, and none quoting a frame of ours (two frames that overlap never
+ * hear each other, so only this silence tells). Then it moves to a point
+ * drawn with rnd (uniform 32 bits from the caller) in the middle half of the
+ * largest gap between the predicted arrivals within the period centred on the
+ * proposal (counted in counts.moves). Call right after uwb_sr_build. */
+uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks, uint32_t rnd);
 
 /* Neighbours in the table. */
 unsigned uwb_sr_neighbours(const uwb_sr_t *sr);

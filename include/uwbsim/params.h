@@ -70,6 +70,13 @@ struct Params {
   double twr_latency_ms = 10.0;
   double twr_range_m = 0.0;  // 0 = no range limit
   double radio_budget_pps = 400.0;
+  // --- broadcast swarm ranging and the air-time radio (issue 23, docs/ranging.md) --
+  std::string ranging_protocol = "tdma";  // tdma|broadcast
+  int bcast_period_ms = 50;               // broadcast: one frame per agent per period
+  std::string bcast_backoff = "adaptive"; // broadcast: random (period + U[0, bcast_jitter_ms)) | adaptive (uwb_sr_next_tx)
+  double bcast_jitter_ms = 5.0;           // broadcast: random back-off added to every period, uniform [0, this)
+  int airtime_preamble_symbols = 128;     // DW1000 preamble length (64|128|256|512|1024|1536|2048|4096)
+  int airtime_data_kbps = 6800;           // DW1000 data rate (110|850|6800)
   // --- vehicle ---------------------------------------------------------------
   double mass_kg = 0.022;
   double arm_length_m = 0.042;

@@ -33,6 +33,11 @@ enum class Purpose : uint64_t {
   kErrNlosPlacement = 46, // the NLOS bias field of one (link, obstacle), keyed by both
   // The adversary model (issue 24, src/adversary/): drawn from only when adversary != off.
   kAdversary = 50,  // jam losses (per dynamic anchor), injected frames (the bystander)
+  // Broadcast swarm ranging on the air-time radio (issue 23, src/radio/airtime/): drawn from only then.
+  kBcastClock = 60,   // each radio's clock drift and offset (channel off), per agent
+  kBcastJitter = 61,  // the random back-off of every period, per agent
+  kBcastNoise = 62,   // range noise (channel off) or the channel's range error, per receiving agent
+  kBcastLoss = 63,    // the channel's per-frame losses, per receiving agent
 };
 
 inline uint64_t splitmix64(uint64_t& x) {

@@ -59,6 +59,8 @@ struct Scenario {
   VehicleFactory make_vehicle;
   ControllerFactory make_controller;
   bool ranging = false;  // ranging_hz > 0 and n > 1
+  bool broadcast = false;  // ranging with ranging_protocol = broadcast (issue 23): src/radio/airtime/
+  double airtime_s = 0;    // air time of a full broadcast frame (src/radio/airtime/airtime.h)
 
   double dt_s = 0;
   int64_t total_ticks = 0;

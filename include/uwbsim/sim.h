@@ -32,6 +32,13 @@ struct AgentResult {
   // counter (replayed), ranges of excluded peers not fused (peer_check), and each exclusion episode.
   int64_t frames_forged_dropped = 0, frames_replayed_dropped = 0, twr_excluded = 0;
   int64_t frames_injected = 0;  // frames a bystander sent to this agent (adversary = replay | forge)
+  // Ranging on the radio (issue 23, docs/ranging.md): ranges that reached the filter's queue (either protocol);
+  // on the air-time radio (ranging_protocol = broadcast) its frames sent, and the frames sent to it that it
+  // decoded, lost in a collision, missed while sending (half duplex), lost on the channel (SPEC 3.6), or that
+  // the protocol refused (malformed, forged, replayed, table full: firmware/include/uwb_swarm_ranging.h).
+  int64_t ranges_obtained = 0;
+  int64_t frames_sent = 0, frames_received = 0, frames_collided = 0, frames_half_duplex = 0, frames_lost = 0,
+          frames_refused = 0;
   double peer_nis_max = 0;      // peer_check: the largest NIS of any peer's range (what the threshold is chosen on)
   struct BlockedPeer {
     int peer = -1;
@@ -62,6 +69,9 @@ struct RunResult {
   // adversary != off or peer_check = on (issue 24): the summary's security keys are written.
   bool security = false;
   std::string adversary, peer_check;
+  std::string ranging_protocol;  // tdma | broadcast (written when ranging is on)
+  bool ranging = false;
+  double pair_range_hz = 0;      // ranges obtained per second per ordered pair within range (issue 23)
 };
 
 /// A read-only view of one agent for observers (animation, telemetry).

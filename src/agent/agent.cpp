@@ -80,6 +80,7 @@ void agent_init(const Scenario& s, int i, AgentSim& a) {
     a.flow = FlowDeck(s, id);
     a.flow.reset(s0.x_m, s0.y_m);
   }
+  if (s.broadcast) broadcast_init(s, i, a.bcast);
   if (s.ranging) a.twr = TwrScheduler(s, i);
   if (s.ranging && s.scheme->cross_covariance) pairwise_init(s, i, a.pw);
 }
@@ -241,15 +242,23 @@ void agent_radio_input(const Scenario& s, AgentSim& a, const std::vector<AnchorP
     const Kinematics& kin = a.vehicle->kin();
     if (a.tdoa.receive(s, pk[ip++], kin.x_m, kin.y_m, t)) ++a.totals.counts.tdoa_lost;
   }
-  while (id < a.inbox.size() && a.inbox[id].deliver_tick == t) a.twr_pending.push_back(a.inbox[id++]);
+  while (id < a.inbox.size() && a.inbox[id].deliver_tick == t) {
+    a.twr_pending.push_back(a.inbox[id++]);
+    ++a.totals.counts.ranges_obtained;
+  }
+  if (s.broadcast) {
+    const Kinematics& kin = a.vehicle->kin();
+    broadcast_input(s, a.bcast, a.id, t, kin.x_m, kin.y_m, a.twr_pending, a.totals.counts);
+  }
 }
 
 void agent_act(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t, bool control) {
   if (s.ranging) {
     const Kinematics& kin = a.vehicle->kin();
     a.pubs.push_back({kin.x_m, kin.y_m, a.ekf.px(), a.ekf.py(), a.ekf.pxx(), a.ekf.pxy(), a.ekf.pyy()});
+    if (s.broadcast) broadcast_act(s, a.bcast, t, kin.x_m, kin.y_m, a.ekf);
     int to = 0;
-    bool due = a.twr.due(t, a.neighbours, in.ranging_all_peers, to);
+    bool due = !s.broadcast && a.twr.due(t, a.neighbours, in.ranging_all_peers, to);
     // peer_check: an excluded peer's turn goes to the next peer, but for its probes (peer_check.h).
     for (int tries = 0; due && s.peer_check->on && !peer_turn(*s.peer_check, a.check, to) && tries < s.n_agents(); ++tries)
       due = a.twr.pass_on(a.neighbours, in.ranging_all_peers, to);

@@ -10,6 +10,7 @@
 #include "../adversary/peer_check.h"
 #include "../estimator/robust.h"
 #include "../metrics/metrics.h"
+#include "../radio/airtime/broadcast_node.h"
 #include "../radio/tdoa_anchor.h"
 #include "../radio/tdoa_measurement.h"
 #include "../radio/twr_measurement.h"
@@ -57,6 +58,7 @@ struct AgentSim {
   std::vector<TwrDelivery> twr_pending;  // arrived, waiting for the next EKF tick
   int last_peer = -1;                    // peer of the latest applied TWR update in the last epoch
   PairwiseLink pw;                       // cross-covariance factors, when the scheme tracks them (SPEC 5.2)
+  BroadcastNode bcast;                   // ranging_protocol = broadcast: its swarm-ranging radio (issue 23)
 
   PeerCheckState check;                 // the per-peer consistency test (peer_check = on)
   PeerRx rx;                            // replay windows of the peers whose frames it opened (peer_auth = on)

@@ -293,6 +293,19 @@ std::vector<Entry> make_table() {
        "delay from a TWR exchange to its EKF update; a whole number of ticks (also the engines' epoch)");
   real("twr_range_m", &Params::twr_range_m, "m", 0, 1e6, "inter-agent ranging range limit; 0 = unlimited");
   real("radio_budget_pps", &Params::radio_budget_pps, "packets/s", 1, 1e6, "shared UWB packet budget; each dynamic anchor sends at most budget/(agents that hear it) replies per second");
+  choice("ranging_protocol", &Params::ranging_protocol, "tdma|broadcast",
+         "tdma: request/reply exchanges at ranging_hz (radio_budget_pps); broadcast: swarm ranging, one frame per agent per "
+         "bcast_period_ms on the air-time radio, ranges from consecutive frames (firmware/src/ranging/, docs/ranging.md)");
+  integer("bcast_period_ms", &Params::bcast_period_ms, "ms", 5, 1000, "broadcast: period of each agent's frame");
+  choice("bcast_backoff", &Params::bcast_backoff, "adaptive|random",
+         "broadcast: adaptive: strictly periodic, a frame moves into the largest free gap when a neighbour's predicted frame "
+         "would overlap it or its frames go unquoted (uwb_sr_next_tx); random: every period plus a uniform back-off in "
+         "[0, bcast_jitter_ms)");
+  real("bcast_jitter_ms", &Params::bcast_jitter_ms, "ms", 0, 1000,
+       "broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms");
+  integer("airtime_preamble_symbols", &Params::airtime_preamble_symbols, "symbols", 64, 4096,
+          "air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096)");
+  integer("airtime_data_kbps", &Params::airtime_data_kbps, "kbps", 110, 6800, "air-time radio: DW1000 data rate (110, 850 or 6800)");
   // Vehicle
   real("mass_kg", &Params::mass_kg, "kg", 1e-4, 100, "vehicle mass (Crazyflie 2.1 bare: 0.027)");
   real("arm_length_m", &Params::arm_length_m, "m", 1e-4, 10, "arm length l");
@@ -611,6 +624,18 @@ void validate_params(const Params& p, const std::string& where) {
                      "duration_s >= 1/sim_hz = " + fmt_real(1.0 / p.sim_hz) + " s");
   divides("flow_hz", p.flow_hz, p.sim_hz, "sim_hz");
   divides("tof_hz", p.tof_hz, p.sim_hz, "sim_hz");
+  {  // the air-time radio's DW1000 modes (src/radio/airtime/airtime.h)
+    const int ps = p.airtime_preamble_symbols, kb = p.airtime_data_kbps;
+    if (ps != 64 && ps != 128 && ps != 256 && ps != 512 && ps != 1024 && ps != 1536 && ps != 2048 && ps != 4096)
+      throw InputError(p.where_of("airtime_preamble_symbols", where), "airtime_preamble_symbols",
+                       std::to_string(ps) + " is not a DW1000 preamble length", "64, 128, 256, 512, 1024, 1536, 2048 or 4096");
+    if (kb != 110 && kb != 850 && kb != 6800)
+      throw InputError(p.where_of("airtime_data_kbps", where), "airtime_data_kbps",
+                       std::to_string(kb) + " is not a DW1000 data rate", "110, 850 or 6800");
+    if (p.bcast_jitter_ms >= p.bcast_period_ms)
+      throw InputError(p.where_of("bcast_jitter_ms", where), "bcast_jitter_ms", "not below bcast_period_ms",
+                       "0 <= bcast_jitter_ms < bcast_period_ms = " + std::to_string(p.bcast_period_ms));
+  }
   const int n_anchor = static_cast<int>(p.anchors.size());
   if (static_cast<int64_t>(p.anchor_rate_hz) * n_anchor > p.sim_hz)
     throw InputError(p.where_of("anchor_rate_hz", where), "anchor_rate_hz", "anchors would send more than one packet per tick",

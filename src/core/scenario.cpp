@@ -9,6 +9,7 @@
 #include "../adversary/adversary.h"
 #include "../adversary/peer_check.h"
 #include "../estimator/robust.h"
+#include "../radio/airtime/airtime.h"
 #include "../radio/channel/channel.h"
 #include "../radio/peer_link.h"
 #include "../radio/tdoa_anchor.h"
@@ -108,6 +109,22 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
       }
     }
     s->robust = r;
+  }
+  s->broadcast = s->ranging && q.ranging_protocol == "broadcast";
+  if (s->broadcast) {
+    // The pairwise scheme's joint update needs its bound four-frame exchange with one peer (REQ_A, REQ_B, the
+    // responder's Report): a broadcast heard by many cannot carry it (docs/ranging.md); central is one filter.
+    if (s->scheme->cross_covariance || s->scheme->joint)
+      throw InputError(p.where_of("ranging_protocol", where), "ranging_protocol",
+                       "'broadcast' cannot carry scheme '" + q.scheme + "' (its joint update needs a one-to-one exchange: docs/ranging.md)",
+                       "ranging_protocol=tdma, or scheme simple|cu|cicu");
+    if (q.adversary != "off")
+      throw InputError(p.where_of("ranging_protocol", where), "ranging_protocol",
+                       "'broadcast' has no adversary model yet (adversary=" + q.adversary + ")", "adversary=off, or ranging_protocol=tdma");
+    if (q.agents >= static_cast<int>(UWB_SR_NO_ID))
+      throw InputError(p.where_of("agents", where), "agents", "more than the broadcast frame's 16-bit ids",
+                       "agents < " + std::to_string(UWB_SR_NO_ID) + " with ranging_protocol=broadcast");
+    s->airtime_s = airtime::frame_airtime_s(q.airtime_preamble_symbols, q.airtime_data_kbps, airtime::kBroadcastFrameBytes);
   }
   s->adversary = compile_adversary(q, where);
   {

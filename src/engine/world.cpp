@@ -193,6 +193,20 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
     w->input.reference = true;
   }
   if (s.ranging && !w->input.ranging_all_peers) refresh_neighbours(*w);
+  if (s.broadcast) {
+    w->air = std::make_unique<airtime::AirMedium>(s);
+    for (AgentSim& a : w->agents) {
+      AgentSim* ap = &a;
+      const int64_t E = s.epoch_ticks;
+      w->ports.push_back({&a.bcast,
+                          [ap, E](int64_t tick, double& x, double& y) {
+                            const AgentPub& p = ap->pubs[static_cast<size_t>(tick - tick / E * E)];
+                            x = p.true_x_m;
+                            y = p.true_y_m;
+                          },
+                          w->input.ranging_all_peers ? nullptr : &a.neighbours, &a.totals.counts});
+    }
+  }
   w->tdma.assign(static_cast<size_t>(s.n_anchors()), TdmaState{});
   static_packets(*w, 0);
   return w;
@@ -205,7 +219,19 @@ void radio_between_epochs(World& w, int64_t k) {
     w.reference->epoch(logs);
   }
   if (w.S.ranging) {
-    answer_requests(w, k);
+    if (w.air) {
+      w.air->epoch(k, w.ports);
+    } else {
+      answer_requests(w, k);
+    }
+    const int64_t t0 = k * w.S.epoch_ticks, t1 = std::min(t0 + w.S.epoch_ticks, w.S.total_ticks);
+    const double n = w.S.n_agents();
+    double pairs = n * (n - 1);
+    if (!w.input.ranging_all_peers) {
+      pairs = 0;
+      for (const AgentSim& a : w.agents) pairs += static_cast<double>(a.neighbours.size());
+    }
+    w.pair_s += pairs * static_cast<double>(std::max<int64_t>(0, t1 - t0)) * w.S.dt_s;
     // Who hears whom changes at walking pace: the lists are refreshed every 100 ms of simulated time.
     const int64_t every = std::max<int64_t>(1, w.S.prefs.sim_hz / 10 / w.S.epoch_ticks);
     if (!w.input.ranging_all_peers && (k + 1) % every == 0) refresh_neighbours(w);
@@ -226,6 +252,14 @@ RunResult world_results(const World& w) {
     r.per_agent[i].peer_nis_max = w.agents[i].check.max_nis;
   }
   if (w.reference) w.reference->fill(r);
+  r.ranging = w.S.ranging;
+  r.ranging_protocol = w.S.prefs.ranging_protocol;
+  int64_t ranges = 0;
+  for (size_t i = 0; i < w.agents.size(); ++i) {
+    ranges += r.per_agent[i].ranges_obtained;
+    if (w.S.broadcast) r.per_agent[i].frames_refused = w.agents[i].bcast.refused;
+  }
+  r.pair_range_hz = w.pair_s > 0 ? static_cast<double>(ranges) / w.pair_s : 0.0;
   return r;
 }
 

@@ -16,6 +16,7 @@
 
 #include "../adversary/bystander.h"
 #include "../agent/agent.h"
+#include "../radio/airtime/air_medium.h"
 #include "../radio/tdoa_anchor.h"
 #include "../radio/twr_measurement.h"
 #include "../estimator/central_ekf.h"
@@ -42,6 +43,9 @@ struct World {
   std::unique_ptr<Reference> reference;  // oracle=on: the oracle and the bound, fed between epochs
   std::unique_ptr<CentralEkf> joint;     // scheme central: the one filter of the swarm (src/beacons/central/)
   std::unique_ptr<Bystander> bystander;  // adversary = replay | forge (src/adversary/bystander.h)
+  std::unique_ptr<airtime::AirMedium> air;  // ranging_protocol = broadcast: the air-time medium (issue 23)
+  std::vector<airtime::AirPort> ports;       // its view of every agent
+  double pair_s = 0;                         // ordered pairs within range x simulated seconds (pair_range_hz)
 
   explicit World(const Scenario& s) : S(s) {}
   int64_t epochs() const { return (S.total_ticks + S.epoch_ticks - 1) / S.epoch_ticks; }

@@ -70,6 +70,27 @@ std::string summary_json(const RunResult& r) {
   // Exchanges asked for but never answered: over the peer's packet budget, or beyond twr_range_m.
   o << "  \"twr_no_reply_budget\": " << budget << ",\n";
   o << "  \"twr_no_reply_range\": " << range << ",\n";
+  if (r.ranging) {  // issue 23 (docs/ranging.md): the protocol and what it achieved per pair
+    o << "  \"ranging_protocol\": " << str(r.ranging_protocol) << ",\n";
+    o << "  \"pair_range_hz\": " << num(r.pair_range_hz) << ",\n";
+  }
+  if (r.ranging && r.ranging_protocol == "broadcast") {  // the air-time radio's frames
+    int64_t sent = 0, received = 0, collided = 0, half = 0, lost = 0, refused = 0;
+    for (const auto& a : r.per_agent) {
+      sent += a.frames_sent;
+      received += a.frames_received;
+      collided += a.frames_collided;
+      half += a.frames_half_duplex;
+      lost += a.frames_lost;
+      refused += a.frames_refused;
+    }
+    o << "  \"frames_sent\": " << sent << ",\n";
+    o << "  \"frames_received\": " << received << ",\n";
+    o << "  \"frames_collided\": " << collided << ",\n";
+    o << "  \"frames_half_duplex\": " << half << ",\n";
+    o << "  \"frames_lost\": " << lost << ",\n";
+    o << "  \"frames_refused\": " << refused << ",\n";
+  }
   if (r.security) {  // issue 24 (docs/security.md): the attack, the defences' drops and exclusions
     int64_t forged = 0, replayed = 0, excluded = 0, episodes = 0;
     for (const auto& a : r.per_agent) {

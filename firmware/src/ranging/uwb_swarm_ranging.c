@@ -187,6 +187,10 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
    * the neighbour pairs it with the frame of ours it heard before its own,
    * and this one now comes after. Not carried now = not carried for it. */
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) sr->nb[i].fresh = 0u;
+  sr->last_heard_with_entries = sr->heard_with_entries;
+  sr->last_quoted = sr->quoted;
+  sr->heard_with_entries = 0u;
+  sr->quoted = 0u;
   sr->cursor = (uint16_t)((last_pick + 1u) % UWB_SR_MAX_NEIGHBOURS);
   const unsigned h = sr->frames % UWB_SR_TX_HISTORY;
   sr->tx[h].seq = f.seq;
@@ -304,6 +308,8 @@ int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts,
   for (unsigned k = 0; k < f.n_rx; ++k)
     if (f.rx[k].id == sr->my_id) entry = (int)k;
   uint64_t tr = 0;
+  if (f.n_rx > 0u && sr->heard_with_entries < UINT16_MAX) ++sr->heard_with_entries;
+  if (entry >= 0 && tx_lookup(sr, f.rx[entry].seq, &tr) && sr->quoted < UINT16_MAX) ++sr->quoted;
   if (entry < 0) {
     ++sr->counts.no_entry;
   } else if (!n->have_prev) {
@@ -312,8 +318,11 @@ int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts,
     ++sr->counts.stale_tx;
   } else {
     float r = 0.0f, drift = 0.0f;
-    const int d = uwb_sr_dstwr(n->prev_tx_ts, f.rx[entry].rx_ts, f.tx_ts, n->prev_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
-                               sr->antenna_delay_ticks, &r, &drift);
+    int d = uwb_sr_dstwr(n->prev_tx_ts, f.rx[entry].rx_ts, f.tx_ts, n->prev_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
+                         sr->antenna_delay_ticks, &r, &drift);
+    if (d == -1 && n->have_older) /* a late entry: our frame went out after its previous one arrived */
+      d = uwb_sr_dstwr(n->older_tx_ts, f.rx[entry].rx_ts, f.tx_ts, n->older_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
+                       sr->antenna_delay_ticks, &r, &drift);
     if (d == -1) {
       ++sr->counts.bad_order;
     } else if (d == -2) {
@@ -330,11 +339,65 @@ int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts,
       result = 1;
     }
   }
+  n->have_older = n->have_prev;
+  n->older_tx_ts = n->prev_tx_ts;
+  n->older_rx_ts = n->prev_rx_ts;
   n->have_prev = 1u;
+  n->period_ms = f.period_ms;
   n->fresh = 1u;
   n->prev_seq = f.seq;
   n->prev_tx_ts = f.tx_ts;
   n->prev_rx_ts = rx_ts & UWB_DW_TICKS_MASK;
   n->last_heard_ms = now_ms;
   return result;
+}
+
+uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks, uint32_t rnd) {
+  const uint64_t ticks_per_ms = (uint64_t)(UWB_DW_TICKS_PER_S / 1000.0);
+  const uint64_t period = (uint64_t)sr->period_ms * ticks_per_ms;
+  const uint64_t proposal = (last_tx_ts + period) & UWB_DW_TICKS_MASK;
+  /* Predicted arrivals as offsets from the window start, proposal - period / 2. */
+  const uint64_t w0 = (proposal - period / 2u) & UWB_DW_TICKS_MASK;
+  uint64_t at[UWB_SR_MAX_NEIGHBOURS];
+  unsigned n = 0;
+  int conflict = 0;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+    const uwb_sr_neighbour_t *nb = &sr->nb[i];
+    if (nb->id == UWB_SR_NO_ID || !nb->have_prev) continue;
+    const uint64_t p = (uint64_t)nb->period_ms * ticks_per_ms;
+    if (p == 0u) continue;
+    /* Its arrivals prev + k p; the first at or after the window start. */
+    const uint64_t since = ticks_diff(w0, nb->prev_rx_ts);
+    if (since > 4u * p) continue; /* unheard for long: no prediction */
+    uint64_t off = (p - since % p) % p; /* offset in the window of its next arrival */
+    for (; off < period && n < UWB_SR_MAX_NEIGHBOURS; off += p) {
+      at[n++] = off;
+      const uint64_t mid = period / 2u;
+      if ((off > mid ? off - mid : mid - off) < guard_ticks) conflict = 1;
+    }
+  }
+  /* The previous frame unheard although neighbours were talking. */
+  if (sr->last_heard_with_entries >= 4u && sr->last_quoted == 0u) conflict = 1;
+  if (!conflict) return proposal;
+  for (unsigned i = 1; i < n; ++i) { /* insertion sort: at most the table's size */
+    const uint64_t v = at[i];
+    unsigned j = i;
+    for (; j > 0u && at[j - 1u] > v; --j) at[j] = at[j - 1u];
+    at[j] = v;
+  }
+  uint64_t best_lo = 0, best_len = period; /* an empty window: all of it */
+  if (n > 0u) {
+    best_lo = 0;
+    best_len = at[0];
+    for (unsigned i = 0; i + 1u <= n; ++i) {
+      const uint64_t lo = at[i], hi = i + 1u < n ? at[i + 1u] : period;
+      if (hi - lo > best_len) {
+        best_lo = lo;
+        best_len = hi - lo;
+      }
+    }
+  }
+  const uint64_t pick = best_lo + best_len / 4u + (uint64_t)(((double)rnd / 4294967296.0) * (double)(best_len / 2u));
+  ++sr->counts.moves;
+  return (w0 + pick) & UWB_DW_TICKS_MASK;
 }

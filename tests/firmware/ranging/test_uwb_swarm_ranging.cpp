@@ -297,6 +297,44 @@ TEST(SwarmRanging, AuthenticatedFramesRefuseForgeriesAndReplays) {
   EXPECT_EQ(rx.counts.rx_ok, 2u);
 }
 
+TEST(SwarmRanging, AdaptiveBackoffMovesOnlyOffAPredictedOverlap) {
+  std::vector<Node> n = swarm(3, nullptr);
+  for (Node& x : n) {
+    x.drift = 0;
+    x.offset_s = 1.0;  // one clock for the arithmetic below
+  }
+  std::vector<Got> got;
+  const double P = 0.050, guard_s = 0.0007;
+  const uint64_t guard = static_cast<uint64_t>(guard_s * UWB_DW_TICKS_PER_S);
+  // 1 sends 10 ms after 0, 2 sends 0.2 ms after 0: 2's next frame would overlap 0's next.
+  for (int k = 0; k < 3; ++k) {
+    broadcast(n, 1, P * k + 0.010, got);
+    broadcast(n, 2, P * k + 0.0002, got);
+    broadcast(n, 0, P * k + P - 0.0001, got);  // 0 last in each period: it has heard both
+  }
+  const uint64_t last = n[0].ticks(3 * P - 0.0001);
+  const uint64_t next = uwb_sr_next_tx(&n[0].sr, last, guard, 0x80000000u);
+  const double moved_s = static_cast<double>((next - last) & UWB_DW_TICKS_MASK) / UWB_DW_TICKS_PER_S;
+  EXPECT_EQ(n[0].sr.counts.moves, 1u);
+  // Predicted arrivals in the window [last + P/2, last + 3P/2): 2 at P + 0.3 ms, 1 at P + 10.1 ms; the
+  // largest gap is the window's start to 2's arrival, and the pick lies in its middle half.
+  EXPECT_GT(moved_s, P / 2 + (P / 2 + 0.0003) / 4);
+  EXPECT_LT(moved_s, P / 2 + 3 * (P / 2 + 0.0003) / 4);
+  // Without the conflict (2 silent for long) the period is kept.
+  std::vector<Node> m = swarm(2, nullptr);
+  for (Node& x : m) {
+    x.drift = 0;
+    x.offset_s = 1.0;
+  }
+  for (int k = 0; k < 3; ++k) {
+    broadcast(m, 1, P * k + 0.020, got);
+    broadcast(m, 0, P * k + P - 0.0001, got);
+  }
+  const uint64_t l2 = m[0].ticks(3 * P - 0.0001);
+  EXPECT_EQ(uwb_sr_next_tx(&m[0].sr, l2, guard, 12345u), (l2 + static_cast<uint64_t>(P * 1000) * static_cast<uint64_t>(UWB_DW_TICKS_PER_S / 1000.0)) & UWB_DW_TICKS_MASK);
+  EXPECT_EQ(m[0].sr.counts.moves, 0u);
+}
+
 TEST(SwarmRanging, FullFrameFitsTheDw1000Payload) {
   EXPECT_LE(UWB_SR_MAX_FRAME_BYTES, 125u);
   EXPECT_GT(UWB_SR_MAX_FRAME_BYTES + UWB_SR_ENTRY_BYTES, 125u);  // one more slot would not fit

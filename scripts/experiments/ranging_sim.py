@@ -1,0 +1,140 @@
+#!/usr/bin/env python3
+"""Issue 23 (docs/ranging.md): TDMA vs broadcast swarm ranging in the simulator.
+
+Two tables, every run on the serial engine, each grid point over --seeds seeds (1..S):
+  * rates: full coverage, all agents in range, scheme cicu: pair_range_hz, frames_collided per
+    agent-second, for N in --agents, both protocols (broadcast with --backoff modes);
+  * schemes: limited coverage, every scheme (pairwise: TDMA only, see docs/ranging.md), N in --agents:
+    median RMSE and mean NEES with 95 % bootstrap CIs (scripts/stats/intervals.py), the paired median
+    RMSE difference broadcast - tdma per scheme (a verdict only where its interval excludes 0), and
+    whether the mean NEES lies in the chi^2 band of 2 M degrees of freedom.
+Prints Markdown; --json FILE keeps every run's numbers.
+    scripts/experiments/ranging_sim.py --binary build/.../swarmulator --seeds 30 --agents 8,16,32 --jobs 2
+"""
+import argparse
+import concurrent.futures as cf
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(REPO, "scripts", "stats"))
+import intervals  # noqa: E402
+from scipy import stats as st  # noqa: E402
+
+SCHEMES = ["simple", "cu", "cicu", "pairwise"]
+
+
+def run(binary, sets):
+    fd, out = tempfile.mkstemp(suffix=".json")
+    os.close(fd)
+    cmd = [binary, "--engine", "serial", "--quiet", "--no-window", "--summary", out]
+    for s in sets:
+        cmd += ["--set", s]
+    p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    if p.returncode != 0:
+        os.remove(out)
+        sys.exit(f"run failed (exit {p.returncode}): {' '.join(cmd)}\n{p.stdout}{p.stderr}")
+    with open(out) as f:
+        j = json.load(f)
+    os.remove(out)
+    keep = {k: j.get(k) for k in ("rmse_m", "nees", "pair_range_hz", "frames_collided", "frames_sent", "frames_half_duplex",
+                                  "frames_received", "sim_time_s", "agents", "wall_s")}
+    for k in ("rmse_m", "nees", "pair_range_hz"):
+        if keep[k] is None or keep[k] != keep[k]:
+            sys.exit(f"run gave no {k}: {' '.join(cmd)}")
+    return keep
+
+
+def chi2_band(m):
+    return st.chi2.ppf(0.025, 2 * m) / m, st.chi2.ppf(0.975, 2 * m) / m
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--binary", default=os.path.join(REPO, "swarmulator"))
+    ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--agents", default="8,16,32")
+    ap.add_argument("--duration", type=float, default=65.0)
+    ap.add_argument("--backoff", default="adaptive,random")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--only", choices=["rates", "schemes", "both"], default="both")
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    ns = [int(x) for x in a.agents.split(",")]
+    seeds = range(1, a.seeds + 1)
+    base = [f"duration_s={a.duration}"]
+    jobs = {}
+    protos = [("tdma", ["ranging_protocol=tdma"])] + [
+        (f"broadcast/{b}", ["ranging_protocol=broadcast", f"bcast_backoff={b}"]) for b in a.backoff.split(",")]
+    if a.only in ("rates", "both"):
+        for n in ns:
+            for name, sets in protos:
+                for s in seeds:
+                    jobs[("rates", n, name, "cicu", s)] = base + sets + [f"agents={n}", "coverage=full", "scheme=cicu", f"seed={s}"]
+    if a.only in ("schemes", "both"):
+        for n in ns:
+            for name, sets in protos[:2]:  # tdma and the default broadcast mode
+                for sch in SCHEMES:
+                    if sch == "pairwise" and name != "tdma":
+                        continue
+                    for s in seeds:
+                        jobs[("schemes", n, name, sch, s)] = base + sets + [f"agents={n}", "coverage=limited", f"scheme={sch}",
+                                                                           f"seed={s}"]
+    res = {}
+    with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
+        futs = {ex.submit(run, a.binary, v): k for k, v in jobs.items()}
+        for f in cf.as_completed(futs):
+            res[futs[f]] = f.result()
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"|".join(map(str, k)): v for k, v in sorted(res.items(), key=lambda kv: str(kv[0]))}, f, indent=1)
+
+    def series(table, n, name, sch, key):
+        return [res[(table, n, name, sch, s)][key] for s in seeds]
+
+    if a.only in ("rates", "both"):
+        print(f"### Rates: full coverage, all in range, cicu, {a.seeds} seeds, {a.duration:g} s\n")
+        print("| N | protocol | pair_range_hz (mean, 95 % CI) | frames collided / sent | half duplex / sent |")
+        print("|---|---|---|---|---|")
+        for n in ns:
+            for name, _ in protos:
+                hz = intervals.interval(series("rates", n, name, "cicu", "pair_range_hz"), stat="mean")
+                sent = sum(series("rates", n, name, "cicu", "frames_sent") or [0])
+                col = sum(v or 0 for v in series("rates", n, name, "cicu", "frames_collided"))
+                hd = sum(v or 0 for v in series("rates", n, name, "cicu", "frames_half_duplex"))
+                ratio = (f"{col / sent:.4f}" if sent else "n/a (no air-time model)")
+                hdr = (f"{hd / sent:.4f}" if sent else "n/a")
+                print(f"| {n} | {name} | {hz.fmt(2)} | {ratio} | {hdr} |")
+        print()
+    if a.only in ("schemes", "both"):
+        lo, hi = chi2_band(a.seeds)
+        print(f"### Schemes: limited coverage, {a.seeds} seeds, {a.duration:g} s (NEES band for M = {a.seeds}: "
+              f"[{lo:.2f}, {hi:.2f}])\n")
+        print("| N | scheme | protocol | pair_range_hz | median RMSE m (95 % CI) | mean NEES (95 % CI) | in band | "
+              "RMSE broadcast - tdma (paired, median) |")
+        print("|---|---|---|---|---|---|---|---|")
+        bname = protos[1][0]
+        for n in ns:
+            for sch in SCHEMES:
+                for name, _ in protos[:2]:
+                    if sch == "pairwise" and name != "tdma":
+                        continue
+                    r = series("schemes", n, name, sch, "rmse_m")
+                    e = series("schemes", n, name, sch, "nees")
+                    hz = sum(series("schemes", n, name, sch, "pair_range_hz")) / a.seeds
+                    ri = intervals.interval(r, stat="median")
+                    ei = intervals.interval(e, stat="mean")
+                    band = "yes" if lo <= ei.value <= hi else "no"
+                    diff = ""
+                    if name != "tdma":
+                        d = intervals.paired_difference(r, series("schemes", n, "tdma", sch, "rmse_m"), stat="median")
+                        diff = f"{d.fmt(4)} {intervals.ranking_verdict(d)}"
+                    print(f"| {n} | {sch} | {name} | {hz:.2f} | {ri.fmt(4)} | {ei.fmt(2)} | {band} | {diff} |")
+        print()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,104 @@
+#include "broadcast_node.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "uwb_dstwr.h"
+
+#include "../../errors/persistent_errors.h"
+#include "../channel/channel.h"
+#include "uwbsim/ekf.h"
+
+namespace uwbsim {
+
+namespace {
+constexpr double kWrapS = 1099511627776.0 / UWB_DW_TICKS_PER_S;  // the DW1000 clock wraps every 17.2 s
+}  // namespace
+
+uint64_t BroadcastNode::ticks(double t_s) const {
+  const double local_s = std::fmod((1.0 + drift) * t_s + offset_s, kWrapS);
+  return static_cast<uint64_t>(local_s * UWB_DW_TICKS_PER_S) & UWB_DW_TICKS_MASK;
+}
+
+uint32_t BroadcastNode::ms(double t_s) const {
+  return static_cast<uint32_t>(static_cast<uint64_t>(((1.0 + drift) * t_s + offset_s) * 1e3) & 0xFFFFFFFFu);
+}
+
+void broadcast_init(const Scenario& s, int id, BroadcastNode& b) {
+  const Params& p = s.prefs;
+  const uint64_t e = static_cast<uint64_t>(id);
+  Rng clock(p.seed, e, Purpose::kBcastClock);
+  // The channel's drift when it is on (the same crystal its TDMA exchanges use), else +-20 ppm.
+  b.drift = s.channel ? channel::agent_clock_drift(*s.channel, p.seed, e) : (clock.uniform() * 2.0 - 1.0) * 20e-6;
+  b.offset_s = clock.uniform() * kWrapS;
+  b.jitter = Rng(p.seed, e, Purpose::kBcastJitter);
+  b.noise = Rng(p.seed, e, Purpose::kBcastNoise);
+  b.sr = std::make_unique<uwb_sr_t>();
+  const uint16_t period = static_cast<uint16_t>(p.bcast_period_ms);
+  // A neighbour unheard for four periods is gone (its slot goes to a newcomer only then).
+  if (uwb_sr_init(b.sr.get(), static_cast<uint16_t>(id), period, static_cast<uint16_t>(4 * period),
+                  s.auth->on ? &s.auth->key : nullptr) != 0)
+    throw std::logic_error("uwb_sr_init refused a validated configuration");
+  // The plausibility area from the scenario's anchors would be the drone's; the default [-100, 100] m
+  // area holds every shipped scenario (conf/large.xml spans +-44 m).
+  const double period_s = p.bcast_period_ms * 1e-3;
+  b.next_tx_s = period_s * b.jitter.uniform();  // unsynchronised start, somewhere in the first period
+}
+
+void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x_m, double true_y_m, const Ekf& ekf) {
+  const double t_s = static_cast<double>(t) * s.dt_s;
+  if (b.next_tx_s >= t_s + s.dt_s) return;  // not in this tick
+  airtime::AirFrame f;
+  f.start_s = b.next_tx_s;
+  f.end_s = f.start_s + s.airtime_s;  // a frame with fewer entries is shorter; the full length is the worst case
+  f.sender = b.sr->my_id;
+  f.tick = t;
+  f.x_m = true_x_m;
+  f.y_m = true_y_m;
+  const uwb_sr_state_t me{static_cast<float>(ekf.px()), static_cast<float>(ekf.py()), static_cast<float>(ekf.pxx()),
+                          static_cast<float>(ekf.pxy()), static_cast<float>(ekf.pyy())};
+  const int len = uwb_sr_build(b.sr.get(), b.ticks(f.start_s), b.ms(t_s), &me, f.bytes.data(), f.bytes.size());
+  if (len <= 0) throw std::logic_error("uwb_sr_build failed on a valid state");
+  f.len = static_cast<uint8_t>(len);
+  const airtime::AirFrame& q = f;
+  b.outbox.push_back(q);
+  const Params& p = s.prefs;
+  if (p.bcast_backoff == "adaptive") {  // the firmware's choice of its next instant, in its own clock
+    const uint64_t tx = b.ticks(f.start_s);
+    const uint64_t guard = static_cast<uint64_t>(2.0 * s.airtime_s * UWB_DW_TICKS_PER_S);
+    const uint64_t next = uwb_sr_next_tx(b.sr.get(), tx, guard, static_cast<uint32_t>(b.jitter.uniform() * 4294967296.0));
+    const double delta_local_s = static_cast<double>((next - tx) & UWB_DW_TICKS_MASK) / UWB_DW_TICKS_PER_S;
+    b.next_tx_s += delta_local_s / (1.0 + b.drift);
+  } else {
+    b.next_tx_s += p.bcast_period_ms * 1e-3 + (p.bcast_jitter_ms > 0 ? p.bcast_jitter_ms * 1e-3 * b.jitter.uniform() : 0.0);
+  }
+}
+
+void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, double true_x_m, double true_y_m,
+                     std::vector<TwrDelivery>& pending, AgentResult& c) {
+  while (b.inbox_next < b.inbox.size() && b.inbox[b.inbox_next].deliver_tick == t) {
+    const BcastRx& f = b.inbox[b.inbox_next++];
+    uwb_sr_range_t r{};
+    const int rc = uwb_sr_receive(b.sr.get(), f.bytes.data(), f.len, b.ticks(f.rx_s), b.ms(static_cast<double>(t) * s.dt_s), &r);
+    if (rc < 0) {
+      ++b.refused;
+      continue;
+    }
+    if (rc == 0) continue;
+    TwrDelivery d{};
+    d.deliver_tick = t;
+    d.sender = f.sender;
+    const Point2 me{true_x_m, true_y_m}, peer{f.sender_x_m, f.sender_y_m};
+    d.range_m = r.range_m + (s.channel ? s.channel->twr_error_m(me, peer, b.noise) : b.noise.normal(s.prefs.sigma_twr_m));
+    if (s.errors) d.range_m += s.errors->twr_bias_m(f.sender, id);
+    d.peer_x_m = r.peer.x_m;
+    d.peer_y_m = r.peer.y_m;
+    d.peer_pxx = r.peer.pxx_m2;
+    d.peer_pxy = r.peer.pxy_m2;
+    d.peer_pyy = r.peer.pyy_m2;
+    pending.push_back(d);
+    ++c.ranges_obtained;
+  }
+}
+
+}  // namespace uwbsim

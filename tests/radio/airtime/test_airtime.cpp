@@ -1,0 +1,129 @@
+// The air-time radio (src/radio/airtime/): a frame's duration on air, collisions and half duplex at a
+// receiver, and the broadcast protocol running on it end to end (rates, determinism across engines,
+// the inputs it refuses).
+#include <gtest/gtest.h>
+
+#include "radio/airtime/air_medium.h"
+#include "radio/airtime/airtime.h"
+#include "test_util.h"
+#include "uwbsim/error.h"
+
+namespace uwbsim {
+namespace {
+
+TEST(Airtime, FrameDurationFollowsPreambleRateAndLength) {
+  // 126 B at 6.8 Mbps with 128 preamble symbols: 136 x 1.01763 + 21 x 1.02564 + (1008 + 192) x 0.12821 us.
+  EXPECT_NEAR(airtime::frame_airtime_s(128, 6800, 126) * 1e6, 138.40 + 21.54 + 153.85, 0.1);
+  EXPECT_LT(airtime::frame_airtime_s(64, 6800, 126), airtime::frame_airtime_s(128, 6800, 126));
+  EXPECT_LT(airtime::frame_airtime_s(128, 6800, 20), airtime::frame_airtime_s(128, 6800, 126));
+  EXPECT_GT(airtime::frame_airtime_s(1024, 110, 126), 10e-3);  // the long-range mode: about 11 ms
+}
+
+// Three agents at rest; frames put straight into the outboxes.
+struct Bench {
+  std::shared_ptr<const Scenario> s = test::scenario({"agents=3", "ranging_protocol=broadcast", "peer_auth=off"});
+  std::vector<BroadcastNode> nodes = std::vector<BroadcastNode>(3);
+  std::vector<AgentResult> counts = std::vector<AgentResult>(3);
+  std::vector<airtime::AirPort> ports;
+  Bench() {
+    for (int i = 0; i < 3; ++i) {
+      broadcast_init(*s, i, nodes[static_cast<size_t>(i)]);
+      ports.push_back({&nodes[static_cast<size_t>(i)], [i](int64_t, double& x, double& y) { x = 3.0 * i; y = 0; }, nullptr,
+                       &counts[static_cast<size_t>(i)]});
+    }
+  }
+  void send(int who, double start_s) {
+    airtime::AirFrame f;
+    f.sender = who;
+    f.start_s = start_s;
+    f.end_s = start_s + s->airtime_s;
+    f.tick = static_cast<int64_t>(start_s * s->prefs.sim_hz);
+    f.x_m = 3.0 * who;
+    f.len = 40;
+    nodes[static_cast<size_t>(who)].outbox.push_back(f);
+  }
+};
+
+TEST(Airtime, OverlappingFramesAreLostAtEveryReceiverThatHearsBoth) {
+  Bench b;
+  airtime::AirMedium m(*b.s);
+  b.send(0, 0.0010);
+  b.send(1, 0.0010 + 0.5 * b.s->airtime_s);  // overlaps 0's frame
+  b.send(2, 0.0050);                          // alone
+  m.epoch(0, b.ports);
+  m.epoch(1, b.ports);  // epoch 0's frames are decided once epoch 1's are known
+  // Agent 2 hears 0 and 1 overlapping: both lost; 0 and 1 are sending while the other's frame arrives.
+  EXPECT_EQ(b.counts[2].frames_collided, 2);
+  EXPECT_EQ(b.counts[0].frames_half_duplex, 1);
+  EXPECT_EQ(b.counts[1].frames_half_duplex, 1);
+  // 2's frame reaches both, 2 x twr_latency after its tick.
+  ASSERT_EQ(b.nodes[0].inbox.size(), 1u);
+  ASSERT_EQ(b.nodes[1].inbox.size(), 1u);
+  EXPECT_EQ(b.nodes[0].inbox[0].sender, 2);
+  EXPECT_EQ(b.nodes[0].inbox[0].deliver_tick, 5 + 2 * b.s->epoch_ticks);
+  EXPECT_NEAR(b.nodes[0].inbox[0].rx_s - 0.0050, 6.0 / 299792458.0, 1e-12);
+  EXPECT_TRUE(b.nodes[2].inbox.empty());
+  for (const AgentResult& c : b.counts) EXPECT_EQ(c.frames_sent, 1);
+}
+
+TEST(Airtime, AFrameAcrossAnEpochBoundaryStillCollides) {
+  Bench b;
+  airtime::AirMedium m(*b.s);
+  const double e_s = b.s->epoch_ticks * b.s->dt_s;
+  b.send(0, e_s - 0.2 * b.s->airtime_s);  // the last instant of epoch 0
+  m.epoch(0, b.ports);
+  b.send(1, e_s + 0.00001);  // the first of epoch 1, inside 0's frame
+  m.epoch(1, b.ports);
+  m.epoch(2, b.ports);
+  EXPECT_EQ(b.counts[2].frames_collided, 2);
+  EXPECT_TRUE(b.nodes[2].inbox.empty());
+}
+
+TEST(Airtime, BroadcastRangesEveryPairAndIsDeterministicInEveryEngine) {
+  auto run = [](const std::string& engine) {
+    Params p = test::params({"agents=8", "duration_s=4", "coverage=full", "ranging_protocol=broadcast", "seed=3"});
+    apply_override(p, "engine=" + engine, "test");
+    return test::run(p);
+  };
+  const RunResult serial = run("serial"), pool = run("pool"), threads = run("threads");
+  EXPECT_EQ(serial.trace_hash, pool.trace_hash);
+  EXPECT_EQ(serial.trace_hash, threads.trace_hash);
+  // 7 neighbours, 10 slots, 50 ms: 20 Hz per pair when nothing collides; the first periods give none.
+  EXPECT_GT(serial.pair_range_hz, 17.0);
+  EXPECT_LE(serial.pair_range_hz, 20.0);
+  int64_t sent = 0, received = 0, twr = 0;
+  for (const AgentResult& a : serial.per_agent) {
+    sent += a.frames_sent;
+    received += a.frames_received + a.frames_collided + a.frames_half_duplex + a.frames_lost;
+    twr += a.twr_applied + a.twr_rejected + a.twr_skipped;
+    EXPECT_EQ(a.frames_refused, 0);
+  }
+  EXPECT_NEAR(static_cast<double>(sent) / (8 * 4.0), 20.0, 0.6);
+  // Every frame but the last epochs' reaches a verdict at each of the 7 others.
+  EXPECT_GT(received, 7 * sent - 7 * 8 * 2);
+  EXPECT_GT(twr, 0);
+}
+
+TEST(Airtime, RandomBackoffCollidesMoreThanAdaptive) {
+  auto collided = [](const std::string& mode) {
+    const RunResult r = test::run(test::params({"agents=16", "duration_s=8", "coverage=full", "ranging_protocol=broadcast",
+                                                "bcast_backoff=" + mode, "seed=2"}));
+    int64_t c = 0;
+    for (const AgentResult& a : r.per_agent) c += a.frames_collided;
+    return std::make_pair(c, r.pair_range_hz);
+  };
+  const auto random = collided("random"), adaptive = collided("adaptive");
+  EXPECT_GT(random.first, 10 * adaptive.first);  // measured: 5574 vs 112
+  EXPECT_GT(adaptive.second, random.second);
+}
+
+TEST(Airtime, RefusesWhatBroadcastCannotCarry) {
+  EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "scheme=pairwise"}), InputError);
+  EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "bcast_jitter_ms=50"}), InputError);
+  EXPECT_THROW(test::scenario({"agents=4", "airtime_data_kbps=1000"}), InputError);
+  EXPECT_THROW(test::scenario({"agents=4", "airtime_preamble_symbols=100"}), InputError);
+  EXPECT_NO_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "scheme=cu"}));
+}
+
+}  // namespace
+}  // namespace uwbsim
