@@ -169,6 +169,8 @@
   <ekf_init_sigma_pos_m>0.1</ekf_init_sigma_pos_m>
   <!-- initial velocity error: drawn from and assumed as N(0, s^2) [m/s] (1e-06 .. 100) -->
   <ekf_init_sigma_vel_mps>0.05</ekf_init_sigma_vel_mps>
+  <!-- TDOA update relinearised this many times about the updated estimate (iterated EKF, Bell & Cathey 1993); 1 = the plain EKF (1 .. 50) -->
+  <ekf_tdoa_iterations>1</ekf_tdoa_iterations>
   <!-- reject an update whose innovation exceeds this many sigmas; 0 = no gating [sigma] (0 .. 1000) -->
   <gate_sigma>0</gate_sigma>
   <!-- on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering (off | on) -->

@@ -60,12 +60,16 @@
   <ekf_accel_noise_sigma_mps2>0.010979</ekf_accel_noise_sigma_mps2>
   <!-- told: the bias spread -->
   <ekf_accel_bias_sigma_mps2>0.068657</ekf_accel_bias_sigma_mps2>
-  <!-- told: the walk that covers the attitude error's process (sigma sqrt(2 / tau)) -->
-  <ekf_bias_walk_mps2_sqrt_s>0.077557</ekf_bias_walk_mps2_sqrt_s>
+  <!-- told: the fitted bias walk (the Allan bound) -->
+  <ekf_bias_walk_mps2_sqrt_s>0.0033037</ekf_bias_walk_mps2_sqrt_s>
+  <!-- told: the attitude error as white acceleration, sigma sqrt(2 tau ekf_hz) at ekf_hz = 250 -->
+  <ekf_accel_model_mps2>0.58249</ekf_accel_model_mps2>
   <!-- told: the firmware model's residual 2.26 counts, and the scale error on the flight's typical 2.27 counts shared by 100 frames (1 s) -->
   <ekf_flow_sigma_counts>5.0949</ekf_flow_sigma_counts>
   <!-- told: NOT from data - the one value chosen on the headline grid (docs/errors.md): 0.18 (MILUV sd) let n = 6-8 swarms at 15-20 Hz run away -->
   <ekf_sigma_twr_m>0.3</ekf_sigma_twr_m>
   <!-- told: no robust kernel (1.6 % of the in-flight TDOA beyond 1 m; cauchy raised the NEES) -->
   <robust>off</robust>
+  <!-- told: the iterated TDOA update (a long blind stretch otherwise ends in a jump out of the room) -->
+  <ekf_tdoa_iterations>5</ekf_tdoa_iterations>
 </parameters>

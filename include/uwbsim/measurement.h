@@ -28,9 +28,13 @@ std::optional<ScalarMeasurement> mm_tdoa(const Ekf::Vec& x, double ai_x_m, doubl
 /// Empty when the estimate coincides with the peer's (H undefined).
 std::optional<ScalarMeasurement> mm_twr(const Ekf::Vec& x, double peer_x_m, double peer_y_m, double z_m, double r_m2);
 
-/// Forms and applies a TDOA update (rejected when the model is undefined or gated out).
+/// Forms and applies a TDOA update (rejected when the model is undefined or gated out). iterations > 1: the
+/// iterated EKF (Bell & Cathey 1993, Gauss-Newton on the update's MAP): h is relinearised about the last
+/// iterate and the update applied once from the prior with the last H; the gate tests the first innovation.
+/// iterations = 1 is the plain update bit for bit.
 UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m, double d_m,
-                             double sigma_m, double gate_sigma, double dz_i_m = 0.0, double dz_j_m = 0.0);
+                             double sigma_m, double gate_sigma, double dz_i_m = 0.0, double dz_j_m = 0.0,
+                             int iterations = 1);
 
 /// Forms and applies a TWR update.
 UpdateOutcome mm_twr_update(Ekf& ekf, double peer_x_m, double peer_y_m, double z_m, double r_m2, double gate_sigma);

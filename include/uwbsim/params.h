@@ -103,6 +103,7 @@ struct Params {
   double ekf_init_sigma_pos_m = 0.1;
   double ekf_init_sigma_vel_mps = 0.05;
   double gate_sigma = 0.0;  // 0 = no gating
+  int ekf_tdoa_iterations = 1;  // 1 = the plain EKF update; more = iterated (Gauss-Newton) TDOA update
   std::string oracle = "off";  // on: the centralised EKF and the PCRB beside the run (SPEC 5.1)
   // --- UWB channel (SPEC 3.6, docs/channel.md) -------------------------------
   std::string channel = "off";  // off|fitted

@@ -50,7 +50,12 @@ FLOW_SHARED_FRAMES = 100
 FILTER = {
     "sigma_twr_m": 0.3,  # chosen on the headline grid (not fitted): 0.18 (MILUV's sd) let swarms run away
     "robust": "off",  # in flight 1.6 % of TDOA beyond 1 m (TDoA3): the told spread covers the body; cauchy was worse (docs)
+    # iterated TDOA update: after a blind stretch one linear step along the hyperbola's gradient leaves the room
+    # (docs/errors.md); 5 relinearisations take the metres of the overshoot (Gauss-Newton converges linearly
+    # there, tests/estimator/test_ekf.cpp), at five times a TDOA update's cost
+    "tdoa_iterations": 5,
 }
+EKF_HZ = 250  # conf/parameters.xml's ekf_hz: ekf_accel_model_mps2 is a white acceleration per EKF step
 
 
 def unpack(tar, tmp):
@@ -400,8 +405,11 @@ def main():
         ("ekf_sigma_tdoa_m", r5(tdoa_told), "told: the TDOA error's whole spread (nugget, link fields, anchor offsets)"),
         ("ekf_accel_noise_sigma_mps2", r5(imu2["noise_mps2"]), "told: the accelerometer noise"),
         ("ekf_accel_bias_sigma_mps2", r5(imu2["bias_mps2"]), "told: the bias spread"),
-        ("ekf_bias_walk_mps2_sqrt_s", r5(max(imu2["walk_bound"], imu2["slow_sd_mps2"] * np.sqrt(2 / imu2["slow_tau_s"]))),
-         "told: the walk that covers the attitude error's process (sigma sqrt(2 / tau))"),
+        ("ekf_bias_walk_mps2_sqrt_s", r5(imu2["walk_bound"]), "told: the fitted bias walk (the Allan bound)"),
+        # The attitude error is an Ornstein-Uhlenbeck acceleration (sigma, tau ~ 0.5 s), far shorter than the filter's
+        # time scales: told as the white acceleration of the same spectral density 2 sigma^2 tau, per EKF step.
+        ("ekf_accel_model_mps2", r5(imu2["slow_sd_mps2"] * np.sqrt(2 * imu2["slow_tau_s"] * EKF_HZ)),
+         f"told: the attitude error as white acceleration, sigma sqrt(2 tau ekf_hz) at ekf_hz = {EKF_HZ}"),
         ("ekf_flow_sigma_counts", r5(np.sqrt(flow["fw_rms_counts"] ** 2 + FLOW_SHARED_FRAMES *
                                              (flow["scale_mean"] * flow["typical_counts"]) ** 2)),
          f"told: the firmware model's residual {flow['fw_rms_counts']:.2f} counts, and the scale error on the flight's "
@@ -410,6 +418,8 @@ def main():
          "told: NOT from data - the one value chosen on the headline grid (docs/errors.md): 0.18 (MILUV sd) let "
          "n = 6-8 swarms at 15-20 Hz run away"),
         ("robust", FILTER["robust"], "told: no robust kernel (1.6 % of the in-flight TDOA beyond 1 m; cauchy raised the NEES)"),
+        ("ekf_tdoa_iterations", FILTER["tdoa_iterations"],
+         "told: the iterated TDOA update (a long blind stretch otherwise ends in a jump out of the room)"),
     ]
     write_preset(os.path.join(out_conf, "measured.xml"), vals)
     os.makedirs(os.path.join(a.out_dir, "conf", "channel"), exist_ok=True)

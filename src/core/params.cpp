@@ -334,6 +334,7 @@ std::vector<Entry> make_table() {
   real("ekf_accel_model_mps2", &Params::ekf_accel_model_mps2, "m/s^2", 0, 100, "extra white acceleration noise for model errors (sampling of a moving vehicle)");
   real("ekf_init_sigma_pos_m", &Params::ekf_init_sigma_pos_m, "m", 1e-6, 100, "initial position error: drawn from and assumed as N(0, s^2)");
   real("ekf_init_sigma_vel_mps", &Params::ekf_init_sigma_vel_mps, "m/s", 1e-6, 100, "initial velocity error: drawn from and assumed as N(0, s^2)");
+  integer("ekf_tdoa_iterations", &Params::ekf_tdoa_iterations, "", 1, 50, "TDOA update relinearised this many times about the updated estimate (iterated EKF, Bell & Cathey 1993); 1 = the plain EKF");
   real("gate_sigma", &Params::gate_sigma, "sigma", 0, 1e3, "reject an update whose innovation exceeds this many sigmas; 0 = no gating");
   choice("oracle", &Params::oracle, "off|on",
          "on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering");

@@ -127,3 +127,69 @@ TEST(Ekf, FastPredictionEqualsTheDenseProduct) {
 
 }  // namespace
 }  // namespace uwbsim
+
+namespace uwbsim {
+namespace {
+
+// One scalar TDOA update's posterior cost J(p) = |p - p0|^2 / s2 + (z - h(p))^2 / r (position block, P0 = s2 I):
+// its minimiser is the MAP the iterated update must reach.
+struct TdoaMap {
+  double ax, ay, bx, by, z, r, p0x, p0y, s2;
+  double h(double x, double y) const { return std::hypot(x - bx, y - by) - std::hypot(x - ax, y - ay); }
+  double cost(double x, double y) const {
+    const double e = z - h(x, y);
+    return ((x - p0x) * (x - p0x) + (y - p0y) * (y - p0y)) / s2 + e * e / r;
+  }
+  // |grad J| by central differences, relative to the size of its two terms at that point.
+  double relative_gradient(double x, double y) const {
+    const double eps = 1e-6;
+    const double gx = (cost(x + eps, y) - cost(x - eps, y)) / (2 * eps);
+    const double gy = (cost(x, y + eps) - cost(x, y - eps)) / (2 * eps);
+    const double prior = 2 * std::hypot(x - p0x, y - p0y) / s2;
+    return std::hypot(gx, gy) / prior;
+  }
+};
+
+TEST(Ekf, IteratedTdoaUpdateWithOneIterationIsThePlainUpdateBitForBit) {
+  Ekf a, b;
+  a.init(1.3, 0.4, 0.2, -0.1, 3.0, 0.5, 0.05);
+  b = a;
+  mm_tdoa_update(a, -12, -1.5, 12, 3, 2.5, 0.27, 0.0);
+  mm_tdoa_update(b, -12, -1.5, 12, 3, 2.5, 0.27, 0.0, 0.0, 0.0, 1);
+  EXPECT_EQ(a.x(), b.x());
+  EXPECT_EQ(a.P(), b.P());
+}
+
+TEST(Ekf, IteratedTdoaUpdateReachesTheMapWhereOneLinearStepOvershoots) {
+  // After a blind stretch: the prior is 8 m wide and 6 m off; the anchors are near (strong curvature).
+  TdoaMap m{-3, 0, 3, 0, 0, 0.27 * 0.27, 0, 0, 64.0};
+  const double tx = 2.0, ty = 1.0;  // the truth: z = h(truth) exactly
+  m.z = m.h(tx, ty);
+  m.p0x = tx - 5.0;
+  m.p0y = ty + 3.5;
+  Ekf plain, iter;
+  plain.init(m.p0x, m.p0y, 0, 0, 8.0, 0.1, 0.01);
+  iter = plain;
+  ASSERT_EQ(mm_tdoa_update(plain, m.ax, m.ay, m.bx, m.by, m.z, 0.27, 0.0), UpdateOutcome::kApplied);
+  ASSERT_EQ(mm_tdoa_update(iter, m.ax, m.ay, m.bx, m.by, m.z, 0.27, 0.0, 0.0, 0.0, 50), UpdateOutcome::kApplied);
+  // The Gauss-Newton fixed point is where grad J = 0 (prior pull and measurement pull cancel): check it. (Here
+  // the iterates spiral in at ~0.7 per step, so 50; the preset's 5 take the first metres of the overshoot.)
+  EXPECT_LT(m.relative_gradient(iter.px(), iter.py()), 1e-5) << "iterated (" << iter.px() << ", " << iter.py() << ")";
+  // The case is one where linearising once is far off, or the test proves nothing.
+  EXPECT_GT(m.relative_gradient(plain.px(), plain.py()), 0.5);
+  EXPECT_GT(std::hypot(plain.px() - iter.px(), plain.py() - iter.py()), 0.5);
+  EXPECT_LT(m.cost(iter.px(), iter.py()), m.cost(plain.px(), plain.py()));
+  EXPECT_LT(std::hypot(iter.px() - tx, iter.py() - ty), std::hypot(plain.px() - tx, plain.py() - ty));
+  expect_spd(iter.P());
+}
+
+TEST(Ekf, IteratedTdoaUpdateGatesOnTheFirstInnovation) {
+  Ekf ekf;
+  ekf.init(0, 0, 0, 0, 0.1, 0.1, 0.01);
+  const Ekf::Vec x0 = ekf.x();
+  EXPECT_EQ(mm_tdoa_update(ekf, -3, 0, 3, 0, 5.0, 0.2, 3.0, 0.0, 0.0, 5), UpdateOutcome::kRejected);
+  EXPECT_EQ(ekf.x(), x0);
+}
+
+}  // namespace
+}  // namespace uwbsim
