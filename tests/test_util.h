@@ -5,6 +5,9 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <dirent.h>
+#include <set>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <cstdlib>
@@ -29,6 +32,23 @@ inline Params params(std::initializer_list<std::string> sets = {}) { return scen
 
 /// Compiles and runs preferences.
 inline RunResult run(const Params& p, const RunOptions& o = {}) { return run_scenario(*compile_scenario(p, "test"), o); }
+
+/// Whether a path exists (file or folder).
+inline bool exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+/// Every name in folder d (temporaries included: they are unique, so a test cannot guess them).
+inline std::set<std::string> files_in(const std::string& d) {
+  std::set<std::string> out;
+  if (DIR* dir = ::opendir(d.c_str())) {
+    while (const dirent* e = ::readdir(dir))
+      if (std::string(e->d_name) != "." && std::string(e->d_name) != "..") out.insert(e->d_name);
+    ::closedir(dir);
+  }
+  return out;
+}
 
 struct Proc {
   int status;

@@ -8,11 +8,12 @@ prints the mean RMSE, mean NEES and the runs that fail (exit status != 0) per ca
 """
 import argparse
 import concurrent.futures as cf
-import json
 import os
 import statistics
-import subprocess
-import tempfile
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from summary_run import sets_args, summary_run  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CASES = [
@@ -29,21 +30,10 @@ CASES = [
 
 
 def run(binary, conf, seed, sets):
-    fd, path = tempfile.mkstemp(suffix=".json")
-    os.close(fd)
-    try:
-        cmd = [binary, "--conf", conf, "--engine", "serial", "--seed", str(seed), "--quiet", "--summary", path,
-               "--set", "errors=measured"]
-        for s in sets:
-            cmd += ["--set", s]
-        p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        if p.returncode != 0:
-            return None
-        with open(path) as f:
-            s = json.load(f)
-        return s["rmse_m"], s["nees"]
-    finally:
-        os.unlink(path)
+    """(rmse_m, nees), or None for a run that failed or diverged (counted by the caller)."""
+    s = summary_run(binary, ["--conf", conf, "--engine", "serial", "--seed", str(seed)] +
+                    sets_args(["errors=measured"] + sets), cwd=ROOT, who="errors_ablation.py", on_error=None)
+    return None if s is None else (s["rmse_m"], s["nees"])
 
 
 def main():

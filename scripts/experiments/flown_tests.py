@@ -15,13 +15,13 @@ summary, which the sweep table does not carry), at most --jobs at a time.
 """
 import argparse
 import concurrent.futures as cf
-import json
 import math
 import os
 import statistics
-import subprocess
 import sys
-import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from summary_run import sets_args, summary_run  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DOC = os.path.join(ROOT, "docs", "flown_tests.md")
@@ -38,23 +38,8 @@ FLOWN_GREENHOUSE_WORKER = {"no ranging": 0.6, "simple": None, "CU": 0.29, "CI-CU
 
 
 def run(binary, conf, seed, sets):
-    fd, path = tempfile.mkstemp(suffix=".json")
-    os.close(fd)
-    try:
-        cmd = [binary, "--conf", conf, "--engine", "serial", "--seed", str(seed), "--quiet", "--summary", path]
-        for s in sets:
-            cmd += ["--set", s]
-        p = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        if p.returncode != 0:
-            sys.exit(f"flown_tests.py: {' '.join(cmd)} failed ({p.returncode}): {p.stdout}{p.stderr}")
-        with open(path) as f:
-            s = json.load(f)
-        for key in ("rmse_m", "nees"):
-            if not math.isfinite(s[key]):
-                sys.exit(f"flown_tests.py: {' '.join(cmd)}: {key} is {s[key]}")
-        return s
-    finally:
-        os.unlink(path)
+    return summary_run(binary, ["--conf", conf, "--engine", "serial", "--seed", str(seed)] + sets_args(sets), cwd=ROOT,
+                       who="flown_tests.py")
 
 
 def batch(ex, binary, conf, seeds, sets):

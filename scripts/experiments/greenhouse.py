@@ -7,26 +7,18 @@ S seeds. Runs ./swarmulator with --summary and reads the `groups` of the JSON.
 """
 import argparse
 import concurrent.futures as cf
-import json
 import os
 import statistics
-import subprocess
-import tempfile
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from summary_run import sets_args, summary_run  # noqa: E402
 
 
 def run(binary, seed, sets):
-    with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as f:
-        path = f.name
-    try:
-        cmd = [binary, "--conf", "conf/greenhouse.xml", "--engine", "serial", "--seed", str(seed), "--quiet",
-               "--summary", path]
-        for s in sets:
-            cmd += ["--set", s]
-        subprocess.run(cmd, check=True)
-        with open(path) as f:
-            return {g["name"]: g for g in json.load(f)["groups"]}
-    finally:
-        os.unlink(path)
+    s = summary_run(binary, ["--conf", "conf/greenhouse.xml", "--engine", "serial", "--seed", str(seed)] +
+                    sets_args(sets), who="greenhouse.py")
+    return {g["name"]: g for g in s["groups"]}
 
 
 def main():

@@ -30,9 +30,11 @@ import os
 import random
 import resource
 import statistics
-import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from summary_run import sets_args, summary_run  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BASE = ["agents=8", "coverage=limited", "ranging_hz=10", "duration_s=65"]
@@ -65,18 +67,8 @@ def cpu_s():
 
 
 def run(binary, sets, tmp):
-    fd, out = tempfile.mkstemp(suffix=".json", dir=tmp)
-    os.close(fd)
-    cmd = [binary, "--engine", "serial", "--quiet", "--no-window", "--summary", out]
-    for s in sets:
-        cmd += ["--set", s]
-    p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
-    if p.returncode != 0:
-        sys.exit(f"run failed (exit {p.returncode}): {' '.join(cmd)}\n{p.stdout}{p.stderr}")
-    with open(out) as f:
-        j = json.load(f)
-    os.remove(out)
-    return j
+    return summary_run(binary, ["--engine", "serial", "--no-window"] + sets_args(sets), cwd=REPO, who="security_sim.py",
+                       tmp_dir=tmp)
 
 
 def reduce(j, start_s):

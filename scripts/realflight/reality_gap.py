@@ -18,29 +18,20 @@ Data: UTIL (Zhao, Goudar, Qiao, Schoellig, IJRR 2024). Bad input exits 2.
 import argparse
 import json
 import os
-import subprocess
 import sys
-import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "experiments"))
+from summary_run import summary_run  # noqa: E402
 
 FLIGHTS = {"const3-tdoa2-obs-log1": [], "0426-traj15": ["--set", "real_height_m=1.5"]}
 P = np.arange(1, 100) / 100.0
 
 
 def run(binary, args):
-    with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as t:
-        path = t.name
-    try:
-        r = subprocess.run([binary] + args + ["--summary", path, "--quiet"], capture_output=True, text=True)
-        if r.returncode != 0:
-            sys.exit(f"reality_gap: {' '.join(args)} failed ({r.returncode}): {r.stderr.strip()}")
-        with open(path) as f:
-            return json.load(f)
-    finally:
-        if os.path.exists(path):
-            os.remove(path)
+    return summary_run(binary, args, who="reality_gap")
 
 
 def cdf_from_quantiles(q, x):

@@ -14,10 +14,7 @@
 namespace uwbsim {
 namespace {
 
-bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
-}
+using test::exists;
 
 // True if folder d holds a file named `name` followed by '.' and more: a temporary of that output.
 bool temporary_of(const std::string& d, const std::string& name) {

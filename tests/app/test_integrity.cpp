@@ -22,20 +22,9 @@
 namespace uwbsim {
 namespace {
 
-bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
-}
+using test::exists;
+using test::files_in;
 
-std::set<std::string> files_in(const std::string& d) {
-  std::set<std::string> out;
-  if (DIR* dir = ::opendir(d.c_str())) {
-    while (const dirent* e = ::readdir(dir))
-      if (std::string(e->d_name) != "." && std::string(e->d_name) != "..") out.insert(e->d_name);
-    ::closedir(dir);
-  }
-  return out;
-}
 
 void write(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 

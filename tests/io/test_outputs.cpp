@@ -22,21 +22,9 @@
 namespace uwbsim {
 namespace {
 
-bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
-}
+using test::exists;
+using test::files_in;
 
-// Every name in folder d (temporaries included: they are unique, so the test cannot guess them).
-std::set<std::string> files_in(const std::string& d) {
-  std::set<std::string> out;
-  if (DIR* dir = ::opendir(d.c_str())) {
-    while (const dirent* e = ::readdir(dir))
-      if (std::string(e->d_name) != "." && std::string(e->d_name) != "..") out.insert(e->d_name);
-    ::closedir(dir);
-  }
-  return out;
-}
 
 // The row type CsvLog::write takes (whatever the engine names it).
 template <class T> struct RowsOf;
