@@ -115,6 +115,8 @@
   <bcast_backoff>adaptive</bcast_backoff>
   <!-- broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms [ms] (0 .. 1000) -->
   <bcast_jitter_ms>5</bcast_jitter_ms>
+  <!-- broadcast: at most this many ranges per second into each agent's filter (a token bucket; the others are counted in ranges_unfused); 0 = every range [Hz] (0 .. 10000) -->
+  <bcast_fuse_hz>10</bcast_fuse_hz>
   <!-- air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096) [symbols] (64 .. 4096) -->
   <airtime_preamble_symbols>128</airtime_preamble_symbols>
   <!-- air-time radio: DW1000 data rate (110, 850 or 6800) [kbps] (110 .. 6800) -->

@@ -37,6 +37,7 @@ struct AgentResult {
   // decoded, lost in a collision, missed while sending (half duplex), lost on the channel (SPEC 3.6), or that
   // the protocol refused (malformed, forged, replayed, table full: firmware/include/uwb_swarm_ranging.h).
   int64_t ranges_obtained = 0;
+  int64_t ranges_unfused = 0;  // broadcast: obtained beyond bcast_fuse_hz, not given to the filter
   int64_t frames_sent = 0, frames_received = 0, frames_collided = 0, frames_half_duplex = 0, frames_lost = 0,
           frames_refused = 0;
   double peer_nis_max = 0;      // peer_check: the largest NIS of any peer's range (what the threshold is chosen on)

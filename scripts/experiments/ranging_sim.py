@@ -61,11 +61,13 @@ def main():
     ap.add_argument("--backoff", default="adaptive,random")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--only", choices=["rates", "schemes", "both"], default="both")
-    ap.add_argument("--json")
+    ap.add_argument("--extra", action="append", default=[], help="KEY=VALUE for every run (e.g. bcast_fuse_hz=0)")
+    ap.add_argument("--json", help="write every run's numbers here")
+    ap.add_argument("--load", action="append", default=[], help="take runs from such a file instead of running them")
     a = ap.parse_args()
     ns = [int(x) for x in a.agents.split(",")]
     seeds = range(1, a.seeds + 1)
-    base = [f"duration_s={a.duration}"]
+    base = [f"duration_s={a.duration}"] + a.extra
     jobs = {}
     protos = [("tdma", ["ranging_protocol=tdma"])] + [
         (f"broadcast/{b}", ["ranging_protocol=broadcast", f"bcast_backoff={b}"]) for b in a.backoff.split(",")]
@@ -84,8 +86,14 @@ def main():
                         jobs[("schemes", n, name, sch, s)] = base + sets + [f"agents={n}", "coverage=limited", f"scheme={sch}",
                                                                            f"seed={s}"]
     res = {}
+    for path in a.load:
+        with open(path) as f:
+            for k, v in json.load(f).items():
+                t, n, name, sch, s = k.split("|")
+                res[(t, int(n), name, sch, int(s))] = v
+    todo = {k: v for k, v in jobs.items() if k not in res}
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
-        futs = {ex.submit(run, a.binary, v): k for k, v in jobs.items()}
+        futs = {ex.submit(run, a.binary, v): k for k, v in todo.items()}
         for f in cf.as_completed(futs):
             res[futs[f]] = f.result()
     if a.json:
@@ -97,16 +105,17 @@ def main():
 
     if a.only in ("rates", "both"):
         print(f"### Rates: full coverage, all in range, cicu, {a.seeds} seeds, {a.duration:g} s\n")
-        print("| N | protocol | pair_range_hz (mean, 95 % CI) | frames collided / sent | half duplex / sent |")
+        print("| N | protocol | pair_range_hz (mean, 95 % CI) | receptions lost to collisions | lost to half duplex |")
         print("|---|---|---|---|---|")
         for n in ns:
             for name, _ in protos:
                 hz = intervals.interval(series("rates", n, name, "cicu", "pair_range_hz"), stat="mean")
-                sent = sum(series("rates", n, name, "cicu", "frames_sent") or [0])
+                sent = sum(v or 0 for v in series("rates", n, name, "cicu", "frames_sent"))
                 col = sum(v or 0 for v in series("rates", n, name, "cicu", "frames_collided"))
                 hd = sum(v or 0 for v in series("rates", n, name, "cicu", "frames_half_duplex"))
-                ratio = (f"{col / sent:.4f}" if sent else "n/a (no air-time model)")
-                hdr = (f"{hd / sent:.4f}" if sent else "n/a")
+                rx = sent * (n - 1)  # receptions: every frame at each of the others (all in range)
+                ratio = (f"{100 * col / rx:.2f} %" if sent else "n/a (ideal radio)")
+                hdr = (f"{100 * hd / rx:.2f} %" if sent else "n/a")
                 print(f"| {n} | {name} | {hz.fmt(2)} | {ratio} | {hdr} |")
         print()
     if a.only in ("schemes", "both"):

@@ -303,6 +303,9 @@ std::vector<Entry> make_table() {
          "[0, bcast_jitter_ms)");
   real("bcast_jitter_ms", &Params::bcast_jitter_ms, "ms", 0, 1000,
        "broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms");
+  real("bcast_fuse_hz", &Params::bcast_fuse_hz, "Hz", 0, 10000,
+       "broadcast: at most this many ranges per second into each agent's filter (a token bucket; the others are counted "
+       "in ranges_unfused); 0 = every range");
   integer("airtime_preamble_symbols", &Params::airtime_preamble_symbols, "symbols", 64, 4096,
           "air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096)");
   integer("airtime_data_kbps", &Params::airtime_data_kbps, "kbps", 110, 6800, "air-time radio: DW1000 data rate (110, 850 or 6800)");

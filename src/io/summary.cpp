@@ -75,7 +75,7 @@ std::string summary_json(const RunResult& r) {
     o << "  \"pair_range_hz\": " << num(r.pair_range_hz) << ",\n";
   }
   if (r.ranging && r.ranging_protocol == "broadcast") {  // the air-time radio's frames
-    int64_t sent = 0, received = 0, collided = 0, half = 0, lost = 0, refused = 0;
+    int64_t sent = 0, received = 0, collided = 0, half = 0, lost = 0, refused = 0, unfused = 0;
     for (const auto& a : r.per_agent) {
       sent += a.frames_sent;
       received += a.frames_received;
@@ -83,6 +83,7 @@ std::string summary_json(const RunResult& r) {
       half += a.frames_half_duplex;
       lost += a.frames_lost;
       refused += a.frames_refused;
+      unfused += a.ranges_unfused;
     }
     o << "  \"frames_sent\": " << sent << ",\n";
     o << "  \"frames_received\": " << received << ",\n";
@@ -90,6 +91,7 @@ std::string summary_json(const RunResult& r) {
     o << "  \"frames_half_duplex\": " << half << ",\n";
     o << "  \"frames_lost\": " << lost << ",\n";
     o << "  \"frames_refused\": " << refused << ",\n";
+    o << "  \"ranges_unfused\": " << unfused << ",\n";
   }
   if (r.security) {  // issue 24 (docs/security.md): the attack, the defences' drops and exclusions
     int64_t forged = 0, replayed = 0, excluded = 0, episodes = 0;

@@ -1,5 +1,6 @@
 #include "broadcast_node.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -96,8 +97,21 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     d.peer_pxx = r.peer.pxx_m2;
     d.peer_pxy = r.peer.pxy_m2;
     d.peer_pyy = r.peer.pyy_m2;
-    pending.push_back(d);
     ++c.ranges_obtained;
+    // The radio gives more ranges than the schemes were built to fuse: every one re-uses the peer's
+    // estimate, which the independence assumption counts again (docs/ranging.md). At most
+    // bcast_fuse_hz of them reach the filter (a bucket of one); the rest are counted.
+    const double fuse_hz = s.prefs.bcast_fuse_hz;
+    if (fuse_hz > 0) {
+      b.fuse_tokens = std::min(1.0, b.fuse_tokens + fuse_hz * static_cast<double>(t - b.fuse_tick) * s.dt_s);
+      b.fuse_tick = t;
+      if (b.fuse_tokens < 1.0) {
+        ++c.ranges_unfused;
+        continue;
+      }
+      b.fuse_tokens -= 1.0;
+    }
+    pending.push_back(d);
   }
 }
 

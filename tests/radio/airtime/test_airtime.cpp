@@ -117,6 +117,23 @@ TEST(Airtime, RandomBackoffCollidesMoreThanAdaptive) {
   EXPECT_GT(adaptive.second, random.second);
 }
 
+TEST(Airtime, FusionCapLimitsWhatReachesTheFilterNotWhatTheRadioGives) {
+  auto run = [](const std::string& hz) {
+    return test::run(test::params({"agents=8", "duration_s=4", "coverage=full", "ranging_protocol=broadcast", "seed=4",
+                                   "bcast_fuse_hz=" + hz}));
+  };
+  const RunResult all = run("0"), capped = run("5");
+  EXPECT_EQ(all.pair_range_hz, capped.pair_range_hz);  // the radio does not know what the filter takes
+  for (const AgentResult& a : capped.per_agent) {
+    const int64_t fused = a.twr_applied + a.twr_rejected + a.twr_skipped;
+    EXPECT_LE(fused, 5 * 4 + 1) << a.id;  // a bucket of one at 5 Hz over 4 s
+    EXPECT_GE(fused, 5 * 4 - 3) << a.id;
+    EXPECT_GE(a.ranges_obtained - (fused + a.ranges_unfused), 0) << a.id;  // a last one may wait for an EKF tick
+    EXPECT_LE(a.ranges_obtained - (fused + a.ranges_unfused), 1) << a.id;
+  }
+  for (const AgentResult& a : all.per_agent) EXPECT_EQ(a.ranges_unfused, 0);
+}
+
 TEST(Airtime, RefusesWhatBroadcastCannotCarry) {
   EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "scheme=pairwise"}), InputError);
   EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "bcast_jitter_ms=50"}), InputError);
