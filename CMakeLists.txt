@@ -46,12 +46,12 @@ find_path(PUGIXML_INCLUDE pugixml.hpp REQUIRED)
 include(CTest)
 add_subdirectory(firmware)  # shared C scheme code (uwb_schemes) and the firmware's host tests
 
-# Plug-ins: every folder under src/agents, src/controllers and src/beacons is
-# compiled in and registered; the make flags choose the defaults.
+# Plug-ins: every folder under src/agents, src/controllers, src/beacons and src/estimators is
+# compiled in and registered; the make flags (and the preference `estimator`) choose the defaults.
 set(PLUGIN_SOURCES "")
 set(PLUGIN_DECLS "")
 set(PLUGIN_CALLS "")
-foreach(kind agents controllers beacons)
+foreach(kind agents controllers beacons estimators)
   string(REGEX REPLACE "s$" "" kind1 ${kind})
   file(GLOB dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${kind}/*")
   list(SORT dirs)
@@ -74,7 +74,6 @@ add_library(uwbsim_core STATIC
   src/core/plugins.cpp
   src/core/scenario.cpp
   src/agent/agent.cpp
-  src/agent/pairwise_link.cpp
   src/sensors/accelerometer.cpp
   src/radio/tdoa_anchor.cpp
   src/radio/tdoa_measurement.cpp
@@ -102,13 +101,13 @@ add_library(uwbsim_core STATIC
   src/sensors/flow.cpp
   src/engine/world.cpp
   src/engine/engine.cpp
+  src/engine/step.cpp
   src/engine/run.cpp
   src/io/log_csv.cpp
   src/io/summary.cpp
   src/io/outputs.cpp
   src/io/paths.cpp
   src/io/flight_log.cpp
-  src/replay/flight_record.cpp
   src/replay/replay.cpp
   src/realflight/flight.cpp
   src/realflight/attitude.cpp
@@ -127,7 +126,7 @@ target_compile_definitions(uwbsim_core PRIVATE
   $<$<BOOL:${LOG}>:UWBSIM_LOG_ON>)
 
 # The command-line app: options, observers (animation window, screenshots, LCM telemetry), outputs.
-add_library(uwbsim_app STATIC src/app/cli.cpp src/app/observers.cpp src/app/real_flight_cli.cpp)
+add_library(uwbsim_app STATIC src/app/cli.cpp src/app/observers.cpp src/app/real_flight_cli.cpp src/app/log_observers.cpp)
 target_include_directories(uwbsim_app PRIVATE src)
 target_link_libraries(uwbsim_app PUBLIC uwbsim_core)
 target_compile_definitions(uwbsim_app PRIVATE $<$<BOOL:${LOG}>:UWBSIM_LOG_ON>)

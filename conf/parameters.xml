@@ -21,6 +21,9 @@
   <!-- inter-agent ranging scheme (SPEC 5), a folder under src/beacons/; default = the BEACON build flag
        (default or a compiled-in scheme: ./swarmulator --list-plugins) -->
   <scheme>default</scheme>
+  <!-- the agents' estimator, a folder under src/estimators/ (uwbsim: the project's EKF, SPEC 4; the default)
+       (a compiled-in estimator: ./swarmulator --list-plugins) -->
+  <estimator>uwbsim</estimator>
   <!-- full: anchors heard everywhere; limited: the no-coverage zone is active (full | limited) -->
   <coverage>limited</coverage>
   <!-- inter-agent TWR rate f per agent, round-robin over peers; 0 = off [Hz] (0 .. 100) -->

@@ -3,13 +3,15 @@
 # command and one folder; CMake finds the folder and registers it, nothing in the core names it.
 #   scripts/new_plugin.sh beacon NAME      a ranging scheme in src/beacons/NAME/ (starts as `simple`: R = sigma^2)
 #   scripts/new_plugin.sh controller NAME  a controller in src/controllers/NAME/ (starts as a PD on the estimate)
-# Then: make BEACON=NAME (or --set scheme=NAME), and edit the file it prints.
+#   scripts/new_plugin.sh estimator NAME   an estimator in src/estimators/NAME/ (starts as the project's EKF;
+#                                          the interface: src/estimators/estimator.h)
+# Then: make BEACON=NAME (or --set scheme=NAME / estimator=NAME), and edit the file it prints.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:-}
 name=${2:-}
-if [[ ! $kind =~ ^(beacon|controller)$ || ! $name =~ ^[A-Za-z][A-Za-z0-9_]*$ ]]; then
-  echo "usage: scripts/new_plugin.sh beacon|controller NAME   (NAME: a C identifier)" >&2
+if [[ ! $kind =~ ^(beacon|controller|estimator)$ || ! $name =~ ^[A-Za-z][A-Za-z0-9_]*$ ]]; then
+  echo "usage: scripts/new_plugin.sh beacon|controller|estimator NAME   (NAME: a C identifier)" >&2
   exit 2
 fi
 dir=src/${kind}s/$name
@@ -35,6 +37,45 @@ void uwbsim_register_beacon_$name(PluginRegistry& r) {
     return true;
   };
   r.schemes[s.name] = s;
+}
+}  // namespace uwbsim
+CPP
+elif [[ $kind == estimator ]]; then
+  cat >"$dir/$name.cpp" <<CPP
+// $name: an estimator implementation (src/estimators/estimator.h says what one provides), made by
+// scripts/new_plugin.sh. It starts as the project's EKF (it steps an UwbsimEstimator); replace step()
+// and estimate() with your filter, keeping the order and the books of the interface.
+#include <memory>
+
+#include "../uwbsim/uwbsim.h"
+
+namespace uwbsim {
+namespace {
+class Estimator_$name final : public AgentEstimator {
+ public:
+  Estimator_$name(const Scenario& s, int agent, const EstimatorStart& st) : ekf_(s, agent, st) {}
+  void step(const EstimatorInput& in, EstimatorBooks& books) override { ekf_.step(in, books); }
+  const Ekf& estimate() const override { return ekf_.estimate(); }
+  bool begin_request(TwrRequest& req) override { return ekf_.begin_request(req); }
+  TwrRefusal respond(const TwrRequest& r, TwrRefusal why, TwrDelivery& d, EstimatorBooks& books,
+                     NoReply& requester_aborts) override {
+    return ekf_.respond(r, why, d, books, requester_aborts);
+  }
+  void no_reply(NoReply how) override { ekf_.no_reply(how); }
+
+ private:
+  UwbsimEstimator ekf_;
+};
+}  // namespace
+
+void uwbsim_register_estimator_$name(PluginRegistry& r) {
+  EstimatorPlugin e;
+  e.name = "$name";
+  e.what = "$name estimator (new plug-in; starts as the project's EKF)";
+  e.make = [](const Scenario& s, int agent, const EstimatorStart& st) -> std::unique_ptr<AgentEstimator> {
+    return std::make_unique<Estimator_$name>(s, agent, st);
+  };
+  r.estimators[e.name] = e;
 }
 }  // namespace uwbsim
 CPP

@@ -21,10 +21,12 @@ file(GLOB core_tests CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/reference/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/replay/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/realflight/test_*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/adversary/test_*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/adversary/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/estimators/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/estimators/uwbsim/test_*.cpp)
 add_executable(uwbsim_tests ${core_tests})
 target_include_directories(uwbsim_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(uwbsim_tests PRIVATE uwbsim_core GTest::gtest_main)
+target_link_libraries(uwbsim_tests PRIVATE uwbsim_app uwbsim_core GTest::gtest_main)
 target_compile_definitions(uwbsim_tests PRIVATE
   UWBSIM_BINARY="$<TARGET_FILE:swarmulator>" UWBSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(uwbsim_tests swarmulator)

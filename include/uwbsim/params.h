@@ -27,6 +27,7 @@ struct Params {
   int agents = 4;
   double duration_s = 65.0;
   uint64_t seed = 1;
+  std::string estimator = "uwbsim";   // an estimator implementation (src/estimators/<name>/)
   std::string scheme = "default";      // a scheme plug-in (src/beacons/) or default (= the BEACON build flag)
   std::string coverage = "limited";    // full|limited
   double ranging_hz = 10.0;            // 0 turns inter-agent ranging off

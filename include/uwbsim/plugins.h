@@ -1,5 +1,5 @@
-// Compile-time plug-in registry. Each folder under src/agents/, src/controllers/
-// and src/beacons/ defines `void uwbsim_register_<kind>_<folder>(PluginRegistry&)`;
+// Compile-time plug-in registry. Each folder under src/agents/, src/controllers/,
+// src/beacons/ and src/estimators/ defines `void uwbsim_register_<kind>_<folder>(PluginRegistry&)`;
 // CMake globs the folders and generates the calls, so adding a plug-in is
 // adding a folder (scripts/new_plugin.sh makes one). The core never names a
 // plug-in: each one declares what it needs (SchemePlugin below).
@@ -15,6 +15,9 @@
 namespace uwbsim {
 
 struct Params;
+struct Scenario;
+class AgentEstimator;   // src/estimators/estimator.h: what an estimator implementation provides
+struct EstimatorStart;
 
 /// Turns a received peer range into the (z, R) of the EKF's TWR update (SPEC 5).
 /// Returns false when the update must be skipped (degenerate input).
@@ -35,6 +38,14 @@ struct SchemePlugin {
   bool joint = false;             // one filter over every agent (central): the swarm steps as one task
 };
 
+/// An estimator implementation (a folder under src/estimators/<name>/, `--set estimator=<name>`).
+using EstimatorFactory = std::function<std::unique_ptr<AgentEstimator>(const Scenario&, int agent, const EstimatorStart&)>;
+struct EstimatorPlugin {
+  std::string name;
+  std::string what;       // one line for --list-plugins
+  EstimatorFactory make;  // agent `agent`'s estimator, from its initial estimate
+};
+
 using VehicleFactory = std::function<std::unique_ptr<Vehicle>(const Params&)>;
 using ControllerFactory = std::function<std::unique_ptr<Controller>(const Params&)>;
 
@@ -42,6 +53,7 @@ struct PluginRegistry {
   std::map<std::string, VehicleFactory> vehicles;
   std::map<std::string, ControllerFactory> controllers;
   std::map<std::string, SchemePlugin> schemes;  // beacon plug-ins: inter-agent ranging schemes
+  std::map<std::string, EstimatorPlugin> estimators;  // estimator implementations (src/estimators/)
 };
 
 /// The registry with every compiled-in plug-in.

@@ -56,6 +56,7 @@ struct Scenario {
   int threads = 1;  // workers of the pool engine (preference `threads`, 0 = the machine's cores)
 
   const SchemePlugin* scheme = nullptr;  // the resolved scheme plug-in (also when ranging is off)
+  const EstimatorPlugin* estimator = nullptr;  // the agents' estimator (src/estimators/<name>/)
   VehicleFactory make_vehicle;
   ControllerFactory make_controller;
   bool ranging = false;  // ranging_hz > 0 and n > 1

@@ -105,11 +105,18 @@ struct SampleView {
   int in_zone;
 };
 
+struct TapeStep;  // src/estimators/tape.h: one agent's EstimatorInput of one EKF tick and the estimate after it
+
 /// Observers only read: they are called between epochs on one thread, while no
-/// step runs, and nothing they do can change a result.
+/// step runs, and nothing they do can change a result. The CSV log and the flight
+/// log are observers too (src/app/log_observers.h).
 class Observer {
  public:
   virtual ~Observer() = default;
+  /// Once, before the first epoch: every agent at its start (est_* = its initial estimate).
+  virtual void on_start(const std::vector<AgentView>&) {}
+  /// True if on_epoch() is wanted (the agents' views and the measurement events of each epoch).
+  virtual bool wants_epochs() const { return true; }
   /// After each epoch; `tick` is the first tick not yet simulated. Events are in
   /// (tick, receiver) order. Return false to stop watching (the run goes on).
   virtual bool on_epoch(int64_t tick, const std::vector<AgentView>& agents, const std::vector<MeasurementEvent>& events) = 0;
@@ -119,21 +126,17 @@ class Observer {
   virtual bool wants_samples() const { return false; }
   /// Before on_epoch, the log rows of that epoch in (tick, id) order.
   virtual void on_samples(const std::vector<SampleView>&) {}
+  /// True if on_tape() is wanted: every agent's EKF steps (the flight log).
+  virtual bool wants_tape() const { return false; }
+  /// Before on_epoch, the epoch's tape: per agent (id order), its steps in tick order.
+  virtual void on_tape(const std::vector<const std::vector<TapeStep>*>&) {}
   /// True if the observer paces the run itself (the animation window, whose `m` key changes the
   /// real-time factor): run_scenario then leaves real_time_factor to it.
   virtual bool paces() const { return false; }
 };
 
-class OutputTransaction;  // src/io/outputs.h
-
 struct RunOptions {
-  std::string log_path;               // CSV log, empty = none
-  std::string flight_log_path;        // flight-log CSV for --replay (src/io/flight_log.h), empty = none
-  /// Where the log, its preferences copy and the flight log go: given, they join the caller's
-  /// transaction, which commits them with its other outputs (the summary); null, run_scenario
-  /// commits them itself at the end of the run. Not owned.
-  OutputTransaction* outputs = nullptr;
-  std::vector<Observer*> observers;   // not owned
+  std::vector<Observer*> observers;   // not owned; the logs are observers (src/app/log_observers.h)
   /// Pacing (real_time_factor > 0): called after each epoch with the wall time, in seconds after the
   /// run's start, that the epoch's end is due; empty = sleep until then. Tests record it instead.
   std::function<void(double wall_due_s)> pace;

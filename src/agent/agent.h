@@ -1,22 +1,21 @@
-// One agent: its vehicle and attitude loop, its controller, the estimator it
-// owns, its sensors and radios, and what it measured of itself (metrics, log
-// rows, events). agent_step() advances it by one epoch; the engines only
-// schedule calls to it (src/engine/).
+// One agent: its vehicle and attitude loop, its controller, the estimator it owns, its sensors and
+// radios, and what it measured of itself (metrics, log rows, events, the tape). Its tick is three
+// stages, run by the one loop of every engine (src/engine/step.cpp): agent_sense (radio input; at an
+// EKF tick the EstimatorInput), the estimator's step (its own, or the swarm's joint filter), then
+// agent_sample and agent_act (publish, request, control, vehicle, sensors).
 #pragma once
 #include <cstdint>
 #include <memory>
 #include <vector>
 
 #include "../adversary/peer_check.h"
-#include "../estimator/robust.h"
+#include "../estimators/estimator.h"
+#include "../estimators/tape.h"
 #include "../metrics/metrics.h"
 #include "../radio/airtime/broadcast_node.h"
 #include "../radio/tdoa_anchor.h"
 #include "../radio/tdoa_measurement.h"
 #include "../radio/twr_measurement.h"
-#include "../reference/reference.h"
-#include "../replay/flight_record.h"
-#include "pairwise_link.h"
 #include "../sensors/accelerometer.h"
 #include "../sensors/flow.h"
 #include "uwbsim/controller.h"
@@ -33,8 +32,12 @@ struct AgentSim {
   const AgentPlan* plan = nullptr;
   std::unique_ptr<Vehicle> vehicle;
   std::unique_ptr<Controller> controller;
-  Ekf ekf;  // the agent's own estimator; the controller reads it
-  EkfNoise q{};
+  EstimatorStart start;                 // its initial estimate (the same draws whatever the estimator)
+  std::unique_ptr<AgentEstimator> est;  // its own estimator (--set estimator); null when the joint filter steers
+  Ekf view;                             // scheme central: its block of the joint filter
+  const Ekf& estimate() const { return est ? est->estimate() : view; }
+
+  // Sensors.
   Accelerometer accel;
   FlowDeck flow;             // Flowdeck v2, when flow = on (issue 15)
   FlowReading flow_frame;    // its latest valid frame, waiting for the next EKF tick
@@ -55,22 +58,21 @@ struct AgentSim {
   std::vector<AgentPub> pubs;        // this epoch's state, one per tick (when ranging)
   std::vector<TwrRequest> requests;  // this epoch's requests
 
+  // The sense stage.
   std::vector<TwrDelivery> twr_pending;  // arrived, waiting for the next EKF tick
-  int last_peer = -1;                    // peer of the latest applied TWR update in the last epoch
-  PairwiseLink pw;                       // cross-covariance factors, when the scheme tracks them (SPEC 5.2)
-  BroadcastNode bcast;                   // ranging_protocol = broadcast: its swarm-ranging radio (issue 23)
+  size_t packet_cursor = 0, inbox_cursor = 0;  // into the epoch's anchor packets and the inbox
+  EstimatorInput input;                        // the current EKF tick's input
+  int last_peer = -1;                          // peer of the latest applied TWR update in the last epoch
+  BroadcastNode bcast;                         // ranging_protocol = broadcast: its swarm-ranging radio (issue 23)
 
-  PeerCheckState check;                 // the per-peer consistency test (peer_check = on)
-  PeerRx rx;                            // replay windows of the peers whose frames it opened (peer_auth = on)
-  uint32_t request_ctr = 0;             // frame counter of its requests (the replies are bound to it)
-  RobustState robust_tdoa, robust_twr;  // the recovery rule's run of rejections, per stream
-  RobustCounts robust_counts;           // copied into totals.counts at the end of each step
+  PeerCheckState check;     // the per-peer consistency test (peer_check = on)
+  PeerRx rx;                // replay windows of the peers whose frames it opened (peer_auth = on)
+  uint32_t request_ctr = 0; // frame counter of its requests (the replies are bound to it)
 
-  AgentTotals totals;  // metrics and counters
+  AgentTotals totals;                     // metrics and counters
   std::vector<SampleView> log_rows;       // when logging
   std::vector<MeasurementEvent> events;   // when an observer wants them
-  ReferenceLog ref;                       // what the oracle reads (oracle=on), consumed between epochs
-  std::vector<FlightStep> flight;         // --flight-log: this epoch's EKF steps, consumed between epochs
+  std::vector<TapeStep> tape;             // this epoch's EKF steps, when the oracle or a flight log reads them
 };
 
 /// What the whole swarm shares in one epoch (read only during the step).
@@ -79,46 +81,29 @@ struct EpochInput {
   bool logging = false;
   bool record_events = false;
   bool ranging_all_peers = true;  // no range limit: round-robin over every peer
-  bool reference = false;         // record ReferenceTicks for the oracle and the bound (oracle=on)
-  bool flight_log = false;        // record FlightSteps for --flight-log (src/replay/flight_record.h)
+  bool tape = false;              // record the tape (the oracle, a flight log)
 };
 
-/// A TDOA pair into `ekf` (SPEC 4) by the plain or the robust update; true if applied.
-/// The one path for the agent's step and the offline replay (src/replay/).
-bool filter_tdoa(const Scenario& s, Ekf& ekf, int anchor_i, int anchor_j, double d_m, RobustState& st, RobustCounts& c);
+/// Sets agent `id` up at the start of its plan (vehicle, its initial estimate, its estimator unless
+/// `joint` (the swarm's joint filter steers it), sensors).
+void agent_init(const Scenario& s, int id, AgentSim& a, bool joint);
 
-enum class TwrOutcome { kSkipped, kApplied, kRejected };
-/// A peer range through the scheme (SPEC 5) into `ekf` (SPEC 4), plain or robust; `z`, `r` get what the
-/// filter was given. The one path for the agent's step and the offline replay.
-TwrOutcome filter_twr(const Scenario& s, Ekf& ekf, const TwrDelivery& d, RobustState& st, RobustCounts& c, double& z,
-                      double& r);
+/// Start of epoch k: clears the epoch's buffers and cursors.
+void agent_epoch_begin(AgentSim& a);
 
-/// Sets agent `id` up at the start of its plan (vehicle, estimator with its initial error, sensors).
-void agent_init(const Scenario& s, int id, AgentSim& a);
+/// Sense stage of tick t (SPEC 7): the anchor packets of the tick into the TDOA receiver (the agent's own
+/// truth decides what it hears; lost ones counted), the TWR deliveries of the tick into twr_pending; at an
+/// EKF tick (`ekf`), a.input gets what the estimator consumes (and twr_pending is emptied into it).
+void agent_sense(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t, bool ekf);
 
-/// Advances agent `a` through epoch k (ticks [k E, (k+1) E)).
-void agent_step(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t k);
+/// The books an estimator step writes into (the agent's counters, peer test and events).
+EstimatorBooks agent_books(const EpochInput& in, AgentSim& a);
 
-// The pieces of agent_step that the central scheme (src/beacons/central/) shares: everything of a tick but the EKF.
+/// After the estimate of an EKF tick: metrics (SPEC 6), trace hash, log row, the tape.
+void agent_sample(const Scenario& s, const EpochInput& in, AgentSim& a);
 
-/// Radio input of tick t (SPEC 7): the anchor packets of the tick into the TDOA receiver (the agent's own truth
-/// decides what it hears; lost ones counted), the TWR deliveries of the tick into twr_pending. `ip` and `id` are the
-/// cursors into `pk` and a.inbox, advanced past tick t.
-void agent_radio_input(const Scenario& s, AgentSim& a, const std::vector<AnchorPacket>& pk, int64_t t, size_t& ip,
-                       size_t& id);
-
-/// The rest of tick t after the EKF work: publish the estimate and send the ranging request when due (SPEC 5),
-/// the controller on the estimate when `control` (its tick), then the vehicle, the accelerometer and the Flowdeck.
+/// The rest of tick t: publish the estimate and send the ranging request when due (SPEC 5), the
+/// controller on the estimate when `control` (its tick), then the vehicle, the accelerometer and the Flowdeck.
 void agent_act(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t, bool control);
-
-/// Records the TDOA pair the filter gets at this EKF tick for the oracle (after agent_record_reference).
-void agent_record_tdoa(AgentSim& a, const TdoaPair& pr);
-
-/// Metrics (SPEC 6), trace hash and log row of agent `a` at EKF tick t (also used by the central scheme).
-void agent_sample(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t);
-
-/// Records agent `a`'s EKF tick t for the oracle: truth, the mean accelerometer reading `acc` (predicted
-/// over acc.samples ticks of dt_s, none at t = 0) and the TWR ranges waiting in a.twr_pending.
-void agent_record_reference(AgentSim& a, int64_t t, const AccelReading& acc, double dt_s);
 
 }  // namespace uwbsim

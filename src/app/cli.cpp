@@ -18,6 +18,7 @@
 #include "../io/summary.h"
 #include "../replay/replay.h"
 #include "uwbsim/error.h"
+#include "log_observers.h"
 #include "observers.h"
 #include "real_flight_cli.h"
 #include "uwbsim/params.h"
@@ -56,7 +57,7 @@ const char* kUsage =
     "  --lcm URL             publish telemetry on LCM (e.g. udpm://239.255.76.67:7667?ttl=0)\n"
     "  --lcm-hz HZ           agent-state rate; divides log_hz (default: every --log row)\n"
     "  --list-params         print every preference with its type, unit and meaning\n"
-    "  --list-plugins        print the compiled-in agents, controllers and beacons\n"
+    "  --list-plugins        print the compiled-in agents, controllers, beacons and estimators\n"
     "  --help                this text\n";
 
 void list_params(std::FILE* out) {
@@ -186,6 +187,7 @@ int cli_main(int argc, char** argv) {
         for (const auto& [k, v] : r.vehicles) std::printf("agent       %s\n", k.c_str());
         for (const auto& [k, v] : r.controllers) std::printf("controller  %s\n", k.c_str());
         for (const auto& [k, v] : r.schemes) std::printf("beacon      %s: %s\n", k.c_str(), v.what.c_str());
+        for (const auto& [k, v] : r.estimators) std::printf("estimator   %s: %s\n", k.c_str(), v.what.c_str());
         return 0;
       } else if (a == "--conf") {
         conf = value(i, "--conf");
@@ -295,11 +297,8 @@ int cli_main(int argc, char** argv) {
     // temporary names and committed together at the end; on any failure older files stay as they were.
     OutputTransaction files;
     RunOptions opt;
-    opt.log_path = log;
-    opt.flight_log_path = flight_log;
-    opt.outputs = &files;
     for (auto& o : observers) opt.observers.push_back(o.get());
-    const RunResult r = run_scenario(*scenario, opt);
+    const RunResult r = run_with_files(*scenario, {log, flight_log}, files, opt);
     if (!finite_result(r))
       throw RunDiverged("the run diverged: a result is not a finite number (check the gains, e.g. att_kp, att_kd, pos_kp, pos_kd)");
     if (!summary.empty()) files.text(summary, summary_json(r));

@@ -211,6 +211,8 @@ std::vector<Entry> make_table() {
   }
   plugin("scheme", &Params::scheme, "beacons",
          "inter-agent ranging scheme (SPEC 5), a folder under src/beacons/; default = the BEACON build flag");
+  choice("estimator", &Params::estimator, plugin_names("estimators"),
+         "the agents' estimator, a folder under src/estimators/ (uwbsim: the project's EKF, SPEC 4)", "is not compiled in");
   choice("coverage", &Params::coverage, "full|limited", "full: anchors heard everywhere; limited: the no-coverage zone is active");
   real("ranging_hz", &Params::ranging_hz, "Hz", 0, 100, "inter-agent TWR rate f per agent, round-robin over peers; 0 = off");
   choice("engine", &Params::engine, "pool|threads|serial",

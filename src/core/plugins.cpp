@@ -13,6 +13,8 @@ std::string plugin_names(const std::string& kind) {
     for (const auto& [k, v] : r.controllers) add(k);
   if (kind == "beacons")
     for (const auto& [k, v] : r.schemes) add(k);
+  if (kind == "estimators")
+    for (const auto& [k, v] : r.estimators) add(k);
   return out;
 }
 

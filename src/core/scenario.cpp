@@ -61,6 +61,11 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
   s->make_vehicle = veh->second;
   s->make_controller = ctl->second;
   s->scheme = &sch->second;
+  auto est = reg.estimators.find(q.estimator);
+  if (est == reg.estimators.end())
+    throw InputError(p.where_of("estimator", where), "estimator", "'" + q.estimator + "' is not compiled in",
+                     plugin_names("estimators"));
+  s->estimator = &est->second;
 
   s->coverage = q.coverage == "limited" ? Coverage::kLimited : Coverage::kFull;
   s->engine = q.engine == "serial" ? EngineKind::kSerial : q.engine == "threads" ? EngineKind::kThreads : EngineKind::kPool;

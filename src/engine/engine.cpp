@@ -3,27 +3,24 @@
 #include <algorithm>
 #include <thread>
 
-#include "../beacons/central/central_step.h"
 #include "pool.h"
+#include "step.h"
 
 namespace uwbsim {
 namespace {
 
 // Agents per pool task: enough that claiming a task costs little next to stepping it.
-int agents_per_task(int n, int workers) { return std::max(1, n / (8 * std::max(1, workers))); }
+int pool_agents_per_task(int n, int workers) { return std::max(1, n / (8 * std::max(1, workers))); }
 
 void run_parallel(World& w, int helpers, bool own_task, int per_task, const BetweenEpochs& between) {
   const int n = w.S.n_agents();
   const int tasks = (n + per_task - 1) / per_task;
   EpochPool pool(helpers, own_task, tasks);
   int64_t k = 0;
-  const std::function<void(int)> step = [&](int t) {
-    const int i1 = std::min(n, (t + 1) * per_task);
-    for (int i = t * per_task; i < i1; ++i) world_agent_step(w, i, k);
-  };
+  const std::function<void(int)> step = [&](int t) { step_epoch(w, k, t * per_task, std::min(n, (t + 1) * per_task)); };
   for (; k < w.epochs(); ++k) {
     pool.run(tasks, step);
-    radio_between_epochs(w, k);
+    between_epochs(w, k);
     between(k);
   }
 }
@@ -31,10 +28,10 @@ void run_parallel(World& w, int helpers, bool own_task, int per_task, const Betw
 }  // namespace
 
 void run_serial(World& w, const BetweenEpochs& between) {
-  const int n = w.S.n_agents();
+  const int n = w.S.n_agents(), per_task = agents_per_task(w, 1);
   for (int64_t k = 0; k < w.epochs(); ++k) {
-    for (int i = 0; i < n; ++i) world_agent_step(w, i, k);
-    radio_between_epochs(w, k);
+    for (int i = 0; i < n; i += per_task) step_epoch(w, k, i, std::min(n, i + per_task));
+    between_epochs(w, k);
     between(k);
   }
 }
@@ -42,16 +39,16 @@ void run_serial(World& w, const BetweenEpochs& between) {
 void run_pool(World& w, int workers, const BetweenEpochs& between) {
   const int n = w.S.n_agents();
   workers = std::clamp(workers, 1, n);
-  if (workers == 1) return run_serial(w, between);
-  run_parallel(w, workers - 1, false, agents_per_task(n, workers), between);
+  if (workers == 1 || w.joint) return run_serial(w, between);  // a joint filter: one task, the same bits
+  run_parallel(w, workers - 1, false, pool_agents_per_task(n, workers), between);
 }
 
 void run_threads(World& w, const BetweenEpochs& between) {
+  if (w.joint) return run_serial(w, between);
   run_parallel(w, w.S.n_agents() - 1, true, 1, between);
 }
 
 void run_engine(World& w, const BetweenEpochs& between) {
-  if (w.joint) return run_joint(w, between);  // scheme central: one task, the same bits in every engine
   switch (w.S.engine) {
     case EngineKind::kSerial: return run_serial(w, between);
     case EngineKind::kThreads: return run_threads(w, between);

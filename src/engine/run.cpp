@@ -3,9 +3,6 @@
 #include <memory>
 #include <thread>
 
-#include "../io/flight_log.h"
-#include "../io/log_csv.h"
-#include "../io/outputs.h"
 #include "engine.h"
 
 namespace uwbsim {
@@ -13,48 +10,38 @@ namespace uwbsim {
 RunResult run_scenario(const Scenario& s, const RunOptions& opt) {
   const Params& p = s.prefs;
   const auto wall0 = std::chrono::steady_clock::now();
-  // Observers that re-publish the log get its rows every epoch; one that paces the run owns real_time_factor.
-  const bool want_samples = std::any_of(opt.observers.begin(), opt.observers.end(), [](Observer* o) { return o->wants_samples(); });
-  const bool paced_by_observer = std::any_of(opt.observers.begin(), opt.observers.end(), [](Observer* o) { return o->paces(); });
-  std::unique_ptr<World> w = make_world(s, !opt.log_path.empty() || want_samples);
-  w->input.record_events = !opt.observers.empty();
-  std::vector<Observer*> watching = opt.observers;
-  // The run's files: in the caller's transaction (committed with its summary), else in one of its own.
-  std::unique_ptr<OutputTransaction> own_outputs;
-  OutputTransaction* outputs = opt.outputs;
-  if (!outputs && (!opt.log_path.empty() || !opt.flight_log_path.empty())) {
-    own_outputs = std::make_unique<OutputTransaction>();
-    outputs = own_outputs.get();
+  auto any = [&opt](bool (Observer::*wants)() const) {
+    return std::any_of(opt.observers.begin(), opt.observers.end(), [wants](Observer* o) { return (o->*wants)(); });
+  };
+  // Observers that read the log rows get them every epoch; one that paces the run owns real_time_factor.
+  const bool want_samples = any(&Observer::wants_samples), paced_by_observer = any(&Observer::paces);
+  std::unique_ptr<World> w = make_world(s, want_samples);
+  if (any(&Observer::wants_tape)) w->input.tape = true;  // the flight log: the tape written
+  std::vector<Observer*> active = opt.observers;  // until they stop watching (on_epoch returns false)
+  auto watching = [&active] { return std::count_if(active.begin(), active.end(), [](Observer* o) { return o->wants_epochs(); }); };
+  w->input.record_events = watching() > 0;
+  if (!opt.observers.empty()) {
+    const std::vector<AgentView> start = agent_views(*w);
+    for (Observer* o : opt.observers) o->on_start(start);
   }
-  std::unique_ptr<CsvLog> log;
-  if (!opt.log_path.empty()) log = std::make_unique<CsvLog>(outputs->file(opt.log_path), p);
-  std::unique_ptr<FlightLog> flight;  // --flight-log: every agent's EKF steps (off: nothing recorded)
-  if (!opt.flight_log_path.empty()) {
-    std::vector<Ekf> initial;
-    for (const AgentSim& a : w->agents) initial.push_back(a.ekf);
-    flight = std::make_unique<FlightLog>(outputs->file(opt.flight_log_path), s, initial);
-    w->input.flight_log = true;
-  }
-  const int64_t flush_every = std::max<int64_t>(1, p.sim_hz / s.epoch_ticks);  // about once per simulated second
   auto between = [&](int64_t k) {
-    const bool flush = (k + 1) % flush_every == 0 || k + 1 == w->epochs();
-    std::vector<SampleView> rows;
-    if (want_samples || (log && flush)) rows = take_log_rows(*w);
-    if (log && !rows.empty()) log->write(rows, p.sim_hz);
-    if (flight) {
-      std::vector<const std::vector<FlightStep>*> steps;
-      for (const AgentSim& a : w->agents) steps.push_back(&a.flight);
-      flight->write(steps);  // in (tick, id) order, as the ground tool sorts its rows
-      for (AgentSim& a : w->agents) a.flight.clear();
-    }
-    if (want_samples && !watching.empty())
-      for (Observer* o : watching)
+    if (want_samples) {
+      const std::vector<SampleView> rows = take_log_rows(*w);
+      for (Observer* o : active)
         if (o->wants_samples()) o->on_samples(rows);
-    if (!watching.empty()) {
+    }
+    if (w->input.tape) {
+      SwarmTape tape;
+      for (const AgentSim& a : w->agents) tape.push_back(&a.tape);
+      for (Observer* o : active)
+        if (o->wants_tape()) o->on_tape(tape);
+    }
+    if (w->input.record_events) {
       const std::vector<AgentView> views = agent_views(*w);
       const std::vector<MeasurementEvent> events = take_events(*w);
-      std::erase_if(watching, [&](Observer* o) { return !o->on_epoch(std::min((k + 1) * s.epoch_ticks, s.total_ticks), views, events); });
-      if (watching.empty()) w->input.record_events = false;
+      const int64_t tick = std::min((k + 1) * s.epoch_ticks, s.total_ticks);
+      std::erase_if(active, [&](Observer* o) { return o->wants_epochs() && !o->on_epoch(tick, views, events); });
+      if (watching() == 0) w->input.record_events = false;
     }
     if (p.real_time_factor > 0 && !paced_by_observer) {  // pacing for watching only: never changes a result
       const double sim_s = static_cast<double>(std::min((k + 1) * s.epoch_ticks, s.total_ticks)) / p.sim_hz;
@@ -67,8 +54,6 @@ RunResult run_scenario(const Scenario& s, const RunOptions& opt) {
   };
   run_engine(*w, between);
   RunResult r = world_results(*w);
-  if (log) outputs->text(CsvLog::params_path(opt.log_path), resolved_params_xml(p));
-  if (own_outputs) own_outputs->commit();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   for (Observer* o : opt.observers) o->on_finish(r);
   return r;

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "../adversary/adversary.h"
-#include "../beacons/central/central_step.h"
+#include "uwbsim/error.h"
 #include "uwbsim/geometry.h"
 
 namespace uwbsim {
@@ -66,11 +66,27 @@ void refresh_neighbours(World& w) {
 void answer_buckets(World& w, int64_t k, size_t total);
 void inject_frames(World& w, int64_t k);
 
+// Counts a refusal against the requester, or puts the reply into its inbox.
+void deliver(World& w, const TwrRequest& r, const TwrDelivery& d, TwrRefusal why, const PeerFrame* frame) {
+  AgentSim& from = w.agents[static_cast<size_t>(r.from)];
+  switch (why) {
+    case TwrRefusal::kNone:
+      if (from.inbox.empty()) w.touched.push_back(r.from);
+      from.inbox.push_back(d);
+      if (frame) w.bystander->overhear(w.S, r.from, d, *frame);
+      break;
+    case TwrRefusal::kBudget: ++from.totals.counts.twr_no_reply_budget; break;
+    case TwrRefusal::kOutOfRange: ++from.totals.counts.twr_no_reply_range; break;
+    case TwrRefusal::kLink: ++from.totals.counts.twr_no_reply_range; break;
+    case TwrRefusal::kLost: ++from.totals.counts.twr_no_reply_lost; break;
+    case TwrRefusal::kExcluded: break;  // counted by the responder (twr_excluded)
+  }
+}
+
 // The dynamic anchors answer epoch k's requests: bucketed by target once (O(n + requests)), each
 // bucket in (tick, requester) order so every anchor consumes its noise stream deterministically.
 void answer_requests(World& w, int64_t k) {
-  const Scenario& s = w.S;
-  const int n = s.n_agents();
+  const int n = w.S.n_agents();
   w.bucket_start.assign(static_cast<size_t>(n) + 1, 0);
   size_t total = 0;
   for (const AgentSim& a : w.agents) {
@@ -78,14 +94,8 @@ void answer_requests(World& w, int64_t k) {
     total += a.requests.size();
   }
   w.touched.clear();
+  w.exchanges.clear();
   if (total > 0) answer_buckets(w, k, total);
-  if (w.bystander) inject_frames(w, k);
-  for (int i : w.touched) {
-    auto& in = w.agents[static_cast<size_t>(i)].inbox;
-    std::sort(in.begin(), in.end(), [](const TwrDelivery& x, const TwrDelivery& y) {
-      return x.deliver_tick != y.deliver_tick ? x.deliver_tick < y.deliver_tick : x.sender < y.sender;
-    });
-  }
 }
 
 // Every request of epoch k answered by its target, in (target, tick, requester) order.
@@ -110,24 +120,12 @@ void answer_buckets(World& w, int64_t k, size_t total) {
       TwrDelivery d{};
       PeerFrame frame;
       AgentSim& from = w.agents[static_cast<size_t>(r.from)];
-      TwrRefusal why = w.dyn[static_cast<size_t>(j)].answer(s, r, target.pubs[static_cast<size_t>(r.tick - t0)], neighbourhood,
-                                                            d, &from.rx, w.bystander ? &frame : nullptr);
-      if (r.pairwise) {  // the responder applies its half now; the report rides in d (SPEC 5.2)
-        AgentSim& resp = w.agents[static_cast<size_t>(j)];
-        why = pairwise_exchange(s, resp.pw, resp.ekf, resp.totals.counts, resp.check, from.pw, r, why, d);
-      }
-      switch (why) {
-        case TwrRefusal::kNone:
-          if (from.inbox.empty()) w.touched.push_back(r.from);
-          from.inbox.push_back(d);
-          if (w.bystander && !r.pairwise) w.bystander->overhear(s, r.from, d, frame);
-          break;
-        case TwrRefusal::kBudget: ++from.totals.counts.twr_no_reply_budget; break;
-        case TwrRefusal::kOutOfRange: ++from.totals.counts.twr_no_reply_range; break;
-        case TwrRefusal::kLink: ++from.totals.counts.twr_no_reply_range; break;
-        case TwrRefusal::kLost: ++from.totals.counts.twr_no_reply_lost; break;
-        case TwrRefusal::kExcluded: break;  // counted by the responder (twr_excluded)
-      }
+      const TwrRefusal why = w.dyn[static_cast<size_t>(j)].answer(
+          s, r, target.pubs[static_cast<size_t>(r.tick - t0)], neighbourhood, d, &from.rx, w.bystander ? &frame : nullptr);
+      if (r.pairwise)  // the responder's half is its estimator's, in the estimate stage (step.cpp); the report rides in d
+        w.exchanges.push_back({r, d, why});
+      else
+        deliver(w, r, d, why, w.bystander ? &frame : nullptr);
     }
   }
 }
@@ -139,8 +137,8 @@ void inject_frames(World& w, int64_t k) {
   const int64_t t0 = (k + 1) * s.epoch_ticks, t1 = t0 + s.epoch_ticks;
   auto estimate = [&w](int j, double& x, double& y) {
     const AgentSim& a = w.agents[static_cast<size_t>(j)];
-    x = a.pubs.empty() ? a.ekf.px() : a.pubs.back().est_x_m;
-    y = a.pubs.empty() ? a.ekf.py() : a.pubs.back().est_y_m;
+    x = a.pubs.empty() ? a.estimate().px() : a.pubs.back().est_x_m;
+    y = a.pubs.empty() ? a.estimate().py() : a.pubs.back().est_y_m;
   };
   auto emit = [&w, &s](int victim, const TwrDelivery& sent, const PeerFrame& frame) {
     AgentSim& v = w.agents[static_cast<size_t>(victim)];
@@ -176,8 +174,12 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
   w->input.logging = logging;
   w->input.packets = &w->packets;
   w->input.ranging_all_peers = !(s.prefs.twr_range_m > 0);
+  if (s.scheme->joint && s.flow)  // the joint filter fuses accelerometer, TDOA and TWR only
+    throw InputError("preferences", "flow", "scheme=central does not fuse the Flowdeck", "flow=off with scheme=central");
   w->agents.resize(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) agent_init(s, i, w->agents[static_cast<size_t>(i)]);
+  for (int i = 0; i < n; ++i) agent_init(s, i, w->agents[static_cast<size_t>(i)], s.scheme->joint);
+  std::vector<Ekf> initial;  // every agent's initial filter: where a joint filter starts
+  for (const AgentSim& a : w->agents) initial.push_back(a.view);
   if (s.ranging) {
     w->dyn.reserve(static_cast<size_t>(n));
     for (int j = 0; j < n; ++j) w->dyn.emplace_back(s, j);
@@ -185,12 +187,11 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
   w->neighbour_count.assign(static_cast<size_t>(n), n);
   if (s.ranging && (s.adversary->mode == AdversaryMode::kReplay || s.adversary->mode == AdversaryMode::kForge))
     w->bystander = std::make_unique<Bystander>(s);
-  if (s.scheme->joint) w->joint = make_joint_filter(s, w->agents);
+  if (s.scheme->joint)
+    w->joint = std::make_unique<JointFilter>(s, initial, s.prefs.ekf_sigma_twr_m * s.prefs.ekf_sigma_twr_m);
   if (s.prefs.oracle == "on") {
-    std::vector<Ekf> initial;
-    for (const AgentSim& a : w->agents) initial.push_back(a.ekf);
     w->reference = std::make_unique<Reference>(s, initial);
-    w->input.reference = true;
+    w->input.tape = true;
   }
   if (s.ranging && !w->input.ranging_all_peers) refresh_neighbours(*w);
   if (s.broadcast) {
@@ -212,26 +213,38 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
   return w;
 }
 
-void radio_between_epochs(World& w, int64_t k) {
-  if (w.reference) {  // the oracle and the bound consume what the agents recorded in epoch k
-    std::vector<ReferenceLog*> logs;
-    for (AgentSim& a : w.agents) logs.push_back(&a.ref);
-    w.reference->epoch(logs);
+void radio_answer(World& w, int64_t k) {
+  if (!w.S.ranging) return;
+  if (w.air) {
+    w.touched.clear();
+    w.exchanges.clear();
+    w.air->epoch(k, w.ports);
+  } else {
+    answer_requests(w, k);
   }
+  const int64_t t0 = k * w.S.epoch_ticks, t1 = std::min(t0 + w.S.epoch_ticks, w.S.total_ticks);
+  const double n = w.S.n_agents();
+  double pairs = n * (n - 1);
+  if (!w.input.ranging_all_peers) {
+    pairs = 0;
+    for (const AgentSim& a : w.agents) pairs += static_cast<double>(a.neighbours.size());
+  }
+  w.pair_s += pairs * static_cast<double>(std::max<int64_t>(0, t1 - t0)) * w.S.dt_s;
+}
+
+void radio_deliver_exchange(World& w, const World::Exchange& x, TwrRefusal why) {
+  deliver(w, x.request, x.reply, why, nullptr);  // pairwise frames are v2: the bystander records v1 only
+}
+
+void radio_deliver(World& w, int64_t k) {
   if (w.S.ranging) {
-    if (w.air) {
-      w.air->epoch(k, w.ports);
-    } else {
-      answer_requests(w, k);
+    if (w.bystander && !w.air) inject_frames(w, k);  // the bystander replays v1 Finals (TDMA ranging)
+    for (int i : w.touched) {
+      auto& in = w.agents[static_cast<size_t>(i)].inbox;
+      std::sort(in.begin(), in.end(), [](const TwrDelivery& x, const TwrDelivery& y) {
+        return x.deliver_tick != y.deliver_tick ? x.deliver_tick < y.deliver_tick : x.sender < y.sender;
+      });
     }
-    const int64_t t0 = k * w.S.epoch_ticks, t1 = std::min(t0 + w.S.epoch_ticks, w.S.total_ticks);
-    const double n = w.S.n_agents();
-    double pairs = n * (n - 1);
-    if (!w.input.ranging_all_peers) {
-      pairs = 0;
-      for (const AgentSim& a : w.agents) pairs += static_cast<double>(a.neighbours.size());
-    }
-    w.pair_s += pairs * static_cast<double>(std::max<int64_t>(0, t1 - t0)) * w.S.dt_s;
     // Who hears whom changes at walking pace: the lists are refreshed every 100 ms of simulated time.
     const int64_t every = std::max<int64_t>(1, w.S.prefs.sim_hz / 10 / w.S.epoch_ticks);
     if (!w.input.ranging_all_peers && (k + 1) % every == 0) refresh_neighbours(w);
@@ -290,7 +303,7 @@ std::vector<AgentView> agent_views(const World& w) {
   v.reserve(w.agents.size());
   for (const AgentSim& a : w.agents) {
     const Kinematics& k = a.vehicle->kin();
-    const Ekf& e = a.ekf;
+    const Ekf& e = a.estimate();
     v.push_back({a.id, k.x_m, k.y_m, e.px(), e.py(), a.setpoint.x_m, a.setpoint.y_m, e.pxx(), e.pxy(), e.pyy(), k.vx_mps,
                  k.vy_mps, e.vx(), e.vy(), a.last_peer});
   }

@@ -1,14 +1,18 @@
 // The mutable state of one run (the MuJoCo "data"): every agent, every dynamic
 // anchor, the static anchors' schedules and the radio buffers between them.
 // An epoch is E = twr_latency ticks (see README.md beside this file):
-//   * in parallel, each agent steps through the epoch (agent_step), reading the
-//     static packets and TWR deliveries prepared for it and writing only its own
-//     state, its published per-tick state and its TWR requests;
-//   * then, on one thread, the radio medium (radio_between_epochs) answers the
-//     epoch's requests (replies land exactly twr_latency later, i.e. in the next
-//     epoch), produces the next epoch's static packets and refreshes the
-//     neighbour lists. Every buffer has one writer at a time, and everything is
-//     merged in (tick, sender) order, so no result depends on scheduling.
+//   * in parallel, each agent steps through the epoch (step_epoch in step.h: sense,
+//     estimate, act, tick by tick), reading the static packets and TWR deliveries
+//     prepared for it and writing only its own state, its published per-tick state
+//     and its TWR requests (a joint filter steps the whole swarm as one task);
+//   * then, on one thread (between_epochs in step.h): the oracle reads the tape;
+//     the radio medium answers the epoch's requests (radio_answer; replies land
+//     exactly twr_latency later, i.e. in the next epoch); the responders' estimators
+//     take their half of the pairwise exchanges as an input; the radio delivers
+//     the replies, produces the next epoch's static packets and refreshes the
+//     neighbour lists (radio_deliver). The radio medium never touches a filter.
+//     Every buffer has one writer at a time, and everything is merged in
+//     (tick, sender) order, so no result depends on scheduling.
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -19,7 +23,7 @@
 #include "../radio/airtime/air_medium.h"
 #include "../radio/tdoa_anchor.h"
 #include "../radio/twr_measurement.h"
-#include "../estimator/central_ekf.h"
+#include "../beacons/central/joint_filter.h"
 #include "../reference/reference.h"
 #include "uwbsim/scenario.h"
 #include "uwbsim/sim.h"
@@ -41,7 +45,14 @@ struct World {
   std::vector<int64_t> grid_head;    // spatial hash for range-limited ranging
   std::vector<int> grid_next;
   std::unique_ptr<Reference> reference;  // oracle=on: the oracle and the bound, fed between epochs
-  std::unique_ptr<CentralEkf> joint;     // scheme central: the one filter of the swarm (src/beacons/central/)
+  std::unique_ptr<JointFilter> joint;    // scheme central: the one filter of the swarm, steering (src/beacons/central/)
+  // A pairwise exchange answered by the responder's dynamic anchor, waiting for the responder's half.
+  struct Exchange {
+    TwrRequest request;
+    TwrDelivery reply;
+    TwrRefusal why;
+  };
+  std::vector<Exchange> exchanges;       // this epoch's, in (responder, tick) order
   std::unique_ptr<Bystander> bystander;  // adversary = replay | forge (src/adversary/bystander.h)
   std::unique_ptr<airtime::AirMedium> air;  // ranging_protocol = broadcast: the air-time medium (issue 23)
   std::vector<airtime::AirPort> ports;       // its view of every agent
@@ -54,11 +65,13 @@ struct World {
 /// Builds the world: agents at the start of their plans, epoch 0's static packets.
 std::unique_ptr<World> make_world(const Scenario& s, bool logging);
 
-/// Agent i's step in epoch k (the parallel part of an epoch).
-inline void world_agent_step(World& w, int i, int64_t k) { agent_step(w.S, w.input, w.agents[static_cast<size_t>(i)], k); }
-
-/// The serial part after every agent finished epoch k: TWR replies, the next static packets, neighbours.
-void radio_between_epochs(World& w, int64_t k);
+/// The radio medium after every agent finished epoch k: the dynamic anchors answer the requests;
+/// plain replies go into the requesters' inboxes, pairwise ones into w.exchanges.
+void radio_answer(World& w, int64_t k);
+/// Then: delivers one exchange's outcome (a reply for kNone, else the refusal counted).
+void radio_deliver_exchange(World& w, const World::Exchange& x, TwrRefusal why);
+/// Then: the bystander's frames, the inboxes in (tick, sender) order, neighbours, the next static packets.
+void radio_deliver(World& w, int64_t k);
 
 /// Collects the results after the last epoch.
 RunResult world_results(const World& w);

@@ -19,14 +19,16 @@ const std::vector<std::string>& flight_log_columns() {
   return cols;
 }
 
-FlightLog::FlightLog(const std::string& path, const Scenario& s, const std::vector<Ekf>& initial)
-    : s_(s), initial_(initial), started_(initial.size(), false), own_(std::make_unique<CheckedFile>(path)), f_(own_.get()) {
+FlightLog::FlightLog(const std::string& path, const Scenario& s)
+    : s_(s), own_(std::make_unique<CheckedFile>(path)), f_(own_.get()) {
   header();
 }
 
-FlightLog::FlightLog(CheckedFile& file, const Scenario& s, const std::vector<Ekf>& initial)
-    : s_(s), initial_(initial), started_(initial.size(), false), f_(&file) {
-  header();
+FlightLog::FlightLog(CheckedFile& file, const Scenario& s) : s_(s), f_(&file) { header(); }
+
+void FlightLog::start(const std::vector<AgentView>& agents) {
+  initial_ = agents;
+  started_.assign(agents.size(), false);
 }
 
 void FlightLog::header() {
@@ -38,13 +40,13 @@ void FlightLog::header() {
   f_->write(h + "\n");
 }
 
-void FlightLog::write(const std::vector<const std::vector<FlightStep>*>& per_agent) {
+void FlightLog::write(const SwarmTape& per_agent) {
   std::vector<size_t> next(per_agent.size(), 0);
   for (;;) {  // merge by tick; ties go to the lower id
     int best = -1;
     for (size_t i = 0; i < per_agent.size(); ++i)
       if (next[i] < per_agent[i]->size() &&
-          (best < 0 || (*per_agent[i])[next[i]].tick < (*per_agent[static_cast<size_t>(best)])[next[static_cast<size_t>(best)]].tick))
+          (best < 0 || (*per_agent[i])[next[i]].input.tick < (*per_agent[static_cast<size_t>(best)])[next[static_cast<size_t>(best)]].input.tick))
         best = static_cast<int>(i);
     if (best < 0 || f_->failed()) return;  // the first error is kept; close() reports it
     const size_t b = static_cast<size_t>(best);
@@ -52,34 +54,35 @@ void FlightLog::write(const std::vector<const std::vector<FlightStep>*>& per_age
   }
 }
 
-void FlightLog::row(int id, const FlightStep& r) {
+void FlightLog::row(int id, const TapeStep& r) {
+  const EstimatorInput& in = r.input;
   // %.17g: every double reads back to the same bits, so a replay can reproduce the run exactly.
   {
     f_->printf("%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%.17g,%.17g",
-               static_cast<double>(r.tick) / s_.prefs.sim_hz, id, r.true_x_m, r.true_y_m, r.est_x_m, r.est_y_m,
+               static_cast<double>(in.tick) / s_.prefs.sim_hz, id, in.truth.x_m, in.truth.y_m, r.est_x_m, r.est_y_m,
                r.sp_x_m, r.sp_y_m, r.pxx, r.pxy, r.pyy, r.est_vx_mps, r.est_vy_mps, r.bias_x_mps2, r.bias_y_mps2,
-               r.in_zone, r.ax_mps2, r.ay_mps2);
+               r.in_zone, in.ax_mps2, in.ay_mps2);
     // Deck B's ranges, R and counters are the drone's: empty for a simulated flight.
     f_->write(",,,,,,,,,,,,,,,,,,,,");
-    if (r.pred_dt_s > 0)
-      f_->printf(",%.17g", r.pred_dt_s);
+    if (in.dt_s > 0)
+      f_->printf(",%.17g", in.dt_s);
     else
       f_->write(",");
-    if (r.tdoa)
-      f_->printf(",%d,%d,%.17g", r.anchor_i, r.anchor_j, r.tdoa_d_m);
+    if (in.tdoa)
+      f_->printf(",%d,%d,%.17g", in.tdoa_pair.anchor_i, in.tdoa_pair.anchor_j, in.tdoa_pair.d_m);
     else
       f_->write(",,,");
     f_->write(",");
-    for (size_t k = 0; k < r.twr.size(); ++k) {
-      const FlightTwr& w = r.twr[k];
+    for (size_t k = 0; k < in.twr.size(); ++k) {
+      const TwrDelivery& w = in.twr[k];
       f_->printf("%s%d:%.17g:%.17g:%.17g:%.17g:%.17g:%.17g", k ? ";" : "", w.sender, w.range_m, w.peer_x_m, w.peer_y_m,
                  w.peer_pxx, w.peer_pxy, w.peer_pyy);
     }
     const size_t i = static_cast<size_t>(id);
     if (!started_[i]) {
       started_[i] = true;
-      const Ekf& e = initial_[i];
-      f_->printf(",%.17g,%.17g,%.17g,%.17g\n", e.px(), e.py(), e.vx(), e.vy());
+      const AgentView& e = initial_[i];
+      f_->printf(",%.17g,%.17g,%.17g,%.17g\n", e.est_x_m, e.est_y_m, e.est_vx_mps, e.est_vy_mps);
     } else {
       f_->write(",,,,\n");
     }

@@ -1,14 +1,15 @@
 // The flight-log CSV (--flight-log): the ground tool's format (scripts/crazyflie/log_flight.py,
-// firmware/README.md "Flight log CSV") written for a simulated flight, one row per agent per EKF step,
+// firmware/README.md "Flight log CSV") written for a simulated flight, one row per agent per EKF step
+// (the tape, src/estimators/tape.h),
 // with the replay columns filled: what `swarmulator --replay` feeds the estimator (src/replay/).
 #pragma once
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "../replay/flight_record.h"
+#include "../estimators/tape.h"
 #include "outputs.h"
-#include "uwbsim/ekf.h"
+#include "uwbsim/sim.h"
 #include "uwbsim/scenario.h"
 
 namespace uwbsim {
@@ -24,23 +25,27 @@ constexpr int kFlightLogReplayColumns = 9;
 /// renames it into place; as one output of a run's transaction, the transaction's commit does.
 class FlightLog {
  public:
-  /// `initial`: every agent's filter as agent_init left it (its state goes on the agent's first row).
-  FlightLog(const std::string& path, const Scenario& s, const std::vector<Ekf>& initial);
-  FlightLog(CheckedFile& file, const Scenario& s, const std::vector<Ekf>& initial);
-  /// One epoch's steps, per_agent[id] in tick order each; written in (tick, id) order. Never throws:
+  /// Alone: close() renames the file into place.
+  FlightLog(const std::string& path, const Scenario& s);
+  /// One output of a run's transaction: its commit places the file.
+  FlightLog(CheckedFile& file, const Scenario& s);
+  /// Every agent's initial estimate (est_x_m, est_y_m, est_vx_mps, est_vy_mps of its start): it goes
+  /// on the agent's first row.
+  void start(const std::vector<AgentView>& agents);
+  /// One epoch's tape, per_agent[id] in tick order each; written in (tick, id) order. Never throws:
   /// a write error is reported by close().
-  void write(const std::vector<const std::vector<FlightStep>*>& per_agent);
+  void write(const SwarmTape& per_agent);
   /// Finishes the file and renames it into place; throws OutputError (exit 3) on a write error.
   void close();
 
  private:
   const Scenario& s_;
-  std::vector<Ekf> initial_;
+  std::vector<AgentView> initial_;
   std::vector<bool> started_;
   std::unique_ptr<CheckedFile> own_;
   CheckedFile* f_;
   void header();
-  void row(int id, const FlightStep& r);
+  void row(int id, const TapeStep& r);
 };
 
 }  // namespace uwbsim

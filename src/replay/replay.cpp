@@ -1,6 +1,6 @@
 #include "replay.h"
 
-#include "../agent/agent.h"
+#include "../estimators/estimator.h"
 
 #include <cerrno>
 #include <cmath>
@@ -13,12 +13,9 @@
 #include <optional>
 #include <sstream>
 
-#include "../estimator/robust.h"
 #include "../io/flight_log.h"
-#include "../io/outputs.h"
 #include "uwbsim/ekf.h"
 #include "uwbsim/error.h"
-#include "uwbsim/measurement.h"
 #include "uwbsim/plugins.h"
 
 namespace uwbsim {
@@ -36,13 +33,14 @@ void check_replayable(const Scenario& s, const std::string& where) {
 
 namespace {
 
-// One replayed agent: the filter and what the agent's step keeps beside it (robust run lengths).
+// One replayed agent: its estimator (the preferences' `estimator`) and its books.
 struct AgentReplay {
   bool started = false;
   double last_t_s = 0;
-  Ekf ekf;
-  RobustState robust_tdoa, robust_twr;
-  RobustCounts robust_counts;
+  std::unique_ptr<AgentEstimator> est;
+  AgentResult counts;
+  PeerCheckState check;
+  EstimatorInput input;
   ReplayAgent out;
 };
 
@@ -124,10 +122,10 @@ class Reader {
 };
 
 // `twr`: `sender:range_m:peer_x_m:peer_y_m:peer_pxx:peer_pxy:peer_pyy` per range, ';' between ranges.
-std::vector<FlightTwr> parse_twr(const Reader& rd, int n_agents, int self) {
-  std::vector<FlightTwr> out;
+void parse_twr(const Reader& rd, int n_agents, int self, std::vector<TwrDelivery>& out) {
+  out.clear();
   const std::string& t = rd.text("twr");
-  if (t.empty()) return out;
+  if (t.empty()) return;
   size_t b = 0;
   for (;;) {
     const size_t e = t.find(';', b);
@@ -143,40 +141,15 @@ std::vector<FlightTwr> parse_twr(const Reader& rd, int n_agents, int self) {
     if (v.size() != 7)
       throw InputError(rd.where(), "twr", "'" + item + "' has " + std::to_string(v.size()) + " fields",
                        "sender:range_m:peer_x_m:peer_y_m:peer_pxx:peer_pxy:peer_pyy, ';' between ranges");
-    FlightTwr w;
+    TwrDelivery w{};
     w.sender = rd.integer("twr", v[0], 0, n_agents - 1, "a sender agent of this flight");
     if (w.sender == self) throw InputError(rd.where(), "twr", "a range from the agent itself", "another agent's id");
     static const char* kField[6] = {"range_m", "peer_x_m", "peer_y_m", "peer_pxx", "peer_pxy", "peer_pyy"};
     double* dst[6] = {&w.range_m, &w.peer_x_m, &w.peer_y_m, &w.peer_pxx, &w.peer_pxy, &w.peer_pyy};
     for (int k = 0; k < 6; ++k) *dst[k] = rd.number("twr", v[static_cast<size_t>(k) + 1], kTwrBounds[k], kField[k]);
     out.push_back(w);
-    if (e == std::string::npos) return out;
+    if (e == std::string::npos) return;
     b = e + 1;
-  }
-}
-
-// The TDOA pair through the filter: apply_tdoa's path in src/agent/agent.cpp (without the pairwise
-// factors, which check_replayable refuses). SPEC 3.5, 4.
-void replay_tdoa(const Scenario& s, AgentReplay& a, int i, int j, double d_m) {
-  const bool ok = filter_tdoa(s, a.ekf, i, j, d_m, a.robust_tdoa, a.robust_counts);
-  ++(ok ? a.out.tdoa_applied : a.out.tdoa_rejected);
-}
-
-// A TWR range through the scheme (SPEC 5) into the filter (SPEC 4): apply_twr's path in agent.cpp.
-void replay_twr(const Scenario& s, AgentReplay& a, const FlightTwr& f) {
-  TwrDelivery d{};
-  d.sender = f.sender;
-  d.range_m = f.range_m;
-  d.peer_x_m = f.peer_x_m;
-  d.peer_y_m = f.peer_y_m;
-  d.peer_pxx = f.peer_pxx;
-  d.peer_pxy = f.peer_pxy;
-  d.peer_pyy = f.peer_pyy;
-  double z = 0, r = 0;
-  switch (filter_twr(s, a.ekf, d, a.robust_twr, a.robust_counts, z, r)) {
-    case TwrOutcome::kSkipped: ++a.out.twr_skipped; break;
-    case TwrOutcome::kApplied: ++a.out.twr_applied; break;
-    case TwrOutcome::kRejected: ++a.out.twr_rejected; break;
   }
 }
 
@@ -192,7 +165,6 @@ ReplayResult replay_flight_log(const Scenario& s, const std::string& path) {
   std::map<std::string, size_t> col;
   size_t n_fields = 0;
   std::vector<AgentReplay> agents(static_cast<size_t>(s.n_agents()));
-  const EkfNoise q = EkfNoise::from(p);
   std::string line;
   int64_t ln = 0;
   while (std::getline(in, line)) {
@@ -229,8 +201,10 @@ ReplayResult replay_flight_log(const Scenario& s, const std::string& path) {
       if (rd.empty("init_x_m") || rd.empty("init_y_m") || rd.empty("init_vx_mps") || rd.empty("init_vy_mps"))
         throw InputError(where, "init_x_m", "agent " + std::to_string(id) + "'s first row has no initial state",
                          "init_x_m, init_y_m, init_vx_mps, init_vy_mps on each agent's first row");
-      a.ekf.init(rd.number("init_x_m"), rd.number("init_y_m"), rd.number("init_vx_mps"), rd.number("init_vy_mps"),
-                 p.ekf_init_sigma_pos_m, p.ekf_init_sigma_vel_mps, p.ekf_accel_bias_sigma_mps2);
+      const EstimatorStart st{rd.number("init_x_m"), rd.number("init_y_m"), rd.number("init_vx_mps"),
+                              rd.number("init_vy_mps"), p.ekf_init_sigma_pos_m, p.ekf_init_sigma_vel_mps,
+                              p.ekf_accel_bias_sigma_mps2};
+      a.est = s.estimator->make(s, id, st);
       a.started = true;
       a.out.id = id;
     } else if (have_init) {
@@ -239,25 +213,35 @@ ReplayResult replay_flight_log(const Scenario& s, const std::string& path) {
     }
     a.last_t_s = t_s;
 
-    // The step, in agent_step's order: prediction, TDOA pair, TWR ranges.
+    // The tape read back: the row's EstimatorInput through the estimator's step, as in the run.
+    EstimatorInput& in = a.input;
+    in.tick = std::llround(t_s * p.sim_hz);
+    in.agent = id;
+    in.dt_s = 0;
+    in.ax_mps2 = in.ay_mps2 = 0;
     if (const auto dt = rd.maybe("pred_dt_s")) {
       if (!(*dt > 0)) throw InputError(where, "pred_dt_s", "'" + rd.text("pred_dt_s") + "'", "a number > 0, or empty for no prediction");
-      a.ekf.predict(rd.number("acc_x_mps2"), rd.number("acc_y_mps2"), *dt, q);
+      in.ax_mps2 = rd.number("acc_x_mps2");
+      in.ay_mps2 = rd.number("acc_y_mps2");
+      in.dt_s = *dt;
       ++a.out.predictions;
     }
     const bool ti = !rd.empty("tdoa_i"), tj = !rd.empty("tdoa_j"), td = !rd.empty("tdoa_d_m");
-    if (ti || tj || td) {
+    in.tdoa = ti || tj || td;
+    if (in.tdoa) {
       if (!(ti && tj && td))
         throw InputError(where, ti ? (tj ? "tdoa_d_m" : "tdoa_j") : "tdoa_i", "a TDOA pair with a field missing",
                          "tdoa_i, tdoa_j and tdoa_d_m all given or all empty");
       const int i = rd.integer("tdoa_i", 0, s.n_anchors() - 1, "an anchor of the preferences");
       const int j = rd.integer("tdoa_j", 0, s.n_anchors() - 1, "an anchor of the preferences");
       if (i == j) throw InputError(where, "tdoa_j", "the same anchor as tdoa_i", "two different anchors");
-      replay_tdoa(s, a, i, j, rd.number("tdoa_d_m"));
+      in.tdoa_pair = {i, j, rd.number("tdoa_d_m")};
     }
-    for (const FlightTwr& w : parse_twr(rd, s.n_agents(), id)) replay_twr(s, a, w);
+    parse_twr(rd, s.n_agents(), id, in.twr);
+    EstimatorBooks books{a.counts, a.check, nullptr, -1};
+    a.est->step(in, books);
 
-    const Ekf& e = a.ekf;
+    const Ekf& e = a.est->estimate();
     ReplayRow r;
     r.t_s = t_s;
     r.id = id;
@@ -301,8 +285,15 @@ ReplayResult replay_flight_log(const Scenario& s, const std::string& path) {
   }
   if (col.empty()) throw InputError(path, "", "no header line", "the flight-log columns of firmware/README.md");
   if (res.rows.empty()) throw InputError(path, "", "no rows after the header", "one row per agent per EKF step");
-  for (AgentReplay& a : agents)
-    if (a.started) res.agents.push_back(a.out);
+  for (AgentReplay& a : agents) {
+    if (!a.started) continue;
+    a.out.tdoa_applied = a.counts.tdoa_applied;
+    a.out.tdoa_rejected = a.counts.tdoa_rejected;
+    a.out.twr_applied = a.counts.twr_applied;
+    a.out.twr_rejected = a.counts.twr_rejected;
+    a.out.twr_skipped = a.counts.twr_skipped + a.counts.twr_excluded;
+    res.agents.push_back(a.out);
+  }
   return res;
 }
 

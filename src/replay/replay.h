@@ -1,9 +1,9 @@
-// Offline replay of a flight-log CSV (`swarmulator --replay FILE`; issue 13 item 5): each agent's
-// logged estimator inputs (initial state, per EKF step the mean accelerometer reading and its interval,
-// the TDOA pair, every TWR range with the peer's transmitted estimate and covariance) go through the
-// simulator's own filter (Ekf::predict, mm_tdoa / mm_twr, robust_update) and the scheme's range_update
-// in the order agent_step applies them, so on-board and simulated estimates can be compared. A log the
-// simulator wrote (--flight-log) is reproduced bit for bit. Format: firmware/README.md "Flight log CSV".
+// Offline replay of a flight-log CSV (`swarmulator --replay FILE`; issue 13 item 5): the tape read
+// back. Each agent's logged estimator inputs (initial state, per EKF step the mean accelerometer
+// reading and its interval, the TDOA pair, every TWR range with the peer's transmitted estimate and
+// covariance) become the EstimatorInput of that step and go through the preferences' estimator
+// (src/estimators/, the same step as in a run), so on-board and simulated estimates can be compared.
+// A log the simulator wrote (--flight-log) is reproduced bit for bit. Format: firmware/README.md "Flight log CSV".
 #pragma once
 #include <cstdint>
 #include <string>

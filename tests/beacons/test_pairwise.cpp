@@ -1,4 +1,4 @@
-// The pairwise scheme in the simulator (SPEC 5.2, src/beacons/pairwise, src/agent/pairwise_link):
+// The pairwise scheme in the simulator (SPEC 5.2, src/beacons/pairwise, src/beacons/pairwise/pairwise_link):
 // both ends of every exchange update, the engines agree to the bit, and the filters stay
 // consistent where the thesis schemes are not (limited coverage, two agents in the zone together;
 // eight agents at 20 Hz, where plain Luft is not either).

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "app/log_observers.h"
 #include "test_util.h"
 #include "uwbsim/sim.h"
 
@@ -39,9 +40,10 @@ TEST(Determinism, AnotherSeedGivesAnotherTrace) {
 TEST(Determinism, LoggingDoesNotChangeTheResult) {
   const std::string d = test::temp_dir("detlog");
   Params p = test::params({"agents=2", "duration_s=3"});
-  RunOptions opt;
-  opt.log_path = d + "/run.csv";
-  EXPECT_EQ(test::run(p).trace_hash, test::run(p, opt).trace_hash);
+  const auto s = compile_scenario(p, "test");
+  EXPECT_EQ(test::run(p).trace_hash, run_with_files(*s, {d + "/run.csv", d + "/flight.csv"}).trace_hash);
+  EXPECT_GT(test::slurp(d + "/run.csv").size(), 1000u);
+  EXPECT_GT(test::slurp(d + "/flight.csv").size(), 1000u);
 }
 
 TEST(Determinism, RealTimeFactorOnlyPaces) {

@@ -5,6 +5,7 @@
 
 #include <stdexcept>
 
+#include "app/log_observers.h"
 #include "test_util.h"
 
 namespace uwbsim {
@@ -22,10 +23,8 @@ Run run_with(const std::vector<std::string>& sets, const std::string& engine, co
   apply_override(p, engine, "test");
   (void)tag;
   const std::string d = test::temp_dir("engines");
-  RunOptions o;
-  o.log_path = d + "/run.csv";
-  const RunResult r = test::run(p, o);
-  return {r.trace_hash, test::slurp(o.log_path)};
+  const RunResult r = run_with_files(*compile_scenario(p, "test"), {d + "/run.csv", ""});
+  return {r.trace_hash, test::slurp(d + "/run.csv")};
 }
 
 void expect_engines_agree(const std::vector<std::string>& sets) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "app/log_observers.h"
 #include "io/flight_log.h"
 #include "replay/replay.h"
 #include "test_util.h"
@@ -18,9 +19,7 @@ namespace uwbsim {
 namespace {
 
 RunResult run_with_flight_log(const Scenario& s, const std::string& path) {
-  RunOptions o;
-  o.flight_log_path = path;
-  return run_scenario(s, o);
+  return run_with_files(s, {"", path});
 }
 
 TEST(Replay, FlightLogOffOrOnChangesNoBitOfTheRun) {

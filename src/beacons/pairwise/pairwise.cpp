@@ -1,7 +1,8 @@
 // Pairwise scheme (SPEC 5.2; Luft, Schubert, Roumeliotis, Burgard 2018): each agent keeps a factor of
 // its cross-covariance with every peer; both ends of an exchange update with the same range as one
 // joint EKF update, and the factors toward the other peers are corrected locally. The math is the
-// shared C code (firmware/src/schemes/uwb_pairwise.c); the agent drives it (src/agent/pairwise_link.*).
+// shared C code (firmware/src/schemes/uwb_pairwise.c); the agent's estimator drives it
+// (pairwise_link.* beside this file; src/estimators/uwbsim/ calls it).
 #include <utility>
 
 #include "uwbsim/plugins.h"

@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "../adversary/adversary.h"
+#include "../../adversary/adversary.h"
 #include "uwbsim/error.h"
 #include "uwbsim/scenario.h"
 
@@ -93,23 +93,23 @@ bool pairwise_begin(const Scenario& s, PairwiseLink& l, const Ekf& ekf, int self
   return true;
 }
 
-TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& resp_ekf, AgentResult& resp_counts,
-                             PeerCheckState& resp_check, PairwiseLink& req_link, const TwrRequest& r, TwrRefusal why,
-                             TwrDelivery& d) {
-  req_link.pw.peers = req_link.peers.data();
+void pairwise_no_reply(PairwiseLink& l, int maybe_applied) {
+  l.pw.peers = l.peers.data();
+  uwb_pw_abort(&l.pw, maybe_applied);
+}
+
+TwrRefusal pairwise_respond(const Scenario& s, PairwiseLink& resp_link, Ekf& resp_ekf, AgentResult& resp_counts,
+                            PeerCheckState& resp_check, const TwrRequest& r, TwrRefusal why, TwrDelivery& d, int& abort) {
   resp_link.pw.peers = resp_link.peers.data();
-  if (!r.pairwise) return why;
-  if (why != TwrRefusal::kNone) {
-    uwb_pw_abort(&req_link.pw, 0);  // the responder never measured: it cannot have applied anything
-    return why;
-  }
+  abort = 0;  // the responder never measured: it cannot have applied anything
+  if (!r.pairwise || why != TwrRefusal::kNone) return why;
   uwb_pw_req_a_msg_t a;
   uwb_pw_req_b_msg_t b;
   uwb_pw_request_t rq{};
   if (uwb_pw_req_a_decode(r.pw_frame_a.data(), r.pw_frame_a.size(), &a) != 0 ||
       uwb_pw_req_b_decode(r.pw_frame_b.data(), r.pw_frame_b.size(), &b) != 0 ||
       uwb_pw_request_from_wire(&a, &b, &rq) != 0) {
-    uwb_pw_abort(&req_link.pw, 1);
+    abort = 1;
     return TwrRefusal::kLink;
   }
   uwb_pw_observe(&resp_link.pw, a.h.sender_id, a.h.gen, a.h.flags);
@@ -118,8 +118,7 @@ TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& re
                                 resp_ekf.pxy(), resp_ekf.pyy(), rq.x_m, rq.y_m, rq.pcol[0][0], rq.pcol[1][0], rq.pcol[1][1]);
     if (!peer_check(*s.peer_check, resp_check, r.from, r.tick, s.prefs.sim_hz, nis)) {
       ++resp_counts.twr_excluded;
-      uwb_pw_abort(&req_link.pw, 0);  // refused before committing: nothing changed at either end
-      return TwrRefusal::kExcluded;
+      return TwrRefusal::kExcluded;  // refused before committing: nothing changed at either end
     }
   }
   uwb_pw_report_t rep{};
@@ -140,7 +139,7 @@ TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& re
   uwb_pw_report_to_wire(&rep, &m);
   if (s.adversary->lies(d.sender, r.tick)) lie_in(*s.adversary, r.tick, m.x_m, m.y_m, m.pxx_m2, m.pxy_m2, m.pyy_m2, nullptr, 0);
   if (uwb_pw_report_encode(&m, d.pw_report.data(), d.pw_report.size()) < 0) {
-    uwb_pw_abort(&req_link.pw, 1);
+    abort = 1;
     return TwrRefusal::kLink;
   }
   d.pairwise = true;

@@ -9,8 +9,8 @@
 #include <optional>
 #include <vector>
 
-#include "../adversary/peer_check.h"
-#include "../radio/twr_measurement.h"
+#include "../../adversary/peer_check.h"
+#include "../../radio/twr_measurement.h"
 #include "uwb_pairwise.h"
 #include "uwbsim/ekf.h"
 #include "uwbsim/measurement.h"
@@ -47,14 +47,18 @@ void pairwise_applied(PairwiseLink& l, const PairwisePrior& p);
 /// A liar (adversary = liar) puts its false position and covariance in REQ_A.
 bool pairwise_begin(const Scenario& s, PairwiseLink& l, const Ekf& ekf, int self, TwrRequest& req);
 
-/// Radio medium, between epochs: the responder `resp` measured `d.range_m` for request `r` (why ==
-/// kNone) and applies its half to its EKF now; the report travels in `d`. A request that got no reply
-/// ends the requester's exchange. Returns the refusal to count (kLink if a frame did not decode). With
-/// peer_check on, the responder tests the request against `resp_check` first and refuses (kExcluded,
-/// nothing committed) while the requester is excluded; a lying responder puts its lie in the Report.
-TwrRefusal pairwise_exchange(const Scenario& s, PairwiseLink& resp_link, Ekf& resp_ekf, AgentResult& resp_counts,
-                             PeerCheckState& resp_check, PairwiseLink& req_link, const TwrRequest& r, TwrRefusal why,
-                             TwrDelivery& d);
+/// The responder `resp`'s half, in the serial estimate stage after the epoch: its dynamic anchor
+/// measured `d.range_m` for request `r` (why == kNone) and it applies its half to its EKF now; the
+/// report travels in `d`. Returns the refusal the requester sees (kLink if a frame did not decode);
+/// when the requester's exchange must end (any refusal of a pairwise request), `abort` gets whether
+/// the responder may have applied its half (uwb_pw_abort's flag). With peer_check on, the responder
+/// tests the request against `resp_check` first and refuses (kExcluded, nothing committed) while the
+/// requester is excluded; a lying responder puts its lie in the Report.
+TwrRefusal pairwise_respond(const Scenario& s, PairwiseLink& resp_link, Ekf& resp_ekf, AgentResult& resp_counts,
+                            PeerCheckState& resp_check, const TwrRequest& r, TwrRefusal why, TwrDelivery& d, int& abort);
+
+/// Requester: its exchange ended without a report (`maybe_applied`: the responder may have applied its half).
+void pairwise_no_reply(PairwiseLink& l, int maybe_applied);
 
 /// Requester, at the first EKF tick after the report arrived: our half into the EKF. Counts applied /
 /// skipped (refused by the peer, degenerate) in `c`; true if applied. With peer_check on, a committed
