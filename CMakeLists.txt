@@ -48,6 +48,9 @@ add_subdirectory(firmware)  # shared C scheme code (uwb_schemes) and the firmwar
 
 # Plug-ins: every folder under src/agents, src/controllers, src/beacons and src/estimators is
 # compiled in and registered; the make flags (and the preference `estimator`) choose the defaults.
+# A folder with its own CMakeLists.txt builds itself (a part, added below) and registers by
+#   set_property(GLOBAL APPEND PROPERTY UWBSIM_PART_PLUGINS "<kind>|<name>|<library target>")
+# (kind: agent, controller, beacon or estimator), its library defining uwbsim_register_<kind>_<name>.
 set(PLUGIN_SOURCES "")
 set(PLUGIN_DECLS "")
 set(PLUGIN_CALLS "")
@@ -56,7 +59,7 @@ foreach(kind agents controllers beacons estimators)
   file(GLOB dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS "${CMAKE_SOURCE_DIR}/src/${kind}/*")
   list(SORT dirs)
   foreach(d ${dirs})
-    if(IS_DIRECTORY ${d})
+    if(IS_DIRECTORY ${d} AND NOT EXISTS ${d}/CMakeLists.txt)
       get_filename_component(name ${d} NAME)
       file(GLOB srcs CONFIGURE_DEPENDS "${d}/*.cpp")
       list(APPEND PLUGIN_SOURCES ${srcs})
@@ -65,7 +68,6 @@ foreach(kind agents controllers beacons estimators)
     endif()
   endforeach()
 endforeach()
-configure_file(src/core/plugins_generated.cpp.in ${CMAKE_BINARY_DIR}/generated/plugins_generated.cpp @ONLY)
 
 # The simulator core: preferences -> scenario, agents, sensors, radio, estimator, metrics, engines,
 # outputs. It never links the observers (live view, telemetry): the app wires those (uwbsim_app).
@@ -150,6 +152,18 @@ foreach(part src/estimators/crazyflie src/batch src/viz src/telemetry)
     add_subdirectory(${part})
   endif()
 endforeach()
+# The plug-ins the parts registered (see "Plug-ins" above), then the registry.
+get_property(part_plugins GLOBAL PROPERTY UWBSIM_PART_PLUGINS)
+foreach(pp ${part_plugins})
+  string(REPLACE "|" ";" f "${pp}")
+  list(GET f 0 kind1)
+  list(GET f 1 name)
+  list(GET f 2 lib)
+  string(APPEND PLUGIN_DECLS "void uwbsim_register_${kind1}_${name}(PluginRegistry&);\n")
+  string(APPEND PLUGIN_CALLS "    uwbsim_register_${kind1}_${name}(r);\n")
+  target_link_libraries(uwbsim_core PUBLIC ${lib})
+endforeach()
+configure_file(src/core/plugins_generated.cpp.in ${CMAKE_BINARY_DIR}/generated/plugins_generated.cpp @ONLY)
 
 option(UWBSIM_FUZZ "build the libFuzzer targets of fuzz/ (clang only; see scripts/fuzz.sh)" OFF)
 if(UWBSIM_FUZZ)

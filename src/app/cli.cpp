@@ -149,162 +149,197 @@ void check_outputs(const std::vector<NamedPath>& outputs, const std::vector<Name
   check_outputs_distinct(outputs, inputs);
 }
 
+// What the command line asks for (the parse stage: options only, nothing read or written yet).
+struct CliRequest {
+  enum class Action { kRun, kHelp, kListParams, kListPlugins } action = Action::kRun;
+  std::string conf, summary, log;
+  std::string flight_log, replay;  // --flight-log, --replay (src/replay/)
+  RealFlightOptions real;          // --real-flight, --twin (src/realflight/, real_flight_cli.cpp)
+  std::vector<std::string> sets;   // applied in command-line order after the file
+  bool quiet = false;
+  ViewOptions view;
+};
+
+CliRequest parse_cli(int argc, char** argv, const std::string& where) {
+  CliRequest q;
+  auto value = [&](int& i, const char* opt) -> std::string {
+    if (i + 1 >= argc || (argv[i + 1][0] == '-' && argv[i + 1][1] == '-'))
+      throw InputError(where, opt, "missing value", std::string("a value after ") + opt);
+    return argv[++i];
+  };
+  bool have_n = false;
+  q.view.window = animation_available();  // Swarmulator habit: ANIMATION=ON builds open the window
+  auto parse_nonnegative = [&](const std::string& text, const char* opt) {
+    char* end = nullptr;
+    double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !(v >= 0) || !std::isfinite(v))
+      throw InputError(where, opt, "'" + text + "' is not a non-negative number", "a number >= 0");
+    return v;
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      q.action = CliRequest::Action::kHelp;
+      return q;
+    } else if (a == "--list-params") {
+      q.action = CliRequest::Action::kListParams;
+      return q;
+    } else if (a == "--list-plugins") {
+      q.action = CliRequest::Action::kListPlugins;
+      return q;
+    } else if (a == "--conf") {
+      q.conf = value(i, "--conf");
+    } else if (a == "--set") {
+      q.sets.push_back(value(i, "--set"));
+    } else if (a == "--seed") {
+      q.sets.push_back("seed=" + value(i, "--seed"));
+    } else if (a == "--engine") {
+      q.sets.push_back("engine=" + value(i, "--engine"));
+    } else if (a == "--threads") {
+      q.sets.push_back("threads=" + value(i, "--threads"));
+    } else if (a == "--summary") {
+      q.summary = value(i, "--summary");
+    } else if (a == "--log") {
+      q.log = value(i, "--log");
+    } else if (a == "--flight-log") {
+      q.flight_log = value(i, "--flight-log");
+    } else if (a == "--replay") {
+      q.replay = value(i, "--replay");
+    } else if (a == "--real-flight" || a == "--twin") {
+      if (!q.real.dir.empty()) throw InputError(where, a, "a second flight", "one of --real-flight DIR or --twin DIR");
+      q.real.twin = a == "--twin";
+      q.real.dir = value(i, a.c_str());
+    } else if (a == "--quiet") {
+      q.quiet = true;
+    } else if (a == "--no-window") {
+      q.view.window = false;
+    } else if (a == "--exit-at-end") {
+      q.view.exit_at_end = true;
+    } else if (a == "--screenshot") {
+      q.view.screenshot_path = value(i, "--screenshot");
+    } else if (a == "--at") {
+      q.view.screenshot_at_s = parse_nonnegative(value(i, "--at"), "--at");
+    } else if (a == "--lcm") {
+      q.view.lcm_url = value(i, "--lcm");
+    } else if (a == "--lcm-hz") {
+      q.view.lcm_hz = parse_nonnegative(value(i, "--lcm-hz"), "--lcm-hz");
+    } else if (!a.empty() && a[0] != '-' && !have_n) {
+      have_n = true;
+      q.sets.push_back("agents=" + a);
+    } else {
+      throw InputError(where, a, "unknown option or extra argument", "an option listed by --help");
+    }
+  }
+#ifdef UWBSIM_LOG_ON
+  // LOG=ON builds log every run (Swarmulator habit) under a name no other run has.
+  if (q.log.empty()) q.log = unique_log_name("logs", std::time(nullptr), static_cast<long>(::getpid()));
+#endif
+  if (q.conf.empty()) q.conf = default_conf();
+  return q;
+}
+
+// The preferences: the file, the built-in defaults' paths, the command line's overrides; the files they name exist.
+Params load_preferences(const CliRequest& q, const std::string& where) {
+  Params prefs = load_params_file(q.conf);
+  resolve_default_paths(prefs);
+  for (const std::string& s : q.sets) apply_override(prefs, s, where);
+  for (int k = 0; k < prefs.agents; ++k)  // the shared file is read when some agent has no file of its own
+    if (agent_trajectory_path(prefs.trajectory_file, k) == prefs.trajectory_file) {
+      check_readable(prefs, "trajectory_file", prefs.trajectory_file, "trajectory file", q.conf);
+      break;
+    }
+  if (prefs.channel == "fitted") check_readable(prefs, "channel_file", prefs.channel_file, "channel file", q.conf);
+  return prefs;
+}
+
+// --replay: the logged inputs read back through the estimator, no simulation. Its outputs go through
+// one transaction: all or nothing, older files untouched on failure.
+int run_replay(const CliRequest& q, const Scenario& s, const std::string& where) {
+  if (!q.flight_log.empty()) throw InputError(where, "--flight-log", "given with --replay", "--flight-log for a simulated run only");
+  check_replayable(s, where);
+  std::vector<NamedPath> outs, ins = run_inputs(q.conf, s.prefs);
+  ins.push_back({"--replay", q.replay});
+  if (!q.summary.empty()) outs.push_back({"--summary", q.summary});
+  if (!q.log.empty()) outs.push_back({"--log", q.log});
+  check_outputs(outs, ins);
+  const ReplayResult rr = replay_flight_log(s, q.replay);
+  OutputTransaction files;
+  if (!q.log.empty()) files.text(q.log, replay_csv(rr));
+  if (!q.summary.empty()) files.text(q.summary, replay_summary_json(rr));
+  files.commit();
+  if (!q.quiet) std::fputs(replay_table(rr).c_str(), stdout);
+  return 0;
+}
+
+// A simulated run: every output checked first, the observers (window, LCM, the logs) built, the run,
+// then the summary and the logs committed together (one transaction).
+int run_simulation(CliRequest q, const Scenario& s, const std::string& where) {
+  if (!q.flight_log.empty()) check_replayable(s, where);
+  if (!q.view.screenshot_path.empty()) q.view.window = false;  // a screenshot run is headless
+  if (!q.view.screenshot_path.empty() && q.view.screenshot_at_s < 0)
+    throw InputError(where, "--screenshot", "no time given", "--at T with --screenshot");
+  // Every output is checked before the run (folder exists and is writable, not a directory,
+  // not an input, not another output), so a run is never lost to a path found bad at its end.
+  std::vector<NamedPath> outputs;
+  if (!q.summary.empty()) outputs.push_back({"--summary", q.summary});
+  if (!q.log.empty()) {
+    outputs.push_back({"--log", q.log});
+    outputs.push_back({"--log preferences copy", CsvLog::params_path(q.log)});
+  }
+  if (!q.flight_log.empty()) outputs.push_back({"--flight-log", q.flight_log});
+  if (const std::string lcm = lcm_file_target(q.view.lcm_url); !lcm.empty()) outputs.push_back({"--lcm", lcm});
+  check_outputs(outputs, run_inputs(q.conf, s.prefs));
+  std::vector<std::unique_ptr<Observer>> observers = make_observers(q.view, s);
+  // All or nothing: the log, its preferences, the flight log and the summary are written under
+  // temporary names and committed together at the end; on any failure older files stay as they were.
+  OutputTransaction files;
+  RunOptions opt;
+  for (auto& o : observers) opt.observers.push_back(o.get());
+  const RunResult r = run_with_files(s, {q.log, q.flight_log}, files, opt);
+  if (!finite_result(r))
+    throw RunDiverged("the run diverged: a result is not a finite number (check the gains, e.g. att_kp, att_kd, pos_kp, pos_kd)");
+  if (!q.summary.empty()) files.text(q.summary, summary_json(r));
+  files.commit();
+  if (!q.quiet) print_table(r, stdout);
+  return 0;
+}
+
+void list_plugins() {
+  const PluginRegistry& r = plugins();
+  for (const auto& [k, v] : r.vehicles) std::printf("agent       %s\n", k.c_str());
+  for (const auto& [k, v] : r.controllers) std::printf("controller  %s\n", k.c_str());
+  for (const auto& [k, v] : r.schemes) std::printf("beacon      %s: %s\n", k.c_str(), v.what.c_str());
+  for (const auto& [k, v] : r.estimators) std::printf("estimator   %s: %s\n", k.c_str(), v.what.c_str());
+}
+
 }  // namespace
 
 int cli_main(int argc, char** argv) {
   const std::string where = "command line";
   try {
-    std::string conf, summary, log;
-    std::string flight_log, replay;  // --flight-log, --replay (src/replay/)
-    RealFlightOptions real;          // --real-flight, --twin (src/realflight/, real_flight_cli.cpp)
-    std::vector<std::string> sets;  // applied in command-line order after the file
-    bool quiet = false;
-    auto value = [&](int& i, const char* opt) -> std::string {
-      if (i + 1 >= argc || (argv[i + 1][0] == '-' && argv[i + 1][1] == '-'))
-        throw InputError(where, opt, "missing value", std::string("a value after ") + opt);
-      return argv[++i];
-    };
-    bool have_n = false;
-    ViewOptions view;
-    view.window = animation_available();  // Swarmulator habit: ANIMATION=ON builds open the window
-    auto parse_nonnegative = [&](const std::string& text, const char* opt) {
-      char* end = nullptr;
-      double v = std::strtod(text.c_str(), &end);
-      if (text.empty() || *end != '\0' || !(v >= 0) || !std::isfinite(v))
-        throw InputError(where, opt, "'" + text + "' is not a non-negative number", "a number >= 0");
-      return v;
-    };
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "--help" || a == "-h") {
-        std::fputs(kUsage, stdout);
-        return 0;
-      } else if (a == "--list-params") {
-        list_params(stdout);
-        return 0;
-      } else if (a == "--list-plugins") {
-        const PluginRegistry& r = plugins();
-        for (const auto& [k, v] : r.vehicles) std::printf("agent       %s\n", k.c_str());
-        for (const auto& [k, v] : r.controllers) std::printf("controller  %s\n", k.c_str());
-        for (const auto& [k, v] : r.schemes) std::printf("beacon      %s: %s\n", k.c_str(), v.what.c_str());
-        for (const auto& [k, v] : r.estimators) std::printf("estimator   %s: %s\n", k.c_str(), v.what.c_str());
-        return 0;
-      } else if (a == "--conf") {
-        conf = value(i, "--conf");
-      } else if (a == "--set") {
-        sets.push_back(value(i, "--set"));
-      } else if (a == "--seed") {
-        sets.push_back("seed=" + value(i, "--seed"));
-      } else if (a == "--engine") {
-        sets.push_back("engine=" + value(i, "--engine"));
-      } else if (a == "--threads") {
-        sets.push_back("threads=" + value(i, "--threads"));
-      } else if (a == "--summary") {
-        summary = value(i, "--summary");
-      } else if (a == "--log") {
-        log = value(i, "--log");
-      } else if (a == "--flight-log") {
-        flight_log = value(i, "--flight-log");
-      } else if (a == "--replay") {
-        replay = value(i, "--replay");
-      } else if (a == "--real-flight" || a == "--twin") {
-        if (!real.dir.empty()) throw InputError(where, a, "a second flight", "one of --real-flight DIR or --twin DIR");
-        real.twin = a == "--twin";
-        real.dir = value(i, a.c_str());
-      } else if (a == "--quiet") {
-        quiet = true;
-      } else if (a == "--no-window") {
-        view.window = false;
-      } else if (a == "--exit-at-end") {
-        view.exit_at_end = true;
-      } else if (a == "--screenshot") {
-        view.screenshot_path = value(i, "--screenshot");
-      } else if (a == "--at") {
-        view.screenshot_at_s = parse_nonnegative(value(i, "--at"), "--at");
-      } else if (a == "--lcm") {
-        view.lcm_url = value(i, "--lcm");
-      } else if (a == "--lcm-hz") {
-        view.lcm_hz = parse_nonnegative(value(i, "--lcm-hz"), "--lcm-hz");
-      } else if (!a.empty() && a[0] != '-' && !have_n) {
-        have_n = true;
-        sets.push_back("agents=" + a);
-      } else {
-        throw InputError(where, a, "unknown option or extra argument", "an option listed by --help");
-      }
+    const CliRequest q = parse_cli(argc, argv, where);
+    switch (q.action) {
+      case CliRequest::Action::kHelp: std::fputs(kUsage, stdout); return 0;
+      case CliRequest::Action::kListParams: list_params(stdout); return 0;
+      case CliRequest::Action::kListPlugins: list_plugins(); return 0;
+      case CliRequest::Action::kRun: break;
     }
-#ifdef UWBSIM_LOG_ON
-    // LOG=ON builds log every run (Swarmulator habit) under a name no other run has.
-    if (log.empty()) log = unique_log_name("logs", std::time(nullptr), static_cast<long>(::getpid()));
-#endif
-    if (conf.empty()) conf = default_conf();
-    Params prefs = load_params_file(conf);
-    resolve_default_paths(prefs);
-    for (const std::string& s : sets) apply_override(prefs, s, where);
-    for (int k = 0; k < prefs.agents; ++k)  // the shared file is read when some agent has no file of its own
-      if (agent_trajectory_path(prefs.trajectory_file, k) == prefs.trajectory_file) {
-        check_readable(prefs, "trajectory_file", prefs.trajectory_file, "trajectory file", conf);
-        break;
-      }
-    if (prefs.channel == "fitted") check_readable(prefs, "channel_file", prefs.channel_file, "channel file", conf);
-    if (!real.dir.empty()) {  // a recorded flight or its twin: no simulation of the preferences' scenario
-      if (!replay.empty() || !flight_log.empty())
-        throw InputError(where, replay.empty() ? "--flight-log" : "--replay", "given with --real-flight/--twin", "one mode per run");
-      real.conf = conf;
-      real.summary = summary;
-      real.log = log;
-      real.quiet = quiet;
+    const Params prefs = load_preferences(q, where);
+    if (!q.real.dir.empty()) {  // a recorded flight or its twin: no simulation of the preferences' scenario
+      if (!q.replay.empty() || !q.flight_log.empty())
+        throw InputError(where, q.replay.empty() ? "--flight-log" : "--replay", "given with --real-flight/--twin", "one mode per run");
+      RealFlightOptions real = q.real;
+      real.conf = q.conf;
+      real.summary = q.summary;
+      real.log = q.log;
+      real.quiet = q.quiet;
       return real_flight_main(prefs, real);
     }
     const std::shared_ptr<const Scenario> scenario =
         // A key set in the file or with --set is named by its own origin (file:line, command line); this
         // fallback only names the keys that kept their built-in default.
-        compile_scenario(prefs, conf + " (the built-in default: not set in this file or with --set)");
-    const Params& p = scenario->prefs;
-    if (!replay.empty()) {  // offline: the logged inputs through the estimator and the scheme, no simulation
-      if (!flight_log.empty())
-        throw InputError(where, "--flight-log", "given with --replay", "--flight-log for a simulated run only");
-      check_replayable(*scenario, where);
-      std::vector<NamedPath> outs, ins = run_inputs(conf, p);
-      ins.push_back({"--replay", replay});
-      if (!summary.empty()) outs.push_back({"--summary", summary});
-      if (!log.empty()) outs.push_back({"--log", log});
-      check_outputs(outs, ins);
-      const ReplayResult rr = replay_flight_log(*scenario, replay);
-      OutputTransaction files;  // all or nothing; older files untouched on failure
-      if (!log.empty()) files.text(log, replay_csv(rr));
-      if (!summary.empty()) files.text(summary, replay_summary_json(rr));
-      files.commit();
-      if (!quiet) std::fputs(replay_table(rr).c_str(), stdout);
-      return 0;
-    }
-    if (!flight_log.empty()) check_replayable(*scenario, where);
-    if (!view.screenshot_path.empty()) view.window = false;  // a screenshot run is headless
-    if (!view.screenshot_path.empty() && view.screenshot_at_s < 0)
-      throw InputError(where, "--screenshot", "no time given", "--at T with --screenshot");
-    // Every output is checked before the run (folder exists and is writable, not a directory,
-    // not an input, not another output), so a run is never lost to a path found bad at its end.
-    std::vector<NamedPath> outputs;
-    if (!summary.empty()) outputs.push_back({"--summary", summary});
-    if (!log.empty()) {
-      outputs.push_back({"--log", log});
-      outputs.push_back({"--log preferences copy", CsvLog::params_path(log)});
-    }
-    if (!flight_log.empty()) outputs.push_back({"--flight-log", flight_log});
-    if (const std::string lcm = lcm_file_target(view.lcm_url); !lcm.empty()) outputs.push_back({"--lcm", lcm});
-    check_outputs(outputs, run_inputs(conf, p));
-    std::vector<std::unique_ptr<Observer>> observers = make_observers(view, *scenario);
-    // All or nothing: the log, its preferences, the flight log and the summary are written under
-    // temporary names and committed together at the end; on any failure older files stay as they were.
-    OutputTransaction files;
-    RunOptions opt;
-    for (auto& o : observers) opt.observers.push_back(o.get());
-    const RunResult r = run_with_files(*scenario, {log, flight_log}, files, opt);
-    if (!finite_result(r))
-      throw RunDiverged("the run diverged: a result is not a finite number (check the gains, e.g. att_kp, att_kd, pos_kp, pos_kd)");
-    if (!summary.empty()) files.text(summary, summary_json(r));
-    files.commit();
-    if (!quiet) print_table(r, stdout);
-    return 0;
+        compile_scenario(prefs, q.conf + " (the built-in default: not set in this file or with --set)");
+    return q.replay.empty() ? run_simulation(q, *scenario, where) : run_replay(q, *scenario, where);
   } catch (const InputError& e) {
     std::fprintf(stderr, "swarmulator: %s\n", e.what());
     return kExitBadInput;

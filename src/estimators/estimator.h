@@ -19,7 +19,11 @@
 //                          construction with an InputError naming `estimator`);
 //   2. `void uwbsim_register_estimator_<name>(PluginRegistry& r)` adding an EstimatorPlugin
 //      {name, what, make} to r.estimators. CMake globs the folders under src/estimators/ and
-//      generates the call, so nothing in the core names an implementation.
+//      generates the call, so nothing in the core names an implementation. A folder with its own
+//      CMakeLists.txt (one that builds foreign code, e.g. crazyflie/) is not globbed: it builds its
+//      library and registers with
+//        set_property(GLOBAL APPEND PROPERTY UWBSIM_PART_PLUGINS "estimator|<name>|<library>")
+//      (the root CMakeLists.txt, "Plug-ins").
 // `make(s, agent, start)` builds agent `agent`'s estimator from the scenario (immutable) and the
 // agent's initial estimate `start` (the same draws whatever the implementation).
 #pragma once
