@@ -50,7 +50,7 @@ if(EXISTS ${UWBSIM_CF_FIXTURE})
   target_compile_definitions(crazyflie_kalman PUBLIC UNIT_TEST_MODE)
   target_include_directories(crazyflie_kalman SYSTEM PUBLIC ${cf_includes})
   # Upstream's code as it is: its warnings are not ours to fix (ours stay -Werror).
-  target_compile_options(crazyflie_kalman PRIVATE -w)
+  target_compile_options(crazyflie_kalman PRIVATE -w -O3)
   set_target_properties(crazyflie_kalman PROPERTIES C_STANDARD 11 C_EXTENSIONS ON POSITION_INDEPENDENT_CODE ON)
   find_library(CF_LIBM m)
   if(CF_LIBM)

@@ -53,30 +53,34 @@ int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c
   const uint32_t now_ms = tick_ms(s, in.tick);
   const double h = p.flow_height_m;
   // The IMU over the tick: tilt at mid-tick, rates as the tilt's change over the tick.
-  if (in.acc.samples > 0) {
+  ImuSample imu{};
+  const bool have_imu = in.acc.samples > 0;
+  if (have_imu) {
     const double dt = in.acc.samples * s.dt_s;
     const double roll_rate = (in.roll_rad - roll_prev_) / dt, pitch_rate = (in.pitch_rad - pitch_prev_) / dt;
     const BodyImu b = lift_imu(in.acc.ax_mps2, in.acc.ay_mps2, 0.5 * (in.roll_rad + roll_prev_),
                                0.5 * (in.pitch_rad + pitch_prev_), roll_rate, pitch_rate, p.gravity_mps2);
     wx_ = b.wx_radps, wy_ = b.wy_radps;
-    ImuSample imu;
     imu.acc_g.x = static_cast<float>(b.fx_mps2 / p.gravity_mps2);  // the sensors task's units: g ...
     imu.acc_g.y = static_cast<float>(b.fy_mps2 / p.gravity_mps2);
     imu.acc_g.z = static_cast<float>(b.fz_mps2 / p.gravity_mps2);
     imu.gyro_dps.x = static_cast<float>(b.wx_radps * kRadToDeg);  // ... and deg/s
     imu.gyro_dps.y = static_cast<float>(b.wy_radps * kRadToDeg);
     imu.gyro_dps.z = static_cast<float>(b.wz_radps * kRadToDeg);
-    f_.imu(imu);
   }
   roll_prev_ = in.roll_rad, pitch_prev_ = in.pitch_rad;
 
   std::lock_guard<std::mutex> lock(upstream_lock());
-  // The task's loops of the milliseconds before this one had no measurements.
+  // The task's loops of each millisecond since the last tick: the sensors task pushes an IMU
+  // sample every millisecond (here the tick's mean in each), dequeued after that loop's prediction;
+  // the other measurements arrive at this tick.
   for (uint32_t ms = last_ms_ + 1; ms < now_ms; ++ms) {
     f_.loop_begin(ms);
+    if (have_imu) f_.imu(imu);
     f_.loop_end(ms);
   }
   f_.loop_begin(now_ms);
+  if (have_imu) f_.imu(imu);
   last_ms_ = now_ms;
 
   if (in.tdoa) {  // anchors at the held height (2-D world); distanceDiff = |p - a1| - |p - a0|
@@ -169,18 +173,29 @@ void CrazyflieEstimator::view(Ekf::Vec& x, Ekf::Mat& P) const {
   double vx, vy;
   world_velocity(s, vx, vy);
   x << s.S[0], s.S[1], vx, vy, 0, 0;
-  // J maps the 9-state error to (x, y, vx, vy): position rows, velocity rows R[0:2, :] on the body velocity.
-  Eigen::Matrix<double, 4, 9> J = Eigen::Matrix<double, 4, 9>::Zero();
-  J(0, 0) = J(1, 1) = 1;
+  // J maps the 9-state error to (x, y, vx, vy): position rows, then R[0:2, :] on the body velocity.
+  double J[4][9] = {};
+  J[0][0] = J[1][1] = 1;
   for (int k = 0; k < 3; ++k) {
-    J(2, 3 + k) = s.R[static_cast<size_t>(k)];
-    J(3, 3 + k) = s.R[static_cast<size_t>(3 + k)];
+    J[2][3 + k] = s.R[static_cast<size_t>(k)];
+    J[3][3 + k] = s.R[static_cast<size_t>(3 + k)];
   }
-  Eigen::Matrix<double, 9, 9> P9;
-  for (int i = 0; i < 9; ++i)
-    for (int j = 0; j < 9; ++j) P9(i, j) = s.P[static_cast<size_t>(9 * i + j)];
+  // J P J^T over the states it touches (x, y, px, py, pz): written out, it runs at every EKF tick.
+  constexpr int kIdx[5] = {0, 1, 3, 4, 5};
+  double JP[4][5];
+  for (int r = 0; r < 4; ++r)
+    for (int b = 0; b < 5; ++b) {
+      double acc = 0;
+      for (int a : kIdx) acc += J[r][a] * s.P[static_cast<size_t>(9 * a + kIdx[b])];
+      JP[r][b] = acc;
+    }
   P.setZero();
-  P.topLeftCorner<4, 4>() = J * P9 * J.transpose();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) {
+      double acc = 0;
+      for (int b = 0; b < 5; ++b) acc += JP[r][b] * J[c][kIdx[b]];
+      P(r, c) = acc;
+    }
   P(4, 4) = P(5, 5) = 1e-12;  // no bias state: a tiny variance keeps the view positive definite
 }
 
