@@ -1,3 +1,5 @@
+// Compiled into uwbsim_core with the other plug-in sources; empty without the fixture.
+#ifdef UWBSIM_HAVE_CRAZYFLIE
 #include "cf_filter.h"
 
 namespace uwbsim::crazyflie {
@@ -8,3 +10,5 @@ std::mutex& upstream_lock() {
 }
 
 }  // namespace uwbsim::crazyflie
+
+#endif  // UWBSIM_HAVE_CRAZYFLIE

@@ -1,3 +1,5 @@
+// Compiled into uwbsim_core with the other plug-in sources; empty without the fixture.
+#ifdef UWBSIM_HAVE_CRAZYFLIE
 #include "crazyflie_estimator.h"
 
 #include <cmath>
@@ -200,3 +202,5 @@ void CrazyflieEstimator::view(Ekf::Vec& x, Ekf::Mat& P) const {
 }
 
 }  // namespace uwbsim::crazyflie
+
+#endif  // UWBSIM_HAVE_CRAZYFLIE

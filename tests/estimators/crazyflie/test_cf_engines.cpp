@@ -1,0 +1,62 @@
+// estimator=crazyflie in the simulator: every engine gives the same bits (upstream's static scratch
+// is serialised, each agent has its own kalmanCoreData_t), the estimator is the one that flies (the
+// bits differ from estimator=uwbsim), and what it does not support is refused at the edge.
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace uwbsim {
+namespace {
+
+// One run of the simulator (SPEC 8's command line): its summary's trace_hash and, when asked, its log.
+std::string hash_of(const std::vector<std::string>& sets, const std::string& engine, std::string* log = nullptr) {
+  const std::string d = test::temp_dir("cf_engines");
+  std::string args = "--quiet --summary '" + d + "/s.json'";
+  if (log) args += " --log '" + d + "/run.csv'";
+  for (const std::string& s : sets) args += " --set " + s;
+  const size_t sp = engine.find(' ');  // "engine=pool threads=2": two preferences
+  args += " --set " + engine.substr(0, sp);
+  if (sp != std::string::npos) args += " --set " + engine.substr(sp + 1);
+  const test::Proc r = test::run_binary(args);
+  EXPECT_EQ(r.status, 0) << args << ": " << r.out;
+  const std::string js = test::slurp(d + "/s.json");
+  const size_t k = js.find("\"trace_hash\"");
+  EXPECT_NE(k, std::string::npos) << js;
+  if (log) *log = test::slurp(d + "/run.csv");
+  return k == std::string::npos ? "" : js.substr(k, 40);
+}
+
+TEST(CrazyflieEngines, SameBitsInEveryEngine) {
+  for (const std::vector<std::string>& sets :
+       {std::vector<std::string>{"estimator=crazyflie", "agents=4", "duration_s=4", "ranging_hz=20", "seed=3"},
+        std::vector<std::string>{"estimator=crazyflie", "agents=3", "duration_s=3", "coverage=limited", "flow=on",
+                                 "scheme=cu", "seed=4"}}) {
+    std::string serial_log;
+    const std::string serial = hash_of(sets, "engine=serial", &serial_log);
+    ASSERT_GT(serial_log.size(), 1000u);
+    for (const char* e : {"engine=pool threads=2", "engine=pool threads=3", "engine=threads"}) {
+      std::string log;
+      EXPECT_EQ(hash_of(sets, e, &log), serial) << e;
+      EXPECT_TRUE(log == serial_log) << e << ": the logs differ";
+    }
+  }
+}
+
+TEST(CrazyflieEngines, TheDronesFilterFlies) {
+  const std::vector<std::string> sets{"agents=2", "duration_s=3", "ranging_hz=10", "seed=1"};
+  std::vector<std::string> cf = sets;
+  cf.push_back("estimator=crazyflie");
+  EXPECT_NE(hash_of(cf, "engine=serial"), hash_of(sets, "engine=serial"));
+}
+
+TEST(CrazyflieEngines, RefusesWhatItDoesNotRun) {
+  for (const char* bad : {"scheme=pairwise", "robust=gate", "peer_check=on"}) {
+    const test::Proc r = test::run_binary(std::string("2 --quiet --set duration_s=1 --set estimator=crazyflie --set ") + bad);
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
+    const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
+    EXPECT_NE(r.out.find(key), std::string::npos) << r.out;
+  }
+}
+
+}  // namespace
+}  // namespace uwbsim
