@@ -24,16 +24,19 @@ double counts_per_rad() { return flowdeck::kCountsPerPixel * flowdeck::kPixels /
 }  // namespace
 
 void validate(const Scenario& s) {
-  const std::string where = "estimator=crazyflie";
+  // The estimator seam's contract: a combination an implementation does not run is refused naming `estimator`.
+  const std::string where = s.prefs.where_of("estimator", "estimator");
   const std::string sch = s.scheme_name();
   uwb_scheme_t scheme;
   if (s.ranging && uwb_scheme_from_name(sch.c_str(), &scheme) != 0)
-    throw InputError(where, "scheme", "'" + sch + "' is not run through the drone's filter yet",
-                     "simple, cu or cicu with estimator=crazyflie (pairwise and central: issue 21 item 3)");
+    throw InputError(where, "estimator", "'crazyflie' does not run scheme=" + sch + " yet (issue 21 item 3)",
+                     "scheme=simple, cu or cicu with estimator=crazyflie, or estimator=uwbsim");
   if (s.robust && s.robust->mode != RobustMode::kOff)
-    throw InputError(where, "robust", "the drone's filter has its own TDoA outlier filter", "robust=off");
+    throw InputError(where, "estimator", "'crazyflie' has upstream's own TDoA outlier filter, not robust=" + s.prefs.robust,
+                     "robust=off with estimator=crazyflie");
   if (s.peer_check && s.peer_check->on)
-    throw InputError(where, "peer_check", "not wired to the drone's filter", "peer_check=off");
+    throw InputError(where, "estimator", "'crazyflie' does not run peer_check=on (not wired to the drone's filter)",
+                     "peer_check=off with estimator=crazyflie");
 }
 
 void CrazyflieEstimator::init(const Scenario& s, int id, double x_m, double y_m, double vx_mps, double vy_mps) {
@@ -175,28 +178,22 @@ void CrazyflieEstimator::view(Ekf::Vec& x, Ekf::Mat& P) const {
   double vx, vy;
   world_velocity(s, vx, vy);
   x << s.S[0], s.S[1], vx, vy, 0, 0;
-  // J maps the 9-state error to (x, y, vx, vy): position rows, then R[0:2, :] on the body velocity.
-  double J[4][9] = {};
-  J[0][0] = J[1][1] = 1;
-  for (int k = 0; k < 3; ++k) {
-    J[2][3 + k] = s.R[static_cast<size_t>(k)];
-    J[3][3 + k] = s.R[static_cast<size_t>(3 + k)];
-  }
-  // J P J^T over the states it touches (x, y, px, py, pz): written out, it runs at every EKF tick.
-  constexpr int kIdx[5] = {0, 1, 3, 4, 5};
-  double JP[4][5];
-  for (int r = 0; r < 4; ++r)
-    for (int b = 0; b < 5; ++b) {
-      double acc = 0;
-      for (int a : kIdx) acc += J[r][a] * s.P[static_cast<size_t>(9 * a + kIdx[b])];
-      JP[r][b] = acc;
+  // The covariance of (x, y, R[0, :] v_b, R[1, :] v_b): J P J^T with J = [I2 0 0; 0 R[0:2, :] 0], written
+  // out over the states it touches (it runs at every EKF tick).
+  auto p = [&s](int i, int j) { return static_cast<double>(s.P[static_cast<size_t>(9 * i + j)]); };
+  const double r[2][3] = {{s.R[0], s.R[1], s.R[2]}, {s.R[3], s.R[4], s.R[5]}};
+  double pv[2][3], vv[2][3];  // P[pos, v_b] and R[0:2, :] P[v_b, v_b]
+  for (int a = 0; a < 2; ++a)
+    for (int k = 0; k < 3; ++k) {
+      pv[a][k] = p(a, 3 + k);
+      vv[a][k] = r[a][0] * p(3, 3 + k) + r[a][1] * p(4, 3 + k) + r[a][2] * p(5, 3 + k);
     }
   P.setZero();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) {
-      double acc = 0;
-      for (int b = 0; b < 5; ++b) acc += JP[r][b] * J[c][kIdx[b]];
-      P(r, c) = acc;
+  P(0, 0) = p(0, 0), P(0, 1) = P(1, 0) = p(0, 1), P(1, 1) = p(1, 1);
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      P(a, 2 + b) = P(2 + b, a) = pv[a][0] * r[b][0] + pv[a][1] * r[b][1] + pv[a][2] * r[b][2];
+      P(2 + a, 2 + b) = vv[a][0] * r[b][0] + vv[a][1] * r[b][1] + vv[a][2] * r[b][2];
     }
   P(4, 4) = P(5, 5) = 1e-12;  // no bias state: a tiny variance keeps the view positive definite
 }

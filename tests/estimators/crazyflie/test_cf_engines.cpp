@@ -53,8 +53,8 @@ TEST(CrazyflieEngines, RefusesWhatItDoesNotRun) {
   for (const char* bad : {"scheme=pairwise", "robust=gate", "peer_check=on"}) {
     const test::Proc r = test::run_binary(std::string("2 --quiet --set duration_s=1 --set estimator=crazyflie --set ") + bad);
     EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
-    const std::string key = std::string(bad).substr(0, std::string(bad).find('='));
-    EXPECT_NE(r.out.find(key), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("'estimator'"), std::string::npos) << r.out;  // the seam's contract: the key named
+    EXPECT_NE(r.out.find(bad), std::string::npos) << r.out;            // ... and what it does not run
   }
 }
 
