@@ -64,19 +64,21 @@ if(EXISTS ${UWBSIM_CF_FIXTURE})
   target_link_libraries(crazyflie_fw_step PUBLIC crazyflie_kalman uwb_schemes)
   set_target_properties(crazyflie_fw_step PROPERTIES C_STANDARD 11 C_EXTENSIONS ON POSITION_INDEPENDENT_CODE ON)
 
-  # Our side in C (upstream's headers are C only): one agent's filter with the estimator task's loop.
-  add_library(crazyflie_host STATIC cf_core.c)
-  target_link_libraries(crazyflie_host PUBLIC crazyflie_fw_step crazyflie_kalman Threads::Threads)
-  target_compile_definitions(crazyflie_host PUBLIC UWBSIM_HAVE_CRAZYFLIE)
-  set_target_properties(crazyflie_host PROPERTIES C_STANDARD 11 C_EXTENSIONS ON)
-  # The C++ files of this folder are plug-in sources of uwbsim_core (the root CMakeLists globs them);
-  # they see upstream's headers through crazyflie_host, and stay out of the unity batches (upstream's
-  # C headers and macros are kept to their own translation units).
-  target_link_libraries(uwbsim_core PUBLIC crazyflie_host)
-  file(GLOB cf_plugin_cpp ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-  set_source_files_properties(${cf_plugin_cpp} DIRECTORY ${CMAKE_SOURCE_DIR} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-  set(UWBSIM_HAVE_CRAZYFLIE ON PARENT_SCOPE)
+  # Our side: one agent's filter with the estimator task's loop (cf_core.c: upstream's headers are C
+  # only), the lifting, the estimator behind the seam and its registration (crazyflie.cpp).
+  add_library(uwbsim_crazyflie STATIC cf_core.c cf_filter.cpp lift.cpp crazyflie_estimator.cpp crazyflie.cpp)
+  target_compile_definitions(uwbsim_crazyflie PUBLIC UWBSIM_HAVE_CRAZYFLIE)
+  target_include_directories(uwbsim_crazyflie PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  # uwbsim_core links this part (the registry calls uwbsim_register_estimator_crazyflie) and this part
+  # uses the core's sensors and scenario: a cycle of static libraries, which CMake links as one.
+  target_link_libraries(uwbsim_crazyflie PUBLIC crazyflie_fw_step crazyflie_kalman uwbsim_core Threads::Threads)
+  set_target_properties(uwbsim_crazyflie PROPERTIES C_STANDARD 11 C_EXTENSIONS ON)
 else()
+  # Without the fixture the plug-in is still there and refuses to run, naming the fixture.
   message(WARNING "estimator=crazyflie is not built: no fixture at ${UWBSIM_CF_FIXTURE} (set UWBSIM_CF_FIXTURE)")
-  set(UWBSIM_HAVE_CRAZYFLIE OFF PARENT_SCOPE)
+  add_library(uwbsim_crazyflie STATIC crazyflie.cpp)
+  target_link_libraries(uwbsim_crazyflie PUBLIC uwbsim_core)
 endif()
+target_include_directories(uwbsim_crazyflie PRIVATE ${CMAKE_SOURCE_DIR}/src)
+# The seam's registration of a part (root CMakeLists.txt, "Plug-ins").
+set_property(GLOBAL APPEND PROPERTY UWBSIM_PART_PLUGINS "estimator|crazyflie|uwbsim_crazyflie")

@@ -1,5 +1,3 @@
-// Compiled into uwbsim_core with the other plug-in sources; empty without the fixture.
-#ifdef UWBSIM_HAVE_CRAZYFLIE
 #include "cf_filter.h"
 
 namespace uwbsim::crazyflie {
@@ -10,5 +8,3 @@ std::mutex& upstream_lock() {
 }
 
 }  // namespace uwbsim::crazyflie
-
-#endif  // UWBSIM_HAVE_CRAZYFLIE

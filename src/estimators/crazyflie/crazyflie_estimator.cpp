@@ -1,5 +1,3 @@
-// Compiled into uwbsim_core with the other plug-in sources; empty without the fixture.
-#ifdef UWBSIM_HAVE_CRAZYFLIE
 #include "crazyflie_estimator.h"
 
 #include <cmath>
@@ -199,5 +197,3 @@ void CrazyflieEstimator::view(Ekf::Vec& x, Ekf::Mat& P) const {
 }
 
 }  // namespace uwbsim::crazyflie
-
-#endif  // UWBSIM_HAVE_CRAZYFLIE

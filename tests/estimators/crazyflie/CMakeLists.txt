@@ -1,6 +1,6 @@
 # estimator=crazyflie (issue 21): the host-built upstream filter against a standalone C run of the
 # same upstream sources, the lifting, the pairwise hand-off against Luft's update.
-if(NOT TARGET crazyflie_host)
+if(NOT TARGET crazyflie_kalman)
   return()
 endif()
 # The standalone run: upstream's sources compiled again into their own objects (-O0), driven by a
@@ -18,7 +18,7 @@ target_link_libraries(cf_standalone_run PRIVATE m)
 
 add_executable(test_crazyflie_estimator test_cf_filter.cpp test_lift.cpp test_handoff.cpp test_cf_engines.cpp)
 target_include_directories(test_crazyflie_estimator PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
-target_link_libraries(test_crazyflie_estimator PRIVATE uwbsim_core GTest::gtest_main)
+target_link_libraries(test_crazyflie_estimator PRIVATE uwbsim_crazyflie uwbsim_core GTest::gtest_main)
 target_compile_definitions(test_crazyflie_estimator PRIVATE CF_STANDALONE_RUN="$<TARGET_FILE:cf_standalone_run>"
   UWBSIM_BINARY="$<TARGET_FILE:swarmulator>" UWBSIM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(test_crazyflie_estimator cf_standalone_run swarmulator)
