@@ -110,6 +110,7 @@ add_library(uwbsim_core STATIC
   src/io/outputs.cpp
   src/io/paths.cpp
   src/io/flight_log.cpp
+  src/io/xml_file.cpp
   src/replay/replay.cpp
   src/realflight/flight.cpp
   src/realflight/attitude.cpp

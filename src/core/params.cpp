@@ -16,6 +16,7 @@
 
 #include "../io/outputs.h"
 #include "../io/paths.h"
+#include "../io/xml_file.h"
 #include "../radio/channel/obstacles.h"
 #include "uwbsim/error.h"
 #include "uwbsim/plugins.h"
@@ -487,21 +488,10 @@ void set_value(Params& p, const std::string& key, const std::string& value, cons
 void apply_errors_preset(Params& p, const std::string& name, const std::string& where) {
   const std::string root = data_root();
   const std::string path = (root.empty() ? std::string("conf") : root + "/conf") + "/errors/" + name + ".xml";
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(where, "errors", "cannot open the preset " + path, "a readable conf/errors/" + name + ".xml");
-  const std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto at = [&](ptrdiff_t offset) {
-    int line = 1;
-    for (ptrdiff_t i = 0; i < offset && i < static_cast<ptrdiff_t>(content.size()); ++i)
-      if (content[static_cast<size_t>(i)] == '\n') ++line;
-    return path + ":" + std::to_string(line);
-  };
-  pugi::xml_document doc;
-  const pugi::xml_parse_result r = doc.load_buffer(content.data(), content.size());
-  if (!r) throw InputError(at(r.offset), "", std::string("malformed XML: ") + r.description(), "well-formed XML");
-  const pugi::xml_node root_node = doc.document_element();
-  if (std::string(root_node.name()) != "parameters")
-    throw InputError(at(root_node.offset_debug()), root_node.name(), "wrong root element", "<parameters> as the root element");
+  const XmlFile file(path, "parameters",
+                     InputError(where, "errors", "cannot open the preset " + path, "a readable conf/errors/" + name + ".xml"));
+  const pugi::xml_node root_node = file.root();
+  auto at = [&](ptrdiff_t offset) { return file.where(offset); };
   for (pugi::xml_node n = root_node.first_child(); n; n = n.next_sibling()) {
     if (n.type() != pugi::node_element) continue;
     const std::string key = n.name();

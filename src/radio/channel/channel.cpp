@@ -11,6 +11,7 @@
 #include <iterator>
 #include <set>
 
+#include "io/xml_file.h"
 #include "uwbsim/error.h"
 
 namespace uwbsim::channel {
@@ -132,21 +133,9 @@ bool segments_intersect(Point2 a, Point2 b, Point2 c, Point2 d) {
 }  // namespace
 
 ChannelLaws load_channel_laws(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "channel_file", "cannot open the channel file", "a readable channel XML file");
-  const std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto where_of = [&](ptrdiff_t offset) {
-    int line = 1;
-    for (ptrdiff_t i = 0; i < offset && i < static_cast<ptrdiff_t>(content.size()); ++i)
-      if (content[static_cast<size_t>(i)] == '\n') ++line;
-    return path + ":" + std::to_string(line);
-  };
-  pugi::xml_document doc;
-  const pugi::xml_parse_result r = doc.load_buffer(content.data(), content.size());
-  if (!r) throw InputError(where_of(r.offset), "", std::string("malformed XML: ") + r.description(), "well-formed XML");
-  const pugi::xml_node root = doc.document_element();
-  if (std::string(root.name()) != "channel")
-    throw InputError(where_of(root.offset_debug()), root.name(), "wrong root element", "<channel> as the root element");
+  const XmlFile file(path, "channel", InputError(path, "channel_file", "cannot open the channel file", "a readable channel XML file"));
+  const pugi::xml_node root = file.root();
+  auto where_of = [&](ptrdiff_t offset) { return file.where(offset); };
   ChannelLaws laws;
   bool have_los = false;
   std::set<std::string> seen;
@@ -188,21 +177,10 @@ ChannelLaws load_channel_laws(const std::string& path) {
 }
 
 void load_placement_laws(const std::string& path, ChannelLaws& laws) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "channel_placement_file", "cannot open the placement file", "a readable placement XML file");
-  const std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  auto where_of = [&](ptrdiff_t offset) {
-    int line = 1;
-    for (ptrdiff_t i = 0; i < offset && i < static_cast<ptrdiff_t>(content.size()); ++i)
-      if (content[static_cast<size_t>(i)] == '\n') ++line;
-    return path + ":" + std::to_string(line);
-  };
-  pugi::xml_document doc;
-  const pugi::xml_parse_result r = doc.load_buffer(content.data(), content.size());
-  if (!r) throw InputError(where_of(r.offset), "", std::string("malformed XML: ") + r.description(), "well-formed XML");
-  const pugi::xml_node root = doc.document_element();
-  if (std::string(root.name()) != "placements")
-    throw InputError(where_of(root.offset_debug()), root.name(), "wrong root element", "<placements> as the root element");
+  const XmlFile file(path, "placements",
+                     InputError(path, "channel_placement_file", "cannot open the placement file", "a readable placement XML file"));
+  const pugi::xml_node root = file.root();
+  auto where_of = [&](ptrdiff_t offset) { return file.where(offset); };
   for (pugi::xml_node n = root.first_child(); n; n = n.next_sibling()) {
     if (n.type() != pugi::node_element) continue;
     const std::string where = where_of(n.offset_debug());
