@@ -117,6 +117,7 @@ add_library(uwbsim_core STATIC
   src/realflight/inputs.cpp
   src/realflight/twin.cpp
   src/realflight/estimate.cpp
+  src/realflight/crazyflie_replay.cpp
   src/adversary/adversary.cpp
   src/adversary/peer_check.cpp
   src/adversary/bystander.cpp

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "../io/outputs.h"
+#include "../realflight/crazyflie_replay.h"
 #include "../realflight/estimate.h"
 #include "../realflight/twin.h"
 #include "uwbsim/error.h"
@@ -31,10 +32,18 @@ int real_flight_main(Params prefs, const RealFlightOptions& o) {
   if (!f.obstacles.empty() && prefs.channel == "fitted" && prefs.obstacles.empty())
     apply_override(prefs, "obstacles=" + realflight::obstacles_preference(f, o.dir), o.dir + "/obstacles.csv");
   const std::shared_ptr<const Scenario> s = compile_scenario(prefs, o.conf);
+  // The agent's EKF (estimate.h) or the drone's own filter (crazyflie_replay.h), scored alike.
+  const bool cf = s->prefs.estimator == "crazyflie";
+  if (cf)
+    realflight::check_crazyflie(*s, o.twin);
+  else if (s->prefs.estimator != "uwbsim")
+    throw InputError(s->prefs.where_of("estimator", "command line"), "estimator",
+                     "'" + s->prefs.estimator + "' is not run on a flight by " + opt, "estimator=uwbsim or crazyflie");
   const realflight::BuildSettings b = realflight::build_settings(s->prefs);
   const realflight::Inputs in = o.twin ? realflight::twin_inputs(*s, f, b, "command line")
                                        : realflight::from_flight(f, b, "command line");
-  realflight::FlightResult r = realflight::run_estimator(*s, in, !o.log.empty());
+  realflight::FlightResult r = cf ? realflight::run_crazyflie(*s, f, in, !o.log.empty())
+                                  : realflight::run_estimator(*s, in, !o.log.empty());
   r.seed = s->prefs.seed;
   OutputTransaction files;  // all or nothing; older files untouched on failure (src/io/outputs.h)
   if (!o.log.empty()) files.text(o.log, realflight::result_log_csv(r));

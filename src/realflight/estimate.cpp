@@ -73,14 +73,58 @@ PairStats pair_stats(std::vector<double> r) {
   return p;
 }
 
+void FlightScorer::step(const StepInput& st, LogRow row) {
+  const double ex = row.est_x_m, ey = row.est_y_m;
+  if (!std::isfinite(ex) || !std::isfinite(ey) || !std::isfinite(row.pxx) || !std::isfinite(row.pyy))
+    throw RunDiverged("flight " + in_.flight + ": the estimate at t = " + std::to_string(st.t_s) + " s is not a finite number");
+  ++r_.steps;
+  if (st.truth_airborne) {
+    const double e1 = st.truth_tag_x_m - ex, e2 = st.truth_tag_y_m - ey;
+    const double pxx = row.pxx, pxy = row.pxy, pyy = row.pyy, det = pxx * pyy - pxy * pxy;
+    se_ += e1 * e1 + e2 * e2;
+    nees_ += (pyy * e1 * e1 - 2 * pxy * e1 * e2 + pxx * e2 * e2) / det;
+    errs_.push_back(std::sqrt(e1 * e1 + e2 * e2));
+    air_s_ += st.dt_s;
+    ++r_.airborne_steps;
+  }
+  if (keep_log_) {
+    row.t_s = st.t_s;
+    row.airborne = st.truth_airborne ? 1 : 0;
+    row.true_x_m = st.truth_tag_x_m;
+    row.true_y_m = st.truth_tag_y_m;
+    row.true_z_m = st.truth_z_m;
+    r_.log.push_back(row);
+  }
+}
+
+void FlightScorer::finish() {
+  FlightResult& r = r_;
+  const Inputs& in = in_;
+  if (r.airborne_steps == 0) throw InputError(in.flight, "", "no airborne step to score", "a flight above 0.3 m for a while");
+  r.rmse_m = std::sqrt(se_ / static_cast<double>(r.airborne_steps));
+  r.nees = nees_ / static_cast<double>(r.airborne_steps);
+  std::sort(errs_.begin(), errs_.end());
+  r.p95_err_m = quantile_sorted(errs_, 0.95);
+  r.max_err_m = errs_.back();
+  r.airborne_s = air_s_;
+  r.duration_s = in.steps.back().t_s - in.takeoff_s;
+  // Residuals against the truth per pair: the sensor's error, airborne, impossible values already dropped.
+  std::map<std::string, std::vector<double>> res;
+  std::vector<double> all;
+  for (const TdoaInput& d : in.tdoa)
+    if (d.truth_airborne) {
+      res[pair_key(in, d)].push_back(d.truth_residual_m);
+      all.push_back(d.truth_residual_m);
+    }
+  for (auto& [k, v] : res) r.pairs[k] = pair_stats(std::move(v));
+  r.all_pairs = pair_stats(std::move(all));
+}
+
 FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
   const auto wall0 = std::chrono::steady_clock::now();
   const Params& p = s.prefs;
   FlightResult r;
-  r.flight = in.flight;
-  r.source = in.source;
-  r.inputs = &in;
-  r.takeoff_s = in.takeoff_s;
+  FlightScorer score(in, keep_log, r);
   // Process noise of Ekf::predict for the flight's IMU: N samples per EKF step (SPEC 4, ekf.cpp).
   int64_t samples = 0;
   for (const StepInput& st : in.steps) samples += st.imu_samples;
@@ -97,8 +141,6 @@ FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
   const RobustSettings& robust = *s.robust;
   const bool map_aware = robust.mode == RobustMode::kNlosMap && s.channel;
   const double sigma = p.ekf_sigma_tdoa_m;
-  double se = 0, nees = 0, air_s = 0;
-  std::vector<double> errs;
   for (const StepInput& st : in.steps) {
     ekf.predict(st.ax_mps2, st.ay_mps2, st.dt_s, q);
     for (uint32_t k = st.tdoa_begin; k < st.tdoa_end; ++k) {
@@ -139,42 +181,11 @@ FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
       ++(ok ? r.flow_applied : r.flow_rejected);
     }
     const double ex = ekf.px() + st.lever_x_m, ey = ekf.py() + st.lever_y_m;
-    if (!std::isfinite(ex) || !std::isfinite(ey) || !std::isfinite(ekf.pxx()) || !std::isfinite(ekf.pyy()))
-      throw RunDiverged("flight " + in.flight + ": the estimate at t = " + std::to_string(st.t_s) + " s is not a finite number");
-    ++r.steps;
-    if (st.truth_airborne) {
-      const double e1 = st.truth_tag_x_m - ex, e2 = st.truth_tag_y_m - ey;
-      const double pxx = ekf.pxx(), pxy = ekf.pxy(), pyy = ekf.pyy(), det = pxx * pyy - pxy * pxy;
-      se += e1 * e1 + e2 * e2;
-      nees += (pyy * e1 * e1 - 2 * pxy * e1 * e2 + pxx * e2 * e2) / det;
-      errs.push_back(std::sqrt(e1 * e1 + e2 * e2));
-      air_s += st.dt_s;
-      ++r.airborne_steps;
-    }
-    if (keep_log)
-      r.log.push_back({st.t_s, st.truth_airborne ? 1 : 0, st.truth_tag_x_m, st.truth_tag_y_m, ex, ey, ekf.pxx(), ekf.pxy(),
-                       ekf.pyy(), ekf.vx(), ekf.vy(), ekf.bx(), ekf.by(), st.tag_z_m, st.truth_z_m});
+    score.step(st, {st.t_s, 0, 0, 0, ex, ey, ekf.pxx(), ekf.pxy(), ekf.pyy(), ekf.vx(), ekf.vy(), ekf.bx(), ekf.by(), st.tag_z_m, 0});
   }
-  if (r.airborne_steps == 0) throw InputError(in.flight, "", "no airborne step to score", "a flight above 0.3 m for a while");
-  r.rmse_m = std::sqrt(se / static_cast<double>(r.airborne_steps));
-  r.nees = nees / static_cast<double>(r.airborne_steps);
-  std::sort(errs.begin(), errs.end());
-  r.p95_err_m = quantile_sorted(errs, 0.95);
-  r.max_err_m = errs.back();
-  r.airborne_s = air_s;
-  r.duration_s = in.steps.back().t_s - in.takeoff_s;
+  score.finish();
   r.tdoa_downweighted = static_cast<int64_t>(rc.downweighted);
   r.tdoa_recovered = static_cast<int64_t>(rc.recovered);
-  // Residuals against the truth per pair: the sensor's error, airborne, impossible values already dropped.
-  std::map<std::string, std::vector<double>> res;
-  std::vector<double> all;
-  for (const TdoaInput& d : in.tdoa)
-    if (d.truth_airborne) {
-      res[pair_key(in, d)].push_back(d.truth_residual_m);
-      all.push_back(d.truth_residual_m);
-    }
-  for (auto& [k, v] : res) r.pairs[k] = pair_stats(std::move(v));
-  r.all_pairs = pair_stats(std::move(all));
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;
 }
@@ -203,7 +214,8 @@ std::string result_json(const Scenario& s, const FlightResult& r) {
   o.precision(10);
   o << "{\n  \"flight\": \"" << esc(r.flight) << "\",\n  \"source\": \"" << r.source << "\",\n";
   if (r.source == "twin") o << "  \"seed\": " << r.seed << ",\n";
-  o << "  \"robust\": \"" << p.robust << "\",\n  \"flow\": \"" << p.flow << "\",\n  \"height_source\": \"" << esc(in.height_source)
+  o << "  \"estimator\": \"" << esc(r.estimator) << "\",\n  \"robust\": \"" << p.robust << "\",\n  \"flow\": \"" << p.flow
+    << "\",\n  \"height_source\": \"" << esc(r.height_source)
     << "\",\n  \"channel\": \"" << p.channel << "\",\n  \"rmse_m\": " << r.rmse_m << ",\n  \"nees\": " << r.nees
     << ",\n  \"p95_err_m\": " << r.p95_err_m << ",\n  \"max_err_m\": " << r.max_err_m << ",\n  \"airborne_s\": " << r.airborne_s
     << ",\n  \"takeoff_s\": " << r.takeoff_s << ",\n  \"filter_s\": " << r.duration_s << ",\n  \"steps\": " << r.steps
@@ -213,7 +225,10 @@ std::string result_json(const Scenario& s, const FlightResult& r) {
     << ",\n  \"tdoa_rejected\": " << r.tdoa_rejected << ",\n  \"tdoa_downweighted\": " << r.tdoa_downweighted
     << ",\n  \"tdoa_recovered\": " << r.tdoa_recovered << ",\n  \"tof_invalid\": " << in.tof_invalid
     << ",\n  \"flow_applied\": " << r.flow_applied << ",\n  \"flow_rejected\": " << r.flow_rejected
-    << ",\n  \"flow_dropped\": " << r.flow_dropped << ",\n  \"residual_all\": ";
+    << ",\n  \"flow_dropped\": " << r.flow_dropped;
+  if (r.estimator == "crazyflie") o << ",\n  \"tof_applied\": " << r.tof_applied << ",\n  \"tof_dropped\": " << r.tof_dropped
+      << ",\n  \"filter_resets\": " << r.filter_resets;
+  o << ",\n  \"residual_all\": ";
   stats_json(o, r.all_pairs);
   o << ",\n  \"residual_per_pair\": {";
   bool first = true;
@@ -243,9 +258,9 @@ std::string result_log_csv(const FlightResult& r) {
 std::string result_table(const FlightResult& r) {
   char b[512];
   std::snprintf(b, sizeof b,
-                "%s (%s): rmse %.4f m  nees %.3f  p95 |e| %.3f m  airborne %.1f s  tdoa applied %lld rejected %lld  "
+                "%s (%s, %s): rmse %.4f m  nees %.3f  p95 |e| %.3f m  airborne %.1f s  tdoa applied %lld rejected %lld  "
                 "flow applied %lld  residual median %.3f MAD-sigma %.3f m\n",
-                r.flight.c_str(), r.source.c_str(), r.rmse_m, r.nees, r.p95_err_m, r.airborne_s,
+                r.flight.c_str(), r.source.c_str(), r.estimator.c_str(), r.rmse_m, r.nees, r.p95_err_m, r.airborne_s,
                 static_cast<long long>(r.tdoa_applied), static_cast<long long>(r.tdoa_rejected),
                 static_cast<long long>(r.flow_applied), r.all_pairs.median_m, r.all_pairs.mad_sigma_m);
   return b;

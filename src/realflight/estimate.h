@@ -28,11 +28,14 @@ struct PairStats {
 
 struct FlightResult {
   std::string flight, source;
+  std::string estimator = "uwbsim";  // the preference: the agent's EKF, or crazyflie (crazyflie_replay.h)
+  std::string height_source;         // what gave the filter its height
   uint64_t seed = 0;  // twin only
   double rmse_m = 0, nees = 0, p95_err_m = 0, max_err_m = 0, airborne_s = 0, takeoff_s = 0, duration_s = 0;
   int64_t steps = 0, airborne_steps = 0;
   int64_t tdoa_applied = 0, tdoa_rejected = 0, tdoa_downweighted = 0, tdoa_recovered = 0;
   int64_t flow_applied = 0, flow_rejected = 0, flow_dropped = 0;
+  int64_t tof_applied = 0, tof_dropped = 0, filter_resets = 0;  // estimator=crazyflie only (ToF, supervisor resets)
   const Inputs* inputs = nullptr;
   std::map<std::string, PairStats> pairs;  // "idA-idB"
   PairStats all_pairs;
@@ -43,6 +46,33 @@ struct FlightResult {
 
 /// Runs `in` through the EKF of the scenario's preferences. Throws RunDiverged on a non-finite estimate.
 FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log);
+
+/// The scores of issue 19, the same for every estimator replayed on a flight (the agent's EKF here, the
+/// drone's own filter in crazyflie_replay.cpp): after each of `in`'s steps the estimated tag position and
+/// its horizontal covariance against the truth at the tag while airborne (the truth body z > 0.3 m).
+class FlightScorer {
+ public:
+  FlightScorer(const Inputs& in, bool keep_log, FlightResult& r) : in_(in), keep_log_(keep_log), r_(r) {
+    r_.flight = in.flight;
+    r_.source = in.source;
+    r_.inputs = &in;
+    r_.takeoff_s = in.takeoff_s;
+    r_.height_source = in.height_source;
+  }
+  /// The estimate after step `st`: `row`'s est_*, covariance, velocity, bias and tag_z_m (its truth
+  /// fields are set here). Throws RunDiverged on a non-finite estimate.
+  void step(const StepInput& st, LogRow row);
+  /// RMSE, NEES, the 95th percentile and maximum of |e|, airborne time, the TDOA residuals per pair.
+  /// Throws InputError when no step was airborne.
+  void finish();
+
+ private:
+  const Inputs& in_;
+  bool keep_log_;
+  FlightResult& r_;
+  double se_ = 0, nees_ = 0, air_s_ = 0;
+  std::vector<double> errs_;
+};
 
 /// Statistics of a sample (sorts it).
 PairStats pair_stats(std::vector<double> r);

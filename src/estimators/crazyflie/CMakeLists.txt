@@ -65,8 +65,9 @@ if(EXISTS ${UWBSIM_CF_FIXTURE})
   set_target_properties(crazyflie_fw_step PROPERTIES C_STANDARD 11 C_EXTENSIONS ON POSITION_INDEPENDENT_CODE ON)
 
   # Our side: one agent's filter with the estimator task's loop (cf_core.c: upstream's headers are C
-  # only), the lifting, the estimator behind the seam and its registration (crazyflie.cpp).
-  add_library(uwbsim_crazyflie STATIC cf_core.c cf_filter.cpp lift.cpp crazyflie_estimator.cpp crazyflie.cpp)
+  # only), the lifting, the estimator behind the seam and its registration (crazyflie.cpp), and a
+  # recorded real flight's replay (recorded.cpp, for --real-flight).
+  add_library(uwbsim_crazyflie STATIC cf_core.c cf_filter.cpp lift.cpp crazyflie_estimator.cpp crazyflie.cpp recorded.cpp)
   target_compile_definitions(uwbsim_crazyflie PUBLIC UWBSIM_HAVE_CRAZYFLIE)
   target_include_directories(uwbsim_crazyflie PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   # uwbsim_core links this part (the registry calls uwbsim_register_estimator_crazyflie) and this part
@@ -74,9 +75,10 @@ if(EXISTS ${UWBSIM_CF_FIXTURE})
   target_link_libraries(uwbsim_crazyflie PUBLIC crazyflie_fw_step crazyflie_kalman uwbsim_core Threads::Threads)
   set_target_properties(uwbsim_crazyflie PROPERTIES C_STANDARD 11 C_EXTENSIONS ON)
 else()
-  # Without the fixture the plug-in is still there and refuses to run, naming the fixture.
+  # Without the fixture the plug-in (and the recorded flight's replay) is still there and refuses to run,
+  # naming the fixture.
   message(WARNING "estimator=crazyflie is not built: no fixture at ${UWBSIM_CF_FIXTURE} (set UWBSIM_CF_FIXTURE)")
-  add_library(uwbsim_crazyflie STATIC crazyflie.cpp)
+  add_library(uwbsim_crazyflie STATIC crazyflie.cpp recorded.cpp)
   target_link_libraries(uwbsim_crazyflie PUBLIC uwbsim_core)
 endif()
 target_include_directories(uwbsim_crazyflie PRIVATE ${CMAKE_SOURCE_DIR}/src)
