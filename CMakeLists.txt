@@ -73,6 +73,7 @@ endforeach()
 # outputs. It never links the observers (live view, telemetry): the app wires those (uwbsim_app).
 add_library(uwbsim_core STATIC
   src/core/params.cpp
+  src/core/obstacles_text.cpp
   src/core/plugins.cpp
   src/core/scenario.cpp
   src/agent/agent.cpp
@@ -111,6 +112,7 @@ add_library(uwbsim_core STATIC
   src/io/paths.cpp
   src/io/flight_log.cpp
   src/io/xml_file.cpp
+  src/io/params_file.cpp
   src/replay/replay.cpp
   src/realflight/flight.cpp
   src/realflight/attitude.cpp

@@ -195,8 +195,18 @@ struct ParamInfo {
   bool has_range = false;
 };
 const std::vector<ParamInfo>& param_table();
+/// The description of one preference; nullptr when `key` is not one.
+const ParamInfo* param_info(const std::string& key);
+/// The defaults a preferences file is read over (today's built-in anchors).
+Params default_params();
+/// Sets one preference from its text (as written in the XML or after --set key=) and remembers
+/// `where` for later messages. Throws InputError naming `where` and `key`.
+void set_param(Params& p, const std::string& key, const std::string& value, const std::string& where);
+/// errors=<name>: every preference of conf/errors/<name>.xml (the data root's) applied in file order,
+/// so later settings override it. Defined in src/io/params_file.cpp (it reads a file).
+void apply_errors_preset(Params& p, const std::string& name, const std::string& where);
 
-/// Loads an XML preferences file over the defaults. Throws InputError.
+/// Loads an XML preferences file over the defaults. Throws InputError. (src/io/params_file.cpp)
 Params load_params_file(const std::string& path);
 /// Applies "key=value" from the command line. Throws InputError.
 void apply_override(Params& p, const std::string& assignment, const std::string& where);

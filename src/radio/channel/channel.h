@@ -49,7 +49,7 @@ ChannelLaws load_channel_laws(const std::string& path);
 /// Adds the placement laws of a file written by scripts/channel/fit_persistent.py to `laws` (issue 20).
 void load_placement_laws(const std::string& path, ChannelLaws& laws);
 
-// Obstacles are uwbsim::Obstacle (uwbsim/params.h): preferences, parsed by obstacles.h.
+// Obstacles are uwbsim::Obstacle (uwbsim/params.h): preferences, parsed by core/obstacles_text.h and obstacles.h.
 
 /// Settings of the channel that are preferences rather than fitted values.
 struct ChannelSettings {
