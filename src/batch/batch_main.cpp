@@ -77,133 +77,161 @@ struct InheritedLock {
   }
 };
 
+// What the command line asks for (parse), then the run (run_batch): the simulator's split (app/cli.h).
+struct BatchRequest {
+  uwbsim::batch::BaseConfig base;
+  std::string jobs_path, out_path = "-", progress = "auto", name;
+  long threads = static_cast<long>(std::thread::hardware_concurrency());
+  long done_before = 0;
+  bool check = false, list_inputs = false, list_columns = false;
+  bool help = false, list_keys = false;
+};
+
+BatchRequest parse_batch_cli(int argc, char** argv, InheritedLock& lock) {
+  BatchRequest q;
+  bool conf_given = false;
+  auto value = [&](int& i, const char* opt) -> std::string {
+    if (i + 1 >= argc) throw InputError("command line", opt, "missing value", std::string("a value after ") + opt);
+    return argv[++i];
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      q.help = true;
+      return q;
+    } else if (a == "--list-keys") {
+      q.list_keys = true;
+      return q;
+    } else if (a == "--jobs") {
+      q.jobs_path = value(i, "--jobs");
+    } else if (a == "--out") {
+      q.out_path = value(i, "--out");
+    } else if (a == "--conf") {
+      q.base.conf = value(i, "--conf");
+      conf_given = true;
+    } else if (a == "--set") {
+      q.base.sets.push_back(value(i, "--set"));
+    } else if (a == "--threads") {
+      q.threads = parse_count(value(i, "--threads"), "--threads", 1);
+    } else if (a == "--progress") {
+      q.progress = value(i, "--progress");
+      if (q.progress != "auto" && q.progress != "on" && q.progress != "off")
+        throw InputError("command line", "--progress", "'" + q.progress + "'", "auto, on or off");
+    } else if (a == "--done-before") {
+      q.done_before = parse_count(value(i, "--done-before"), "--done-before", 0);
+    } else if (a == "--name") {
+      q.name = value(i, "--name");
+    } else if (a == "--lock-fd") {
+      lock.fd = parse_count(value(i, "--lock-fd"), "--lock-fd", 0);
+    } else if (a == "--lock-file") {
+      lock.path = value(i, "--lock-file");
+    } else if (a == "--check") {
+      q.check = true;
+    } else if (a == "--list-inputs") {
+      q.list_inputs = true;
+    } else if (a == "--list-columns") {
+      q.list_columns = true;
+    } else {
+      throw InputError("command line", a, "unknown option or extra argument", "an option listed by --help");
+    }
+  }
+  if (q.jobs_path.empty()) throw InputError("command line", "--jobs", "no job table given", "--jobs FILE or --jobs -");
+  if (q.list_inputs && !q.check) throw InputError("command line", "--list-inputs", "given without --check", "--check --list-inputs");
+  if (q.list_columns && !q.check) throw InputError("command line", "--list-columns", "given without --check", "--check --list-columns");
+  // Like the simulator: without --conf, the source tree's preferences (found from the binary), so
+  // swarmulator-batch runs from any folder; else conf/parameters.xml under the working directory.
+  if (!conf_given) {
+    const std::string root = uwbsim::data_root();
+    if (!root.empty()) q.base.conf = root + "/conf/parameters.xml";
+  }
+  if (q.threads < 1) q.threads = 1;
+  return q;
+}
+
+// The results table opened for appending, its header written when it is new. The table is not an
+// output transaction (src/io/outputs.h): rows are flushed as runs finish so that an interrupted sweep
+// keeps them and `sweep.sh --resume` carries on (docs/sweeps.md). What is checked first leaves an
+// existing table untouched on a mismatch.
+std::FILE* open_results_table(const std::string& out_path, const std::string& out_name, const std::string& header_line) {
+  std::FILE* out = stdout;
+  if (out_path != "-") {
+    uwbsim::check_output_path(out_path, "--out");  // the simulator's check: a folder, no folder, not writable
+    std::ifstream old(out_path, std::ios::binary);
+    if (old) {
+      std::string content((std::istreambuf_iterator<char>(old)), std::istreambuf_iterator<char>());
+      if (!content.empty()) {
+        const std::string first = content.substr(0, content.find('\n'));
+        if (first != header_line && first != header_line + "\r")
+          throw InputError(out_path, "", "the existing table has another header ('" + first + "')", "'" + header_line + "'");
+        if (content.back() != '\n')
+          throw InputError(out_path, "", "ends in a partial row", "a table of complete lines (scripts/sweep.sh --resume repairs it)");
+      }
+    }
+    out = std::fopen(out_path.c_str(), "a");
+    if (!out)
+      throw InputError(out_path, "", std::string("cannot open the results table for appending: ") + std::strerror(errno),
+                       "a writable path");
+  }
+  if (out == stdout || std::ftell(out) == 0) {
+    errno = 0;
+    if (std::fprintf(out, "%s\n", header_line.c_str()) < 0 || std::fflush(out) != 0)
+      throw uwbsim::OutputError(out_name, std::string("cannot write the results table: ") + std::strerror(errno ? errno : EIO));
+  }
+  return out;
+}
+
+int run_batch(const BatchRequest& q) {
+  const uwbsim::Params p = uwbsim::batch::load_base(q.base);
+  uwbsim::batch::JobTable t;
+  if (q.jobs_path == "-") {
+    t = uwbsim::batch::read_jobs(std::cin, q.name.empty() ? "job table (standard input)" : q.name, p);
+  } else {
+    std::ifstream in(q.jobs_path);
+    if (!in) throw InputError(q.jobs_path, "", "cannot open the job table", "a readable CSV file");
+    t = uwbsim::batch::read_jobs(in, q.name.empty() ? q.jobs_path : q.name, p);
+  }
+  std::vector<std::string> header = t.columns;
+  for (const std::string& c : uwbsim::batch::result_columns(t.oracle)) header.push_back(c);
+  const std::string header_line = uwbsim::batch::csv_line(header);
+  if (q.check) {
+    std::printf("%zu jobs OK\n", t.rows.size());
+    if (q.list_columns) std::printf("%s\n", header_line.c_str());
+    if (q.list_inputs) {
+      std::printf("%s\n", q.base.conf.c_str());
+      for (const std::string& f : t.inputs) std::printf("%s\n", f.c_str());
+    }
+    return 0;
+  }
+  const std::string out_name = q.out_path == "-" ? "standard output" : q.out_path;
+  std::FILE* out = open_results_table(q.out_path, out_name, header_line);
+  uwbsim::batch::RunnerOptions opt;
+  opt.threads = static_cast<int>(q.threads);
+  opt.progress_tty = isatty(2) != 0;
+  opt.progress = q.progress == "on" || (q.progress == "auto" && opt.progress_tty);
+  opt.done_before = static_cast<size_t>(q.done_before);
+  opt.out_name = out_name;
+  uwbsim::batch::run_jobs(p, t, opt, out, stderr);
+  errno = 0;
+  if (out != stdout && std::fclose(out) != 0)
+    throw uwbsim::OutputError(out_name, std::string("cannot close the results table: ") + std::strerror(errno ? errno : EIO));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   InheritedLock lock;
   try {
-    uwbsim::batch::BaseConfig base;
-    bool conf_given = false;
-    std::string jobs_path, out_path = "-", progress = "auto", name;
-    long threads = static_cast<long>(std::thread::hardware_concurrency());
-    long done_before = 0;
-    bool check = false, list_inputs = false, list_columns = false;
-    auto value = [&](int& i, const char* opt) -> std::string {
-      if (i + 1 >= argc) throw InputError("command line", opt, "missing value", std::string("a value after ") + opt);
-      return argv[++i];
-    };
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      if (a == "--help" || a == "-h") {
-        std::fputs(kUsage, stdout);
-        return 0;
-      } else if (a == "--list-keys") {
-        for (const uwbsim::ParamInfo& p : uwbsim::param_table()) std::printf("%s\n", p.key.c_str());
-        return 0;
-      } else if (a == "--jobs") {
-        jobs_path = value(i, "--jobs");
-      } else if (a == "--out") {
-        out_path = value(i, "--out");
-      } else if (a == "--conf") {
-        base.conf = value(i, "--conf");
-        conf_given = true;
-      } else if (a == "--set") {
-        base.sets.push_back(value(i, "--set"));
-      } else if (a == "--threads") {
-        threads = parse_count(value(i, "--threads"), "--threads", 1);
-      } else if (a == "--progress") {
-        progress = value(i, "--progress");
-        if (progress != "auto" && progress != "on" && progress != "off")
-          throw InputError("command line", "--progress", "'" + progress + "'", "auto, on or off");
-      } else if (a == "--done-before") {
-        done_before = parse_count(value(i, "--done-before"), "--done-before", 0);
-      } else if (a == "--name") {
-        name = value(i, "--name");
-      } else if (a == "--lock-fd") {
-        lock.fd = parse_count(value(i, "--lock-fd"), "--lock-fd", 0);
-      } else if (a == "--lock-file") {
-        lock.path = value(i, "--lock-file");
-      } else if (a == "--check") {
-        check = true;
-      } else if (a == "--list-inputs") {
-        list_inputs = true;
-      } else if (a == "--list-columns") {
-        list_columns = true;
-      } else {
-        throw InputError("command line", a, "unknown option or extra argument", "an option listed by --help");
-      }
-    }
-    if (jobs_path.empty()) throw InputError("command line", "--jobs", "no job table given", "--jobs FILE or --jobs -");
-    // Like the simulator: without --conf, the source tree's preferences (found from the binary), so
-    // swarmulator-batch runs from any folder; else conf/parameters.xml under the working directory.
-    if (!conf_given) {
-      const std::string root = uwbsim::data_root();
-      if (!root.empty()) base.conf = root + "/conf/parameters.xml";
-    }
-    if (threads < 1) threads = 1;
-
-    const uwbsim::Params p = uwbsim::batch::load_base(base);
-    uwbsim::batch::JobTable t;
-    if (jobs_path == "-") {
-      t = uwbsim::batch::read_jobs(std::cin, name.empty() ? "job table (standard input)" : name, p);
-    } else {
-      std::ifstream in(jobs_path);
-      if (!in) throw InputError(jobs_path, "", "cannot open the job table", "a readable CSV file");
-      t = uwbsim::batch::read_jobs(in, name.empty() ? jobs_path : name, p);
-    }
-    if (list_inputs && !check) throw InputError("command line", "--list-inputs", "given without --check", "--check --list-inputs");
-    if (list_columns && !check) throw InputError("command line", "--list-columns", "given without --check", "--check --list-columns");
-    std::vector<std::string> header = t.columns;
-    for (const std::string& c : uwbsim::batch::result_columns(t.oracle)) header.push_back(c);
-    const std::string header_line = uwbsim::batch::csv_line(header);
-    if (check) {
-      std::printf("%zu jobs OK\n", t.rows.size());
-      if (list_columns) std::printf("%s\n", header_line.c_str());
-      if (list_inputs) {
-        std::printf("%s\n", base.conf.c_str());
-        for (const std::string& f : t.inputs) std::printf("%s\n", f.c_str());
-      }
+    const BatchRequest q = parse_batch_cli(argc, argv, lock);
+    if (q.help) {
+      std::fputs(kUsage, stdout);
       return 0;
     }
-
-    std::FILE* out = stdout;
-    if (out_path != "-") {
-      uwbsim::check_output_path(out_path, "--out");  // the simulator's check: a folder, no folder, not writable
-      // Appending: check what is there first, so a mismatch leaves the table untouched.
-      std::ifstream old(out_path, std::ios::binary);
-      if (old) {
-        std::string content((std::istreambuf_iterator<char>(old)), std::istreambuf_iterator<char>());
-        if (!content.empty()) {
-          const std::string first = content.substr(0, content.find('\n'));
-          if (first != header_line && first != header_line + "\r")
-            throw InputError(out_path, "", "the existing table has another header ('" + first + "')", "'" + header_line + "'");
-          if (content.back() != '\n')
-            throw InputError(out_path, "", "ends in a partial row", "a table of complete lines (scripts/sweep.sh --resume repairs it)");
-        }
-        if (content.empty()) old.close();
-      }
-      out = std::fopen(out_path.c_str(), "a");
-      if (!out)
-        throw InputError(out_path, "", std::string("cannot open the results table for appending: ") + std::strerror(errno),
-                         "a writable path");
+    if (q.list_keys) {
+      for (const uwbsim::ParamInfo& p : uwbsim::param_table()) std::printf("%s\n", p.key.c_str());
+      return 0;
     }
-    const std::string out_name = out_path == "-" ? "standard output" : out_path;
-    if (out == stdout || std::ftell(out) == 0) {
-      errno = 0;
-      if (std::fprintf(out, "%s\n", header_line.c_str()) < 0 || std::fflush(out) != 0)
-        throw uwbsim::OutputError(out_name, std::string("cannot write the results table: ") + std::strerror(errno ? errno : EIO));
-    }
-    uwbsim::batch::RunnerOptions opt;
-    opt.threads = static_cast<int>(threads);
-    opt.progress_tty = isatty(2) != 0;
-    opt.progress = progress == "on" || (progress == "auto" && opt.progress_tty);
-    opt.done_before = static_cast<size_t>(done_before);
-    opt.out_name = out_name;
-    uwbsim::batch::run_jobs(p, t, opt, out, stderr);
-    errno = 0;
-    if (out != stdout && std::fclose(out) != 0)
-      throw uwbsim::OutputError(out_name, std::string("cannot close the results table: ") + std::strerror(errno ? errno : EIO));
-    return 0;
+    return run_batch(q);
   } catch (const InputError& e) {
     std::fprintf(stderr, "swarmulator-batch: %s\n", e.what());
     return uwbsim::kExitBadInput;
