@@ -31,7 +31,25 @@
  * replay window (cnt.replayed), then decode and plausibility
  * (cnt.implausible: an authentic frame with contents no honest peer in the
  * configured area sends, uwb_plausible_t). Without a key the engine does not
- * range (uwb_peer_twr_set_auth). */
+ * range (uwb_peer_twr_set_auth).
+ *
+ * Broadcast (cfg.protocol = UWB_PROTOCOL_BROADCAST, issue 23): instead of the
+ * TDMA schedule every agent sends one frame per cfg.period_ms, built and read
+ * by the shared swarm-ranging code (uwb_swarm_ranging.h, the simulator's
+ * src/radio/airtime/ runs the same C): a delayed transmission whose departure
+ * time the frame carries, with the receiver left on after it
+ * (dwWaitForResponse), the next instant from uwb_sr_next_tx (adaptive
+ * back-off, guard UWB_BCAST_GUARD_US as in the simulator), kept in the radio's
+ * clock so the 1 ms task tick never shifts the period. Every range a frame
+ * gives goes through the same scheme step as a TDMA range (uwb_range_step
+ * with the estimate and covariance the frame carried), at most cfg.rate_hz of
+ * them per second (a bucket of one, as the simulator's bcast_fuse_hz; the
+ * rest counted in cnt.unfused). The table, the rotation and every refusal are
+ * the shared code's (uwb_sr_t.counts); refusals also count in the engine's
+ * nForged / nReplay / nImplaus / nBadFrm. The frame counter is the engine's
+ * (its persistent reservation), the key the engine's. Pairwise (a joint
+ * update of two filters bound to one unicast exchange) is refused with it:
+ * docs/ranging.md. Storage: a uwb_sr_t the caller provides. */
 #ifndef UWB_PEER_TWR_H
 #define UWB_PEER_TWR_H
 
@@ -46,6 +64,7 @@
 #include "uwb_range_step.h"
 #include "uwb_schedule.h"
 #include "uwb_scheme.h"
+#include "uwb_swarm_ranging.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -95,6 +114,27 @@ extern "C" {
 #define UWB_TWR_RX_BUF_BYTES 128u       /* longest frame accepted */
 #define UWB_REPORT_TIMEOUT_US 3000u    /* Final sent -> Report must have arrived */
 #define UWB_REPORT_TX_TIMEOUT_US 2000u /* Report programmed -> its sent interrupt */
+/* cfg.protocol (uwbB.protocol) */
+#define UWB_PROTOCOL_TDMA 0u
+#define UWB_PROTOCOL_BROADCAST 1u
+#define UWB_BCAST_DEFAULT_PERIOD_MS 50u /* the simulator's bcast_period_ms default */
+/* The task wakes this long before its frame's programmed instant: one 1 ms
+ * tick of wake-up jitter, reading the estimate, SipHash over the frame and
+ * its 124 B over SPI (~60 us at 21 MHz), with UWB_FINAL_MIN_LEAD_US left.
+ * From programming to departure the chip does not receive (0.3-1.3 ms of a
+ * period, the cost of the tick). */
+#define UWB_BCAST_TX_LEAD_US 1300u
+/* uwb_sr_next_tx's guard: the simulator's two air times of a full frame
+ * (124 B + FCS at 6.8 Mbps with 128 preamble symbols: 314 us) plus the
+ * lead, during which our chip does not receive: a neighbour whose frame falls
+ * there is not heard, and our frame falls in its lead when its instant
+ * follows ours as closely (measured on the fakes with the simulator's guard
+ * alone: pairs of 16 drones whose instants were 0.3-1.3 ms apart never
+ * ranged). N drones need N x 1.93 ms of a period free of it: 31 ms of 50 at
+ * N = 16; at N = 32 a period of 75 ms (firmware/README.md). */
+#define UWB_BCAST_GUARD_US (UWB_BCAST_TX_LEAD_US + 628u)
+/* A neighbour unheard for this many periods leaves the table (the simulator's 4). */
+#define UWB_BCAST_AGE_PERIODS 4u
 
 typedef struct {
   /* Own 2-D estimate with covariance and height; false if there is none yet. */
@@ -120,6 +160,8 @@ typedef struct {
   float rate_hz;        /* requested ranges/s per agent, clamped by the budget */
   float sigma_twr_m;    /* TWR noise the scheme assumes */
   uint32_t antenna_delay_ticks;
+  uint8_t protocol;     /* UWB_PROTOCOL_TDMA (0, default) or UWB_PROTOCOL_BROADCAST */
+  uint16_t period_ms;   /* broadcast: period of our frame, UWB_SR_MIN_PERIOD_MS..UWB_SR_MAX_PERIOD_MS (TDMA: unused) */
 } uwb_peer_twr_config_t;
 
 typedef enum {
@@ -129,7 +171,8 @@ typedef enum {
   UWB_TWR_SEND_FINAL,  /* initiator: delayed Final programmed */
   UWB_TWR_WAIT_FINAL,  /* responder: Answer out, Final expected */
   UWB_TWR_WAIT_REPORT, /* pairwise requester: Final out, Report expected */
-  UWB_TWR_SEND_REPORT  /* pairwise responder: Report being sent */
+  UWB_TWR_SEND_REPORT, /* pairwise responder: Report being sent */
+  UWB_TWR_BCAST_TX     /* broadcast: our delayed frame programmed, not yet sent */
 } uwb_twr_phase_t;
 
 typedef struct {
@@ -162,6 +205,10 @@ typedef struct {
   uint32_t old_version;    /* frames of wire version 1/2 (no authentication) */
   uint32_t unexpected;     /* frames for us no exchange awaits (not checkable, dropped) */
   uint32_t ctr_exhausted;  /* frames not sent: the counter reservation is used up */
+  /* broadcast */
+  uint32_t unfused;        /* ranges obtained but not fused: beyond rate_hz per second (bucket of one) */
+  uint32_t table_full;     /* frames of a new sender refused: neighbour table full (uwb_sr_t) */
+  uint32_t other_protocol; /* frames of the other protocol (TDMA frames in broadcast, or the reverse): ignored */
 } uwb_peer_twr_counters_t;
 
 /* Authentication state of one engine (uwb_auth.h). */
@@ -244,6 +291,13 @@ typedef struct {
   uwb_pw_link_t *pw; /* NULL: scheme 4 (pairwise) is refused as invalid */
   uwb_peer_auth_t auth;
   uwb_plausible_t plaus; /* what a peer may claim (uwb_peer_msg.h); defaults at init */
+  /* broadcast (issue 23) */
+  uwb_sr_t *sr;              /* NULL: broadcast refused as invalid */
+  uint64_t bc_wake_us;       /* MCU time to program our next frame (its instant - UWB_BCAST_TX_LEAD_US) */
+  uint64_t bc_next_ticks;    /* its instant in the radio's clock (40 bits) */
+  uint64_t bc_token_us;      /* rate cap: time of the last refill */
+  float bc_tokens;           /* rate cap: ranges that may be fused now (<= 1) */
+  uint32_t bc_rnd;           /* xorshift32 state: start phase and back-off draws */
 } uwb_peer_twr_t;
 
 /* Bind to a configured DW1000 (libdw1000 dwInit/dwConfigure done by the
@@ -253,6 +307,9 @@ void uwb_peer_twr_init(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_op
 /* The same with storage for the pairwise scheme (pw may be NULL). */
 void uwb_peer_twr_init_pw(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_ops_t *ops, void *ops_ctx,
                           const uwb_peer_twr_config_t *cfg, uint64_t now_us, uwb_pw_link_t *pw);
+/* The same with storage for the broadcast protocol too (sr may be NULL). */
+void uwb_peer_twr_init_ex(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_ops_t *ops, void *ops_ctx,
+                          const uwb_peer_twr_config_t *cfg, uint64_t now_us, uwb_pw_link_t *pw, uwb_sr_t *sr);
 
 /* Apply a (possibly changed) configuration in flight: scheme changes take
  * effect on the next range, enable/rate/ids abort the exchange in progress

@@ -22,7 +22,11 @@
 extern "C" {
 #endif
 
-#define UWB_MAX_AGENTS 16u
+/* Largest swarm deck B takes (either protocol): 32, the broadcast protocol's
+ * neighbour table (UWB_SR_MAX_NEIGHBOURS, uwb_swarm_ranging.h). TDMA's
+ * per-peer state (uwb_peer_twr_t.peers, auth.rx, 32 B a peer) and the lost
+ * mask (32 bits) are sized by it; the Poll carries n_agents in 6 bits. */
+#define UWB_MAX_AGENTS 32u
 #define UWB_NO_TARGET 0xFFu
 #define UWB_BUDGET_FRAMES_PER_S 400.0f
 #define UWB_FRAMES_PER_EXCHANGE 3u
@@ -36,7 +40,7 @@ extern "C" {
 #define UWB_PW_FRAMES_PER_EXCHANGE 4u
 #define UWB_PW_SLOT_MIN_US 6000u
 /* Lowest accepted rate: slot and round lengths stay far inside uint32 us
- * (n = 16 at 0.5 Hz: a 125 ms slot, a 2 s round). */
+ * (n = 32 at 0.5 Hz: a 62.5 ms slot, a 2 s round). */
 #define UWB_SCHEDULE_MIN_RATE_HZ 0.5f
 /* A lost peer is polled again on every UWB_PROBE_EVERY_CYCLES-th target cycle. */
 #define UWB_PROBE_EVERY_CYCLES 4u

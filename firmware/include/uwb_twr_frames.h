@@ -58,9 +58,12 @@ extern "C" {
 #define UWB_ANSWER_PW_FRAME_BYTES (UWB_ANSWER_PW_BYTES + UWB_AUTH_TRAILER_BYTES)
 #define UWB_POLL_PW_FRAME_BYTES (UWB_POLL_PW_BYTES + UWB_AUTH_TRAILER_BYTES) /* 125 */
 #define UWB_SLOT_US_MAX 0xFFFFFFu /* the Poll's 24-bit slot length */
-#define UWB_POLL_N_AGENTS_MASK 0x1Fu   /* n_agents <= 31 in the Poll's byte 9 */
+/* n_agents <= 63 in the Poll's byte 9 (6 bits since UWB_MAX_AGENTS = 32; up
+ * to 31 the byte reads as it did with 5 bits and bit 5 unused, so a Poll of a
+ * swarm of up to 31 is the same on the wire as before). */
+#define UWB_POLL_N_AGENTS_MASK 0x3Fu
 #define UWB_POLL_FLAG_UNRESOLVED 0x80u /* Poll-PW: REQ_A's UWB_PW_FLAG_UNRESOLVED */
-#define UWB_POLL_FLAG_UNUSED 0x60u
+#define UWB_POLL_FLAG_UNUSED 0x40u
 
 typedef struct {
   uint8_t sender_id, dest_id, seq;

@@ -28,10 +28,17 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # of 1,800 B of upstream's FreeRTOS heap (which is .bss either way: the heap's free space grew by
 # 1,800 B), and the pairwise exchange's working storage moved from that stack into static state:
 # measured 100,272 / 7,041 (+ 96 B of CCM for the task's control block).
+# Raised again for issue 23 (broadcast swarm ranging on deck B, UWB_MAX_AGENTS 16 -> 32): the shared
+# uwb_swarm_ranging.c (~3.7 KB) and its engine glue (uwbB.protocol 1) in flash, its table
+# (uwb_sr_t, 32 neighbours, 2,520 B) and TDMA's per-peer state for 16 more peers (16 x 32 B) in RAM:
+# measured before (main at 40d163b) 332,544 / 100,724 / 23,499 / 7,427, with it 338,412 / 103,820 /
+# 29,369 / 10,525 (+5,870 B app flash, +3,098 B RAM); the main stack left is 27,252 B (the deck's
+# interrupt path needs 464 B, `make firmware-stack`). Not taken: the table could share storage with
+# the pairwise factors (never both in use: pairwise is refused on broadcast), -2,520 B of RAM.
 FLASH_BUDGET=${FLASH_BUDGET:-344064}        # 336 KiB of the 1008 KiB upstream gives the app
-RAM_BUDGET=${RAM_BUDGET:-102400}            # 100 KiB of 128 KiB: the rest is main stack / ISR headroom
-APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-24576} # our code, params, logs, constants, the shared scheme code
-APP_RAM_BUDGET=${APP_RAM_BUDGET:-7680}      # our .data + .bss (engine state, SPI buffers, pairwise factors, deck-B stack)
+RAM_BUDGET=${RAM_BUDGET:-106496}            # 104 KiB of 128 KiB: the rest is main stack / ISR headroom
+APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-30720} # our code, params, logs, constants, the shared scheme and ranging code
+APP_RAM_BUDGET=${APP_RAM_BUDGET:-11264}     # our .data + .bss (engine state, SPI buffers, pairwise factors, broadcast table, deck-B stack)
 
 die() { echo "firmware-image: $*" >&2; exit 2; }
 [[ -f $fixture ]] || die "fixture not found: $fixture (expected ../shared/fixtures/ beside the repository, or pass the tarball)"

@@ -375,6 +375,16 @@ def main():
                 best, bp = w, p
         return fr + best, ["%s (%d, lib)" % (name, fr)] + bp
 
+    def removed_libcall(caller, name):
+        """A libgcc helper the call graph lists but the linked image has not at all, and the caller's
+        linked code (found by its name) never calls: GCC's -fcallgraph-info records a libcall when it
+        is first emitted (e.g. __aeabi_ldivmod beside __aeabi_uldivmod in uwb_sr_next_tx's 64-bit
+        modulo) and a later pass can remove it. Anything else stays an error."""
+        nonlocal lib
+        if lib is None:
+            lib = library_frames(elf)
+        return name.startswith("__aeabi_") and name not in lib and caller in lib and name not in lib[caller][1]
+
     def worst(title):
         # A function may be on the stack twice only across the fatal path (see FATAL): once outside
         # assertFail and once inside it, where a further assertFail is not followed.
@@ -407,6 +417,8 @@ def main():
         best, bp = 0, []
         for c in set(callees):
             hits = resolve(c) if c not in g.defined else [c]
+            if hits is None and removed_libcall(base, short(c)[1]):
+                continue
             if hits is None:
                 w, p = lib_worst(short(c)[1], [sname])
             else:

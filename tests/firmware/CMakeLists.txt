@@ -89,5 +89,8 @@ uwb_fw_test(test_uwb_deck_b_io2cs MAIN test_uwb_deck_b.cpp
             SOURCES ${UWB_DECK_B_SRC} ${UWB_FAKES_DIR}/fake_kalman_patched.c LIBS uwb_fw_twr uwb_fw_fakes
             DEFS ${UWB_DECK_B_DEFS} UWB_DECK_B_PINOUT=2 CONFIG_DECK_LOCO_SPI_SPEED_12MHZ=1)
 uwb_fw_test(test_uwb_deck_b_unpatched SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes DEFS FAKE_ESTIMATOR_UNPATCHED)
+# Issue 23: 16 firmware instances on broadcast (the deck-B driver and 15 engines).
+uwb_fw_test(test_uwb_swarm_broadcast SOURCES ${UWB_DECK_B_SRC} ${UWB_FAKES_DIR}/fake_kalman_patched.c
+            LIBS uwb_fw_twr uwb_fw_fakes DEFS ${UWB_DECK_B_DEFS})
 uwb_fw_test(test_uwb_deck_b_pins SOURCES ${UWB_DECK_B_SRC} LIBS uwb_fw_twr uwb_fw_fakes
             DEFS UWB_DECK_B_NO_RESET_PIN)

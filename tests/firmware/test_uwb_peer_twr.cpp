@@ -81,7 +81,9 @@ TEST(UwbPeerTwr, CorruptFramesAreRejectedNeverRanged) {
   s.RunForMs(4000);
   uint32_t bad = 0;
   for (int i = 0; i < 3; i++) {
-    bad += s[i].twr.cnt.bad_frames;
+    // refused by the length/type/sender checks or, past them, by the tag (a flipped sender
+    // id below UWB_MAX_AGENTS is caught by the tag)
+    bad += s[i].twr.cnt.bad_frames + s[i].twr.cnt.forged + s[i].twr.cnt.unexpected;
     for (const auto &m : s[i].fused) {
       const int j = m.anchorId;
       ASSERT_LT(j, 3);

@@ -289,7 +289,8 @@ NeesStats MonteCarlo(int trials, const TrialSpec &base) {
     for (int i = 0; i < spec.n; i++) {
       const auto &a = s[i];
       st.lost += a.pw.cnt.reports_lost;
-      st.bad += a.twr.cnt.bad_frames;
+      // a corrupted frame is refused by its length/type/sender checks or, past them, by its tag
+      st.bad += a.twr.cnt.bad_frames + a.twr.cnt.forged + a.twr.cnt.unexpected;
       st.resolved += a.pw.agent.count.resolved_committed + a.pw.agent.count.resolved_not;
       st.desync += a.pw.agent.count.desync;
       st.handoff_fail += a.pw.cnt.handoff_fail;
@@ -434,7 +435,7 @@ TEST(UwbSwarmPairwise, LostAndCorruptFramesAreCountedAndLeaveFiltersConsistent) 
     spec.drop = 0.10;
     spec.corrupt = 0.05;
     const NeesStats st = MonteCarlo(kTrials, spec);
-    std::printf("lossy air n=%d: mean NEES %.3f at 3 s; %u Reports lost, %u bad frames, %u pairs settled, %u NAKs, "
+    std::printf("lossy air n=%d: mean NEES %.3f at 3 s; %u Reports lost, %u frames refused, %u pairs settled, %u NAKs, "
                 "%u silent\n",
                 n, st.end, st.lost, st.bad, st.resolved, st.naks, st.silent);
     EXPECT_GT(st.lost, 0u);

@@ -50,6 +50,9 @@ static uwb_peer_twr_t twrB;
  * (no malloc). Main RAM: upstream fills the 64 KiB CCM to within ~0.6 KiB
  * at 2a18fc29, so it does not fit there (measured: firmware/README.md). */
 static uwb_pw_link_t pwB;
+/* The broadcast protocol's table (uwb_swarm_ranging.h, 32 neighbours),
+ * static like the factors (uwbB.protocol = 1). */
+static uwb_sr_t srB;
 static TaskHandle_t deckBTaskHandle;
 static bool isInit;
 STATIC_MEM_TASK_ALLOC(deckBTask, DECK_B_STACK_WORDS);
@@ -64,13 +67,16 @@ static uint8_t pNAgents = UWB_DECK_B_UNSET;
 static float pRateHz = UWB_DEFAULT_RATE_HZ;
 static float pSigmaTwrM = UWB_DEFAULT_SIGMA_TWR_M;
 static uint32_t pAntDelayTicks = UWB_DEFAULT_ANTENNA_DELAY_TICKS;
+static uint8_t pProtocol = UWB_PROTOCOL_TDMA;
+static uint16_t pPeriodMs = UWB_BCAST_DEFAULT_PERIOD_MS;
 
 /* Log mirrors (group uwbB) */
 static float logRateHz;
-static uint16_t logLostMask;
+static uint32_t logLostMask;
 static uint8_t logCovSrc;
 static float logPxyM2; /* the cross-term is in no upstream log: the ground tools read it here */
 static uint8_t logPhase;
+static uint8_t logNeighbours;
 static uint8_t health = UWB_DECK_B_NOT_INIT;
 static uint32_t nIrqStuck;
 static uint32_t nWatchdog;
@@ -259,6 +265,8 @@ static uwb_peer_twr_config_t paramsToConfig(void) {
       .rate_hz = pRateHz,
       .sigma_twr_m = pSigmaTwrM,
       .antenna_delay_ticks = pAntDelayTicks,
+      .protocol = pProtocol,
+      .period_ms = pPeriodMs,
   };
   return c;
 }
@@ -266,7 +274,8 @@ static uwb_peer_twr_config_t paramsToConfig(void) {
 static bool configChanged(const uwb_peer_twr_config_t *a, const uwb_peer_twr_config_t *b) {
   return a->enabled != b->enabled || a->scheme != b->scheme || a->agent_id != b->agent_id ||
          a->n_agents != b->n_agents || a->rate_hz != b->rate_hz || a->sigma_twr_m != b->sigma_twr_m ||
-         a->antenna_delay_ticks != b->antenna_delay_ticks;
+         a->antenna_delay_ticks != b->antenna_delay_ticks || a->protocol != b->protocol ||
+         a->period_ms != b->period_ms;
 }
 
 /* ---- swarm key and counters ---- */
@@ -405,8 +414,10 @@ void uwbDeckBTaskStep(void) {
     } else {
       if (health == UWB_DECK_B_UNCONFIGURED) health = twrB.auth.have_key ? UWB_DECK_B_OK : UWB_DECK_B_NO_KEY;
       if (!uwb_peer_twr_set_config(&twrB, &want, usecTimestamp())) {
-        DEBUG_PRINT("uwbB: invalid params (agentId %u nAgents %u rate %.1f), ranging stopped\n",
-                    (unsigned)want.agent_id, (unsigned)want.n_agents, (double)want.rate_hz);
+        DEBUG_PRINT("uwbB: invalid params (agentId %u nAgents %u rate %.1f protocol %u period %u scheme %u), "
+                    "ranging stopped\n",
+                    (unsigned)want.agent_id, (unsigned)want.n_agents, (double)want.rate_hz, (unsigned)want.protocol,
+                    (unsigned)want.period_ms, (unsigned)want.scheme);
       }
     }
     applied = want;
@@ -436,9 +447,13 @@ void uwbDeckBTaskStep(void) {
   uwb_peer_twr_on_timer(&twrB, usecTimestamp());
   healthProbe(usecTimestamp());
 
-  logRateHz = twrB.sched_valid && twrB.phase != UWB_TWR_DISABLED ? twrB.sched.rate_hz : 0.0f;
-  logLostMask = (uint16_t)uwb_peer_twr_lost_mask(&twrB);
+  /* Broadcast: ranges come at the period's rate; rateHz caps the ones fused. */
+  logRateHz = twrB.sched_valid && twrB.phase != UWB_TWR_DISABLED
+                  ? (twrB.cfg.protocol == UWB_PROTOCOL_BROADCAST ? twrB.cfg.rate_hz : twrB.sched.rate_hz)
+                  : 0.0f;
+  logLostMask = uwb_peer_twr_lost_mask(&twrB);
   logPhase = (uint8_t)twrB.phase;
+  logNeighbours = twrB.cfg.protocol == UWB_PROTOCOL_BROADCAST ? (uint8_t)uwb_sr_neighbours(&srB) : 0u;
 }
 
 static void deckBTask(void *parameters) {
@@ -477,7 +492,7 @@ static void deckBInit(DeckInfo *info) {
   }
 
   const uwb_peer_twr_config_t cfg = paramsToConfig();
-  uwb_peer_twr_init_pw(&twrB, &dwmB, &twrOpsB, NULL, &cfg, usecTimestamp(), &pwB);
+  uwb_peer_twr_init_ex(&twrB, &dwmB, &twrOpsB, NULL, &cfg, usecTimestamp(), &pwB, &srB);
   reserveCountersAtBoot();
   lastProbeUs = usecTimestamp();
 
@@ -516,6 +531,9 @@ void uwbDeckBHostPowerOn(void) {
   memset(&twrB, 0, sizeof twrB);
   memset(&dwmB, 0, sizeof dwmB);
   memset(&pwB, 0, sizeof pwB);
+  memset(&srB, 0, sizeof srB);
+  pProtocol = UWB_PROTOCOL_TDMA;
+  pPeriodMs = UWB_BCAST_DEFAULT_PERIOD_MS;
   deckBTaskHandle = NULL;
   isInit = false;
   pEnable = 1;
@@ -531,7 +549,7 @@ void uwbDeckBHostPowerOn(void) {
   lastProbeUs = 0;
   logRateHz = 0.0f;
   logLostMask = 0;
-  logCovSrc = logPhase = 0;
+  logCovSrc = logPhase = logNeighbours = 0;
   logPxyM2 = 0.0f;
   logKeyId = 0;
   ctrReserved = 0;
@@ -584,17 +602,25 @@ PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, enable, &pEnable)
  */
 PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, scheme, &pScheme)
 /**
- * @brief This agent's TDMA slot, 0 ... nAgents-1, unique in the swarm; 255 = unset (silent, default)
+ * @brief This agent's id (TDMA slot), 0 ... nAgents-1, unique in the swarm; 255 = unset (silent, default)
  */
 PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, agentId, &pAgentId)
 /**
- * @brief Swarm size N (2 ... 16), the same on every agent; 255 = unset (silent, default)
+ * @brief Swarm size N (2 ... 32; pairwise 2 ... 8), the same on every agent; 255 = unset (silent, default)
  */
 PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, nAgents, &pNAgents)
 /**
- * @brief Requested ranges per second per agent (Hz, >= 0.5), clamped to 400/(3 nAgents) (pairwise: 400/(4 nAgents))
+ * @brief Ranges per second per agent (Hz, >= 0.5): TDMA's rate, clamped to 400/(3 nAgents) (pairwise: 400/(4 nAgents)); broadcast: at most this many fused
  */
 PARAM_ADD(PARAM_FLOAT | PARAM_PERSISTENT, rateHz, &pRateHz)
+/**
+ * @brief Ranging protocol: 0 TDMA (default), 1 broadcast swarm ranging (one frame per periodMs, ranges to every neighbour; not with scheme 4)
+ */
+PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, protocol, &pProtocol)
+/**
+ * @brief Broadcast: period of this agent's frame (ms, 5 ... 1000, default 50), the same on every agent
+ */
+PARAM_ADD(PARAM_UINT16 | PARAM_PERSISTENT, periodMs, &pPeriodMs)
 /**
  * @brief TWR noise sigma the scheme assumes (m)
  */
@@ -685,8 +711,8 @@ LOG_ADD(LOG_UINT32, nIrqStuck, &nIrqStuck)
 LOG_ADD(LOG_UINT32, nWdog, &nWatchdog)
 /** @brief Effective ranging rate (Hz, 0 when disabled or unconfigured) */
 LOG_ADD(LOG_FLOAT, rateHz, &logRateHz)
-/** @brief Bit k set: peer k marked lost */
-LOG_ADD(LOG_UINT16, lost, &logLostMask)
+/** @brief Bit k set: peer k marked lost (TDMA) */
+LOG_ADD(LOG_UINT32, lost, &logLostMask)
 /** @brief Own position covariance cross-term P_xy at the last range (m^2; 0 without the patch) */
 LOG_ADD(LOG_FLOAT, pxy, &logPxyM2)
 /** @brief Covariance source: 2 patched estimator, 1 diagonal only, 0 none */
@@ -713,7 +739,15 @@ LOG_ADD(LOG_UINT32, nUnexp, &twrB.cnt.unexpected)
 LOG_ADD(LOG_UINT32, nCtrExh, &twrB.cnt.ctr_exhausted)
 /** @brief Id of the swarm key in use (uwb_auth_key_id; 0: none): the same on every drone of the swarm */
 LOG_ADD(LOG_UINT32, keyId, &logKeyId)
-/** @brief Engine state: 0 disabled, 1 listening, 2-6 in an exchange */
+/** @brief Broadcast: ranges obtained but not fused (beyond rateHz per second) */
+LOG_ADD(LOG_UINT32, nUnfused, &twrB.cnt.unfused)
+/** @brief Broadcast: frames of a new sender refused, neighbour table (32) full */
+LOG_ADD(LOG_UINT32, nTblFull, &twrB.cnt.table_full)
+/** @brief Frames of the other protocol (TDMA heard in broadcast or the reverse): the swarm is on two protocols */
+LOG_ADD(LOG_UINT32, nOtherPr, &twrB.cnt.other_protocol)
+/** @brief Broadcast: neighbours in the table */
+LOG_ADD(LOG_UINT8, nNeigh, &logNeighbours)
+/** @brief Engine state: 0 disabled, 1 listening, 2-6 in an exchange, 7 broadcast frame programmed */
 LOG_ADD(LOG_UINT8, phase, &logPhase)
 /** @brief Deck health: 0 ok, 1 no DW1000 at init, 2 SPI dead, 3 config lost (reconfiguring), 4 unconfigured, 5 no swarm key */
 LOG_ADD(LOG_UINT8, health, &health)

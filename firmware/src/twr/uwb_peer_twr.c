@@ -78,11 +78,21 @@ static void abandon_late_tx(uwb_peer_twr_t *t) {
 }
 
 static bool config_valid(const uwb_peer_twr_t *t, const uwb_peer_twr_config_t *c) {
+  const bool bcast = c->protocol == UWB_PROTOCOL_BROADCAST;
+  /* Pairwise is a joint update bound to one unicast exchange: TDMA only. */
   const bool scheme_ok = c->scheme <= (uint8_t)UWB_SCHEME_CICU ||
-                         (c->scheme == UWB_TWR_SCHEME_PAIRWISE && t->pw != NULL && c->n_agents <= UWB_PW_MAX_AGENTS);
+                         (!bcast && c->scheme == UWB_TWR_SCHEME_PAIRWISE && t->pw != NULL &&
+                          c->n_agents <= UWB_PW_MAX_AGENTS);
+  const bool protocol_ok = c->protocol == UWB_PROTOCOL_TDMA ||
+                           (bcast && t->sr != NULL && c->period_ms >= UWB_SR_MIN_PERIOD_MS &&
+                            c->period_ms <= UWB_SR_MAX_PERIOD_MS);
   return c->n_agents >= 2u && c->n_agents <= UWB_MAX_AGENTS && c->agent_id < c->n_agents && scheme_ok &&
-         isfinite(c->rate_hz) && c->rate_hz >= UWB_SCHEDULE_MIN_RATE_HZ && isfinite(c->sigma_twr_m) &&
+         protocol_ok && isfinite(c->rate_hz) && c->rate_hz >= UWB_SCHEDULE_MIN_RATE_HZ && isfinite(c->sigma_twr_m) &&
          c->sigma_twr_m > 0.0f;
+}
+
+static bool broadcast_on(const uwb_peer_twr_t *t) {
+  return t->sr != NULL && t->cfg.protocol == UWB_PROTOCOL_BROADCAST;
 }
 
 static bool pairwise_on(const uwb_peer_twr_t *t) {
@@ -93,7 +103,10 @@ static bool pairwise_on(const uwb_peer_twr_t *t) {
 
 /* Factors toward every other agent, all 0 (Luft initialisation: independent
  * estimates), for the configured ids. */
-_Static_assert(UWB_PW_MAX_AGENTS >= 2u && UWB_PW_MAX_AGENTS <= UWB_MAX_AGENTS, "UWB_PW_MAX_AGENTS in 2..16");
+_Static_assert(UWB_PW_MAX_AGENTS >= 2u && UWB_PW_MAX_AGENTS <= 16u, "UWB_PW_MAX_AGENTS in 2..16");
+_Static_assert(UWB_MAX_AGENTS <= 32u, "lost mask: one bit per agent in 32 bits");
+_Static_assert(UWB_MAX_AGENTS <= UWB_POLL_N_AGENTS_MASK, "n_agents must fit the Poll");
+_Static_assert(UWB_MAX_AGENTS <= UWB_SR_MAX_NEIGHBOURS + 1u, "broadcast: every peer fits the neighbour table");
 
 static void pw_reinit(uwb_pw_link_t *l, uint8_t self_id, uint8_t n_agents) {
   uint8_t ids[UWB_PW_MAX_AGENTS - 1u];
@@ -290,6 +303,8 @@ static uint64_t own_slot_us(const uwb_peer_twr_t *t) {
 
 /* (Re)start ranging: listen one full round before the first Poll so an
  * existing slot phase can be adopted instead of colliding with it. */
+static void bcast_restart(uwb_peer_twr_t *t, uint64_t now_us);
+
 static void restart(uwb_peer_twr_t *t, uint64_t now_us) {
   if (t->phase != UWB_TWR_DISABLED) dwIdle(t->dev); /* disabled: idled when it stopped, or never started */
   pw_end_exchange(t);
@@ -297,10 +312,14 @@ static void restart(uwb_peer_twr_t *t, uint64_t now_us) {
     t->phase = UWB_TWR_DISABLED;
     return;
   }
+  for (unsigned i = 0; i < UWB_MAX_AGENTS; i++) t->peers[i].misses = 0;
+  if (broadcast_on(t)) {
+    bcast_restart(t, now_us);
+    return;
+  }
   t->round = 0;
   t->round_start_us = now_us + t->sched.round_us;
   t->next_slot_us = own_slot_us(t);
-  for (unsigned i = 0; i < UWB_MAX_AGENTS; i++) t->peers[i].misses = 0;
   go_listen(t);
 }
 
@@ -771,11 +790,177 @@ static void on_report(uwb_peer_twr_t *t, const uwb_pw_report_msg_t *m) {
   go_listen(t);
 }
 
+/* ---- broadcast (issue 23, uwb_swarm_ranging.h) ---- */
+
+static uint32_t bc_rand(uwb_peer_twr_t *t) { /* xorshift32: never 0 once seeded non-zero */
+  uint32_t x = t->bc_rnd;
+  x ^= x << 13;
+  x ^= x >> 17;
+  x ^= x << 5;
+  t->bc_rnd = x;
+  return x;
+}
+
+static uint64_t dw_now_ticks(uwb_peer_twr_t *t) {
+  dwTime_t now_dw;
+  dwGetSystemTimestamp(t->dev, &now_dw);
+  return now_dw.full & UWB_DW_TICKS_MASK;
+}
+
+/* Wake-up (MCU us) for a frame at `at` (radio clock), read against the radio now. */
+static void bc_schedule(uwb_peer_twr_t *t, uint64_t at, uint64_t now_ticks) {
+  t->bc_next_ticks = at & UWB_DW_TICKS_MASK;
+  const uint64_t ahead_us = ticks_to_us(uwb_dw_ticks_diff(t->bc_next_ticks, now_ticks));
+  t->bc_wake_us = t->now_us + (ahead_us > UWB_BCAST_TX_LEAD_US ? ahead_us - UWB_BCAST_TX_LEAD_US : 0u);
+}
+
+/* A new table (a new key, ids or period: the old windows and frames mean
+ * nothing), listening at once, the first frame somewhere in the first period
+ * (unsynchronised starts, as the simulator's). */
+static void bcast_restart(uwb_peer_twr_t *t, uint64_t now_us) {
+  uwb_sr_t *sr = t->sr;
+  const uint32_t age = (uint32_t)t->cfg.period_ms * UWB_BCAST_AGE_PERIODS;
+  (void)uwb_sr_init(sr, t->cfg.agent_id, t->cfg.period_ms, (uint16_t)(age > 0xFFFFu ? 0xFFFFu : age), &t->auth.key);
+  sr->plausible = t->plaus;
+  sr->antenna_delay_ticks = (float)t->cfg.antenna_delay_ticks;
+  const uint64_t now_ticks = dw_now_ticks(t);
+  if (t->bc_rnd == 0u) t->bc_rnd = (uint32_t)(now_ticks ^ (now_ticks >> 32)) ^ (0x9E3779B9u * (t->cfg.agent_id + 1u));
+  if (t->bc_rnd == 0u) t->bc_rnd = 1u;
+  t->bc_tokens = 1.0f;
+  t->bc_token_us = now_us;
+  const uint32_t offset_us = bc_rand(t) % ((uint32_t)t->cfg.period_ms * 1000u);
+  bc_schedule(t, uwb_dw_ticks_add(now_ticks, us_to_ticks(UWB_BCAST_TX_LEAD_US + offset_us)), now_ticks);
+  go_listen(t);
+}
+
+/* Our frame: estimate, instant, frame (the shared code seals it with the
+ * engine's counter), delayed transmission with the receiver on after it. */
+static void bcast_send(uwb_peer_twr_t *t) {
+  uwb_sr_t *sr = t->sr;
+  uwb_pos_estimate_t est;
+  float z_m = 0.0f;
+  const bool have = t->ops != NULL && t->ops->get_estimate != NULL && t->ops->get_estimate(t->ops_ctx, &est, &z_m);
+  uint64_t now_ticks = dw_now_ticks(t); /* after the estimate: reading it may wait for the Kalman mutex */
+  uint64_t at = t->bc_next_ticks;
+  if (lead_ticks(t, at) < us_to_ticks(UWB_BCAST_TX_LEAD_US / 2u)) { /* woke late: the first instant still safe */
+    at = uwb_dw_ticks_add(now_ticks, us_to_ticks(UWB_BCAST_TX_LEAD_US));
+  }
+  if (!have) { /* no estimate to send: no frame (a frame without one would be refused as implausible) */
+    t->cnt.scheme_skips++;
+    bc_schedule(t, uwb_dw_ticks_add(at, us_to_ticks((uint32_t)t->cfg.period_ms * 1000u)), now_ticks);
+    return;
+  }
+  const uwb_sr_state_t me = {(float)est.x_m, (float)est.y_m, (float)est.pxx_m2, (float)est.pxy_m2, (float)est.pyy_m2};
+  const uint64_t tx_ts = at & DW_DELAYED_TX_MASK; /* the chip ignores the low 9 bits: the departure is this */
+  uint8_t *buf = t->rx_buf; /* no frame is decoded while we build ours (same task) */
+  sr->auth_tx = t->auth.tx;
+  const int len = uwb_sr_build(sr, tx_ts, (uint32_t)(t->now_us / 1000u), &me, buf, sizeof t->rx_buf);
+  t->auth.tx = sr->auth_tx;
+  if (len < 0) { /* the counter reservation is used up (or a non-finite estimate): nothing sent */
+    if (len == UWB_AUTH_ERR_COUNTER) t->cnt.ctr_exhausted++;
+    else t->cnt.scheme_skips++;
+    bc_schedule(t, uwb_dw_ticks_add(at, us_to_ticks((uint32_t)t->cfg.period_ms * 1000u)), now_ticks);
+    return;
+  }
+  dwNewTransmit(t->dev);
+  dwSetData(t->dev, buf, (unsigned int)len);
+  const dwTime_t when = {.full = at};
+  dwSetTxRxTime(t->dev, when);
+  dwWaitForResponse(t->dev, true); /* receiver on as the frame leaves: no frame lost to the task's latency */
+  const uint64_t next = uwb_sr_next_tx(sr, at, us_to_ticks(UWB_BCAST_GUARD_US), bc_rand(t));
+  if (lead_ticks(t, at) < us_to_ticks(UWB_FINAL_MIN_LEAD_US)) {
+    abandon_late_tx(t);
+    bc_schedule(t, next, dw_now_ticks(t));
+    return;
+  }
+  t->phase = UWB_TWR_BCAST_TX;
+  t->deadline_us = t->now_us + UWB_BCAST_TX_LEAD_US + UWB_ANSWER_TIMEOUT_US;
+  dwStartTransmit(t->dev);
+  t->cnt.frames_sent++;
+  if (dwSpiRead32(t->dev, SYS_STATUS, 0) & UWB_DW_SYS_STATUS_HPDWARN) {
+    dwSpiWrite32(t->dev, SYS_STATUS, 0, UWB_DW_SYS_STATUS_HPDWARN);
+    t->cnt.frames_sent--;
+    abandon_late_tx(t);
+  }
+  now_ticks = dw_now_ticks(t);
+  bc_schedule(t, next, now_ticks);
+}
+
+/* A neighbour's frame: its range (if any) through the scheme step, at most
+ * rate_hz a second into the estimator. */
+static void bcast_rx(uwb_peer_twr_t *t, const uint8_t *buf, size_t len, uint64_t t_rx) {
+  uwb_sr_range_t r;
+  const int rc = uwb_sr_receive(t->sr, buf, len, t_rx, (uint32_t)(t->now_us / 1000u), &r);
+  switch (rc) {
+    case UWB_SR_ERR_FORGED: t->cnt.forged++; return;
+    case UWB_SR_ERR_REPLAYED: t->cnt.replayed++; return;
+    case UWB_SR_ERR_TABLE_FULL: t->cnt.table_full++; return;
+    case UWB_SR_ERR_LENGTH:
+    case UWB_SR_ERR_TYPE: t->cnt.bad_frames++; return;
+    default: break;
+  }
+  if (rc < 0) { /* authentic but refused: fields, estimate, our own id, a duplicate */
+    t->cnt.implausible++;
+    return;
+  }
+  if (rc == 0) return; /* taken, no range this time (reason in sr->counts) */
+  if (r.peer_id < UWB_MAX_AGENTS) {
+    note_alive(t, (uint8_t)r.peer_id);
+    t->peers[r.peer_id].range_m = r.range_m;
+    t->peers[r.peer_id].ranges++;
+  }
+  t->cnt.exchanges_ok++;
+  /* The bucket: rate_hz a second, one of burst (the simulator's bcast_fuse_hz). */
+  const float dt_s = (float)(t->now_us - t->bc_token_us) * 1e-6f;
+  t->bc_token_us = t->now_us;
+  t->bc_tokens += t->cfg.rate_hz * dt_s;
+  if (t->bc_tokens > 1.0f) t->bc_tokens = 1.0f;
+  if (t->bc_tokens < 1.0f) {
+    t->cnt.unfused++;
+    return;
+  }
+  t->bc_tokens -= 1.0f;
+  uwb_peer_msg_t m;
+  memset(&m, 0, sizeof m);
+  m.sender_id = (uint8_t)(r.peer_id < 0xFFu ? r.peer_id : 0xFEu);
+  m.dest_id = t->cfg.agent_id;
+  m.x_m = r.peer.x_m;
+  m.y_m = r.peer.y_m;
+  m.pxx_m2 = r.peer.pxx_m2;
+  m.pxy_m2 = r.peer.pxy_m2;
+  m.pyy_m2 = r.peer.pyy_m2;
+  m.flags = UWB_PEER_MSG_FLAG_POS_VALID | UWB_PEER_MSG_FLAG_COV_VALID; /* plausible: checked by uwb_sr_receive */
+  uwb_pos_estimate_t self;
+  float z_m;
+  const bool have_self = read_estimate(t, &self, &z_m);
+  distanceMeasurement_t dist;
+  uwb_range_meas_t meas;
+  const uwb_step_result_t st = uwb_range_step((uwb_scheme_t)t->cfg.scheme, r.range_m, t->cfg.sigma_twr_m,
+                                              have_self ? &self : NULL, z_m, &m, &dist, &meas, NULL);
+  if (st == UWB_STEP_FUSED) {
+    if (r.peer_id < UWB_MAX_AGENTS) {
+      t->peers[r.peer_id].z_m = (float)meas.z_m;
+      t->peers[r.peer_id].r_m2 = (float)meas.r_m2;
+      t->peers[r.peer_id].fused++;
+    }
+    if (t->ops->enqueue_distance != NULL) t->ops->enqueue_distance(t->ops_ctx, &dist);
+  } else if (st == UWB_STEP_NOT_FINITE) {
+    t->cnt.not_finite++;
+    t->cnt.scheme_skips++;
+  } else if (st != UWB_STEP_SCHEME_OFF) {
+    t->cnt.scheme_skips++;
+  }
+}
+
 /* ---- libdw1000 callbacks: the instance is the device's userdata ---- */
 
 static void handle_sent(dwDevice_t *dev) {
   uwb_peer_twr_t *t = (uwb_peer_twr_t *)dwGetUserdata(dev);
   if (t == NULL) return;
+  if (t->phase == UWB_TWR_BCAST_TX) { /* our broadcast is out; the receiver came on with it */
+    t->phase = UWB_TWR_LISTEN;
+    return;
+  }
   /* Poll, Answer and the pairwise Final leave the receiver on
    * (wait-for-response: restarting it here could cut off a Report already
    * arriving); after a plain Final or a Report we listen again. */
@@ -893,6 +1078,20 @@ static void handle_received(dwDevice_t *dev) {
   dwGetReceiveTimestamp(dev, &rx);
   const uint64_t t_rx = rx.full & UWB_DW_TICKS_MASK;
   const uint8_t type = buf[0];
+  if (broadcast_on(t) || type == UWB_SR_FRAME_TYPE) {
+    if (broadcast_on(t) && type == UWB_SR_FRAME_TYPE) {
+      bcast_rx(t, buf, len, t_rx);
+    } else if (uwb_frame_type_is_old(type)) {
+      t->cnt.old_version++;
+    } else { /* a TDMA frame heard in broadcast, or a broadcast frame in TDMA: a swarm on two protocols */
+      t->cnt.other_protocol++;
+    }
+    /* While a delayed frame of ours is programmed the chip does not receive; it
+     * listens again as the frame leaves (restarting it now would cancel it). */
+    if (t->phase != UWB_TWR_BCAST_TX && t->phase != UWB_TWR_SEND_FINAL && t->phase != UWB_TWR_SEND_REPORT)
+      start_listen(t);
+    return;
+  }
   if (uwb_frame_type_is_old(type)) { /* an unauthenticated frame of an older firmware */
     t->cnt.old_version++;
     start_listen(t);
@@ -933,7 +1132,7 @@ static void handle_received(dwDevice_t *dev) {
 }
 
 static bool transmitting(const uwb_peer_twr_t *t) {
-  return t->phase == UWB_TWR_SEND_FINAL || t->phase == UWB_TWR_SEND_REPORT;
+  return t->phase == UWB_TWR_SEND_FINAL || t->phase == UWB_TWR_SEND_REPORT || t->phase == UWB_TWR_BCAST_TX;
 }
 
 static void handle_rx_timeout(dwDevice_t *dev) {
@@ -958,9 +1157,15 @@ void uwb_peer_twr_init(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_op
 
 void uwb_peer_twr_init_pw(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_ops_t *ops, void *ops_ctx,
                           const uwb_peer_twr_config_t *cfg, uint64_t now_us, uwb_pw_link_t *pw) {
+  uwb_peer_twr_init_ex(t, dev, ops, ops_ctx, cfg, now_us, pw, NULL);
+}
+
+void uwb_peer_twr_init_ex(uwb_peer_twr_t *t, dwDevice_t *dev, const uwb_peer_twr_ops_t *ops, void *ops_ctx,
+                          const uwb_peer_twr_config_t *cfg, uint64_t now_us, uwb_pw_link_t *pw, uwb_sr_t *sr) {
   memset(t, 0, sizeof *t);
   uwb_plausible_default(&t->plaus);
   t->pw = pw;
+  t->sr = sr;
   if (pw != NULL) {
     memset(pw, 0, sizeof *pw);
     pw->self_id = pw->n_agents = 0xFFu; /* no factors yet: made at the first pairwise config */
@@ -998,10 +1203,15 @@ bool uwb_peer_twr_set_config(uwb_peer_twr_t *t, const uwb_peer_twr_config_t *cfg
     t->sched_valid = false;
   }
   const bool pw_switch = (old.scheme == UWB_TWR_SCHEME_PAIRWISE) != pw;
+  const bool bc = valid && cfg->protocol == UWB_PROTOCOL_BROADCAST;
+  /* Broadcast: the rate is only the fusion cap, applied at once; a new period restarts the table. */
+  const bool rate_restarts = !bc && old.rate_hz != t->cfg.rate_hz;
   const bool restart_needed = !was_valid || !t->sched_valid || old.enabled != t->cfg.enabled ||
-                              old.agent_id != t->cfg.agent_id || old.n_agents != t->cfg.n_agents ||
-                              old.rate_hz != t->cfg.rate_hz || pw_switch || t->phase == UWB_TWR_DISABLED;
+                              old.agent_id != t->cfg.agent_id || old.n_agents != t->cfg.n_agents || rate_restarts ||
+                              old.protocol != t->cfg.protocol || (bc && old.period_ms != t->cfg.period_ms) ||
+                              pw_switch || t->phase == UWB_TWR_DISABLED;
   if (restart_needed) restart(t, now_us);
+  if (bc) t->sr->antenna_delay_ticks = (float)t->cfg.antenna_delay_ticks;
   /* New factors (all 0) when pairwise starts or the ids change. Ranges fused
    * by another scheme before were not tracked: switch on the ground. */
   if (pw && (pw_switch || t->pw->self_id != cfg->agent_id || t->pw->n_agents != cfg->n_agents)) {
@@ -1041,6 +1251,7 @@ void uwb_peer_twr_extend_ctr(uwb_peer_twr_t *t, uint32_t ctr_limit) {
 
 void uwb_peer_twr_set_plausible(uwb_peer_twr_t *t, const uwb_plausible_t *p) {
   if (p != NULL) t->plaus = *p;
+  if (p != NULL && t->sr != NULL) t->sr->plausible = *p;
 }
 
 void uwb_peer_twr_restart(uwb_peer_twr_t *t, uint64_t now_us) {
@@ -1058,6 +1269,14 @@ void uwb_peer_twr_on_timer(uwb_peer_twr_t *t, uint64_t now_us) {
   if (t->phase == UWB_TWR_DISABLED) return;
 
   const bool in_exchange = t->phase != UWB_TWR_LISTEN;
+  if (broadcast_on(t)) {
+    if (in_exchange && now_us >= t->deadline_us) { /* the sent interrupt never came */
+      t->cnt.timeouts++;
+      go_listen(t);
+    }
+    if (t->phase == UWB_TWR_LISTEN && now_us >= t->bc_wake_us) bcast_send(t);
+    return;
+  }
   if (in_exchange && now_us >= t->deadline_us) {
     if (t->phase == UWB_TWR_WAIT_ANSWER && t->peer < UWB_MAX_AGENTS && t->peers[t->peer].misses < 255u) {
       t->peers[t->peer].misses++;
@@ -1088,7 +1307,7 @@ void uwb_peer_twr_on_timer(uwb_peer_twr_t *t, uint64_t now_us) {
 
 uint64_t uwb_peer_twr_next_deadline_us(const uwb_peer_twr_t *t) {
   if (t->phase == UWB_TWR_DISABLED) return t->now_us + UWB_DISABLED_POLL_US;
-  uint64_t next = t->next_slot_us;
+  uint64_t next = broadcast_on(t) ? t->bc_wake_us : t->next_slot_us;
   if (t->phase != UWB_TWR_LISTEN && t->deadline_us < next) next = t->deadline_us;
   return next;
 }

@@ -54,6 +54,9 @@ struct SimAgent : Actor {
   uint64_t tick_us = 1000;          // timer granularity (0: exact deadlines)
   uint64_t estimate_wait_us = 0;    // time get_estimate blocks (Kalman mutex held)
   uwb_pw_link_t pw{};               // pairwise factors (scheme 4)
+#ifdef UWB_PROTOCOL_BROADCAST
+  uwb_sr_t sr{};                    // broadcast table (cfg.protocol = UWB_PROTOCOL_BROADCAST)
+#endif
 #ifdef FAKE_SWARM_AUTH
   uwb_auth_key_t key = TestSwarmKey();  // swarm key given at Start (an attacker's test may change it)
 #endif
@@ -120,7 +123,11 @@ struct SimAgent : Actor {
   }
 
   void Start() {
+#ifdef UWB_PROTOCOL_BROADCAST
+    uwb_peer_twr_init_ex(&twr, &dev, Ops(), this, &cfg, Air::Get().NowUs(), &pw, &sr);
+#else  // an engine before the broadcast protocol (scripts/regressions_vs_old.sh)
     uwb_peer_twr_init_pw(&twr, &dev, Ops(), this, &cfg, Air::Get().NowUs(), &pw);
+#endif
 #ifdef FAKE_SWARM_AUTH
     const uint32_t start = persist ? stored_ctr : 1u;
     stored_ctr = start + UWB_AUTH_CTR_RESERVE;  // written before the block is used
@@ -170,8 +177,14 @@ class Swarm {
       rc.x_m = radius_m * std::cos(th);
       rc.y_m = radius_m * std::sin(th);
       a->est = uwb_pos_estimate_t{static_cast<float>(rc.x_m), static_cast<float>(rc.y_m), 0.01f, 0.0f, 0.01f};
-      a->cfg = uwb_peer_twr_config_t{1, static_cast<uint8_t>(scheme), static_cast<uint8_t>(i),
-                                     static_cast<uint8_t>(n), rate_hz, 0.16f, kDefaultAntennaDelayTicks};
+      a->cfg = uwb_peer_twr_config_t{};  // members by name: later trees add fields (protocol, period)
+      a->cfg.enabled = 1;
+      a->cfg.scheme = static_cast<uint8_t>(scheme);
+      a->cfg.agent_id = static_cast<uint8_t>(i);
+      a->cfg.n_agents = static_cast<uint8_t>(n);
+      a->cfg.rate_hz = rate_hz;
+      a->cfg.sigma_twr_m = 0.16f;
+      a->cfg.antenna_delay_ticks = kDefaultAntennaDelayTicks;
       air.AddActor(a.get());
       agents_.push_back(std::move(a));
     }
