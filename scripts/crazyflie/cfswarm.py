@@ -16,10 +16,18 @@ from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 SCHEMES = {'off': 0, 'simple': 1, 'cu': 2, 'cicu': 3, 'pairwise': 4}
 # Deck B keeps the pairwise factors in static RAM for UWB_PW_MAX_AGENTS (default 8) agents.
 PAIRWISE_MAX_AGENTS = 8
+# uwbB.protocol (firmware/include/uwb_peer_twr.h, UWB_PROTOCOL_*).
+PROTOCOLS = {'tdma': 0, 'broadcast': 1}
+# uwbB.periodMs: UWB_SR_MIN_PERIOD_MS .. UWB_SR_MAX_PERIOD_MS (uwb_swarm_ranging.h), default 50.
+PERIOD_MS_MIN, PERIOD_MS_MAX, PERIOD_MS_DEFAULT = 5, 1000, 50
+# Each broadcasting drone needs this much of a period clear of the others (uwb_peer_twr.h,
+# UWB_BCAST_GUARD_US: the 1.3 ms lead of its delayed frame + two 314 us air times).
+BCAST_GUARD_MS = 1.928
 # The persistent configuration of deck B (firmware/README.md, "Parameters").
 PERSISTENT = ('uwbB.enable', 'uwbB.scheme', 'uwbB.agentId', 'uwbB.nAgents', 'uwbB.rateHz', 'uwbB.sigmaTwr',
-              'uwbB.antDelay')
-MAX_AGENTS = 16
+              'uwbB.antDelay', 'uwbB.protocol', 'uwbB.periodMs')
+# UWB_MAX_AGENTS (firmware/include/uwb_schedule.h).
+MAX_AGENTS = 32
 LOGGED_PEERS = 8
 
 

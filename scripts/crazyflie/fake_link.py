@@ -72,6 +72,7 @@ class FakeDrone:
                 ('uwbB.agentId', 'u8', 255, False, True), ('uwbB.nAgents', 'u8', 255, False, True),
                 ('uwbB.rateHz', 'f', 10.0, False, True), ('uwbB.sigmaTwr', 'f', 0.16, False, True),
                 ('uwbB.antDelay', 'u32', 32951, False, True), ('deck.uwbPeerB', 'u8', 1, True, False),
+                ('uwbB.protocol', 'u8', 0, False, True), ('uwbB.periodMs', 'u16', 50, False, True),
                 ('deck.bcLoco', 'u8', 1, True, False), ('deck.bcFlow2', 'u8', 1, True, False),
                 ('commander.enHighLevel', 'u8', 0, False, False), ('kalman.resetEstimation', 'u8', 0, False, False)):
             self.params[name_] = [typ, val, ro, pers]

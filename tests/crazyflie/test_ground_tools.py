@@ -140,6 +140,79 @@ class SwarmConfig(unittest.TestCase):
         self.assertIn('UWB_PW_MAX_AGENTS', err)
         self.assertTrue(all(d.param_writes == [] for d in many), 'a refused swarm gets no writes')
 
+    def test_broadcast_protocol_period_and_ids_are_written_and_stored(self):
+        a, b, c = drones('bc_a', 'bc_b', 'bc_c')
+        rc, out, err = run(swarm_config.main, ['fake://bc_a', 'fake://bc_b', 'fake://bc_c', '--protocol', 'broadcast',
+                                               '--period-ms', '60', '--n-agents', '5', '--ids', '4,0,2'])
+        self.assertEqual(rc, 0, err)
+        self.assertIn('swarm consistent: 3 drones of 5', out)
+        self.assertIn('broadcast every 60 ms', out)
+        for k, d in zip((4, 0, 2), (a, b, c)):
+            writes = dict(d.param_writes)
+            self.assertEqual(writes['uwbB.agentId'], k)
+            self.assertEqual(writes['uwbB.nAgents'], 5)
+            self.assertEqual(writes['uwbB.protocol'], 1)
+            self.assertEqual(writes['uwbB.periodMs'], 60)
+            d.reboot()
+            self.assertEqual(d.value('uwbB.protocol'), 1)
+            self.assertEqual(d.value('uwbB.periodMs'), 60)
+        # back to TDMA: the protocol is written, the period left as stored
+        rc, out, err = run(swarm_config.main, ['fake://bc_a', 'fake://bc_b'])
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(dict(a.param_writes)['uwbB.protocol'], 0)
+        self.assertIn('tdma', out)
+        # a swarm of 32 (the firmware's UWB_MAX_AGENTS), its last two drones configured here
+        rc, out, err = run(swarm_config.main, ['fake://bc_a', 'fake://bc_b', '--protocol', 'broadcast',
+                                               '--period-ms', '70', '--n-agents', '32', '--ids', '30,31'])
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(dict(b.param_writes)['uwbB.agentId'], 31)
+        self.assertNotIn('warning', err)
+        rc, out, err = run(swarm_config.main, ['fake://bc_a', 'fake://bc_b', '--protocol', 'broadcast',
+                                               '--n-agents', '32', '--ids', '30,31'])
+        self.assertEqual(rc, 0, err)
+        self.assertIn('warning: 32 drones x 1.93 ms exceed --period-ms 50', err)
+
+    def test_bad_protocol_period_count_and_ids_exit_2_before_any_write(self):
+        names = ['bad_a', 'bad_b', 'bad_c']
+        ds = drones(*names)
+        uris = ['fake://' + n for n in names]
+        cases = [
+            (['--protocol', 'broadcast', '--period-ms', '4'], '--period-ms 4: expected 5 .. 1000'),
+            (['--protocol', 'broadcast', '--period-ms', '1001'], '--period-ms 1001'),
+            (['--protocol', 'broadcast', '--period-ms', '5x'], "--period-ms '5x': expected an integer"),
+            (['--period-ms', '50'], 'only with --protocol broadcast'),
+            (['--protocol', 'broadcast', '--scheme', 'pairwise'], 'TDMA only'),
+            (['--protocol', 'aloha'], 'invalid choice'),
+            (['--n-agents', '33'], '--n-agents 33: expected 2 .. 32'),
+            (['--n-agents', '2'], '3 URIs but --n-agents 2'),
+            (['--ids', '0,1,1'], 'an id given twice'),
+            (['--ids', '0,1,3'], '--ids 3: expected ids 0 .. 2'),
+            (['--ids', '0,1'], '--ids gives 2 ids for 3 URIs'),
+            (['--ids', '0,one,2'], 'expected comma-separated integers'),
+            (['--n-agents', '9', '--scheme', 'pairwise'], 'UWB_PW_MAX_AGENTS'),
+        ]
+        for extra, message in cases:
+            with self.subTest(extra=extra):
+                rc, out, err = run(swarm_config.main, uris + extra) if extra[:2] != ['--protocol', 'aloha'] else \
+                    self._argparse_exit(uris + extra)
+                self.assertEqual(rc, 2, err)
+                self.assertIn(message, err)
+        self.assertTrue(all(d.param_writes == [] for d in ds), 'refused configurations write nothing')
+        rc, out, err = run(swarm_config.main, ['fake://x%d' % k for k in range(33)])
+        self.assertEqual(rc, 2)
+        self.assertIn('33 URIs: a swarm has 2 .. 32 drones', err)
+
+    @staticmethod
+    def _argparse_exit(argv):
+        """argparse's own refusals exit 2 through SystemExit with its message on stderr."""
+        err = io.StringIO()
+        try:
+            with redirect_stderr(err), redirect_stdout(io.StringIO()):
+                swarm_config.main(argv)
+        except SystemExit as e:
+            return e.code, '', err.getvalue()
+        return 0, '', err.getvalue()
+
     def test_inconsistent_swarm_is_reported(self):
         a, b = drones('inc_a', 'inc_b')
         a.params['uwbB.agentId'][1], a.params['uwbB.nAgents'][1] = 0, 2
