@@ -153,11 +153,105 @@ void parse_twr(const Reader& rd, int n_agents, int self, std::vector<TwrDelivery
   }
 }
 
+// An agent's first row carries its initial state (SPEC 4: Ekf::init); a later row must not.
+void start_or_check(const Reader& rd, const Scenario& s, int id, AgentReplay& a) {
+  const Params& p = s.prefs;
+  const bool have_init = !rd.empty("init_x_m") || !rd.empty("init_y_m") || !rd.empty("init_vx_mps") ||
+                         !rd.empty("init_vy_mps");
+  if (!a.started) {
+    if (rd.empty("init_x_m") || rd.empty("init_y_m") || rd.empty("init_vx_mps") || rd.empty("init_vy_mps"))
+      throw InputError(rd.where(), "init_x_m", "agent " + std::to_string(id) + "'s first row has no initial state",
+                       "init_x_m, init_y_m, init_vx_mps, init_vy_mps on each agent's first row");
+    const EstimatorStart st{rd.number("init_x_m"), rd.number("init_y_m"), rd.number("init_vx_mps"),
+                            rd.number("init_vy_mps"), p.ekf_init_sigma_pos_m, p.ekf_init_sigma_vel_mps,
+                            p.ekf_accel_bias_sigma_mps2};
+    a.est = s.estimator->make(s, id, st);
+    a.started = true;
+    a.out.id = id;
+  } else if (have_init) {
+    throw InputError(rd.where(), "init_x_m", "an initial state on a later row of agent " + std::to_string(id),
+                     "init_* only on each agent's first row");
+  }
+}
+
+// The row as the estimator's input at one EKF tick (the tape's record, src/estimators/tape.h).
+void read_input(const Reader& rd, const Scenario& s, int id, double t_s, AgentReplay& a) {
+  EstimatorInput& in = a.input;
+  in.tick = std::llround(t_s * s.prefs.sim_hz);
+  in.agent = id;
+  in.dt_s = 0;
+  in.ax_mps2 = in.ay_mps2 = 0;
+  if (const auto dt = rd.maybe("pred_dt_s")) {
+    if (!(*dt > 0)) throw InputError(rd.where(), "pred_dt_s", "'" + rd.text("pred_dt_s") + "'", "a number > 0, or empty for no prediction");
+    in.ax_mps2 = rd.number("acc_x_mps2");
+    in.ay_mps2 = rd.number("acc_y_mps2");
+    in.dt_s = *dt;
+    ++a.out.predictions;
+  }
+  const bool ti = !rd.empty("tdoa_i"), tj = !rd.empty("tdoa_j"), td = !rd.empty("tdoa_d_m");
+  in.tdoa = ti || tj || td;
+  if (in.tdoa) {
+    if (!(ti && tj && td))
+      throw InputError(rd.where(), ti ? (tj ? "tdoa_d_m" : "tdoa_j") : "tdoa_i", "a TDOA pair with a field missing",
+                       "tdoa_i, tdoa_j and tdoa_d_m all given or all empty");
+    const int i = rd.integer("tdoa_i", 0, s.n_anchors() - 1, "an anchor of the preferences");
+    const int j = rd.integer("tdoa_j", 0, s.n_anchors() - 1, "an anchor of the preferences");
+    if (i == j) throw InputError(rd.where(), "tdoa_j", "the same anchor as tdoa_i", "two different anchors");
+    in.tdoa_pair = {i, j, rd.number("tdoa_d_m")};
+  }
+  parse_twr(rd, s.n_agents(), id, in.twr);
+}
+
+// The replayed estimate after the row, checked finite, and compared with the logged one when the row has it.
+ReplayRow replayed_row(const Reader& rd, const std::map<std::string, size_t>& col, double t_s, int id, int64_t ln,
+                       AgentReplay& a) {
+  const Ekf& e = a.est->estimate();
+  ReplayRow r;
+  r.t_s = t_s;
+  r.id = id;
+  r.line = ln;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r.true_x_m = col.count("true_x_m") && !rd.empty("true_x_m") ? rd.number("true_x_m") : nan;
+  r.true_y_m = col.count("true_y_m") && !rd.empty("true_y_m") ? rd.number("true_y_m") : nan;
+  r.x_m = e.px();
+  r.y_m = e.py();
+  r.vx_mps = e.vx();
+  r.vy_mps = e.vy();
+  r.bx_mps2 = e.bx();
+  r.by_mps2 = e.by();
+  r.pxx = e.pxx();
+  r.pxy = e.pxy();
+  r.pyy = e.pyy();
+  for (double v : {r.x_m, r.y_m, r.vx_mps, r.vy_mps, r.pxx, r.pxy, r.pyy})
+    if (!std::isfinite(v))
+      throw RunDiverged(rd.where() + ": the replayed estimate of agent " + std::to_string(id) + " is not a finite number");
+  ++a.out.rows;
+  static const char* kLogged[] = {"est_x_m", "est_y_m", "est_vx_mps", "est_vy_mps", "pxx_m2", "pxy_m2", "pyy_m2"};
+  bool all = true;
+  for (const char* c : kLogged) all = all && !rd.empty(c);
+  if (all) {  // compare with the logged estimate (on-board, or the simulator's own)
+    r.have_logged = true;
+    r.logged_x_m = rd.number("est_x_m");
+    r.logged_y_m = rd.number("est_y_m");
+    r.logged_pxx = rd.number("pxx_m2");
+    r.logged_pxy = rd.number("pxy_m2");
+    r.logged_pyy = rd.number("pyy_m2");
+    r.identical = r.x_m == r.logged_x_m && r.y_m == r.logged_y_m && r.vx_mps == rd.number("est_vx_mps") &&
+                  r.vy_mps == rd.number("est_vy_mps") && r.pxx == r.logged_pxx && r.pxy == r.logged_pxy &&
+                  r.pyy == r.logged_pyy;
+    ++a.out.compared_rows;
+    if (r.identical) ++a.out.identical_rows;
+    a.out.max_abs_diff_pos_m = std::max({a.out.max_abs_diff_pos_m, std::abs(r.x_m - r.logged_x_m), std::abs(r.y_m - r.logged_y_m)});
+    a.out.max_abs_diff_cov_m2 = std::max({a.out.max_abs_diff_cov_m2, std::abs(r.pxx - r.logged_pxx),
+                                          std::abs(r.pxy - r.logged_pxy), std::abs(r.pyy - r.logged_pyy)});
+  }
+  return r;
+}
+
 }  // namespace
 
 ReplayResult replay_flight_log(const Scenario& s, const std::string& path) {
   check_replayable(s, "--replay " + path);
-  const Params& p = s.prefs;
   std::ifstream in(path);
   if (!in) throw InputError(path, "", "cannot be opened", "a readable flight-log CSV (firmware/README.md \"Flight log CSV\")");
   ReplayResult res;
@@ -195,92 +289,13 @@ ReplayResult replay_flight_log(const Scenario& s, const std::string& path) {
       throw InputError(where, "t_s", "time " + rd.text("t_s") + " s of agent " + std::to_string(id) +
                                          " does not follow its previous row's",
                        "times increasing per agent");
-    const bool have_init = !rd.empty("init_x_m") || !rd.empty("init_y_m") || !rd.empty("init_vx_mps") ||
-                           !rd.empty("init_vy_mps");
-    if (!a.started) {  // the agent's first row carries its initial state (SPEC 4: Ekf::init)
-      if (rd.empty("init_x_m") || rd.empty("init_y_m") || rd.empty("init_vx_mps") || rd.empty("init_vy_mps"))
-        throw InputError(where, "init_x_m", "agent " + std::to_string(id) + "'s first row has no initial state",
-                         "init_x_m, init_y_m, init_vx_mps, init_vy_mps on each agent's first row");
-      const EstimatorStart st{rd.number("init_x_m"), rd.number("init_y_m"), rd.number("init_vx_mps"),
-                              rd.number("init_vy_mps"), p.ekf_init_sigma_pos_m, p.ekf_init_sigma_vel_mps,
-                              p.ekf_accel_bias_sigma_mps2};
-      a.est = s.estimator->make(s, id, st);
-      a.started = true;
-      a.out.id = id;
-    } else if (have_init) {
-      throw InputError(where, "init_x_m", "an initial state on a later row of agent " + std::to_string(id),
-                       "init_* only on each agent's first row");
-    }
+    start_or_check(rd, s, id, a);
     a.last_t_s = t_s;
-
     // The tape read back: the row's EstimatorInput through the estimator's step, as in the run.
-    EstimatorInput& in = a.input;
-    in.tick = std::llround(t_s * p.sim_hz);
-    in.agent = id;
-    in.dt_s = 0;
-    in.ax_mps2 = in.ay_mps2 = 0;
-    if (const auto dt = rd.maybe("pred_dt_s")) {
-      if (!(*dt > 0)) throw InputError(where, "pred_dt_s", "'" + rd.text("pred_dt_s") + "'", "a number > 0, or empty for no prediction");
-      in.ax_mps2 = rd.number("acc_x_mps2");
-      in.ay_mps2 = rd.number("acc_y_mps2");
-      in.dt_s = *dt;
-      ++a.out.predictions;
-    }
-    const bool ti = !rd.empty("tdoa_i"), tj = !rd.empty("tdoa_j"), td = !rd.empty("tdoa_d_m");
-    in.tdoa = ti || tj || td;
-    if (in.tdoa) {
-      if (!(ti && tj && td))
-        throw InputError(where, ti ? (tj ? "tdoa_d_m" : "tdoa_j") : "tdoa_i", "a TDOA pair with a field missing",
-                         "tdoa_i, tdoa_j and tdoa_d_m all given or all empty");
-      const int i = rd.integer("tdoa_i", 0, s.n_anchors() - 1, "an anchor of the preferences");
-      const int j = rd.integer("tdoa_j", 0, s.n_anchors() - 1, "an anchor of the preferences");
-      if (i == j) throw InputError(where, "tdoa_j", "the same anchor as tdoa_i", "two different anchors");
-      in.tdoa_pair = {i, j, rd.number("tdoa_d_m")};
-    }
-    parse_twr(rd, s.n_agents(), id, in.twr);
+    read_input(rd, s, id, t_s, a);
     EstimatorBooks books{a.counts, a.check, nullptr, -1};
-    a.est->step(in, books);
-
-    const Ekf& e = a.est->estimate();
-    ReplayRow r;
-    r.t_s = t_s;
-    r.id = id;
-    r.line = ln;
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    r.true_x_m = col.count("true_x_m") && !rd.empty("true_x_m") ? rd.number("true_x_m") : nan;
-    r.true_y_m = col.count("true_y_m") && !rd.empty("true_y_m") ? rd.number("true_y_m") : nan;
-    r.x_m = e.px();
-    r.y_m = e.py();
-    r.vx_mps = e.vx();
-    r.vy_mps = e.vy();
-    r.bx_mps2 = e.bx();
-    r.by_mps2 = e.by();
-    r.pxx = e.pxx();
-    r.pxy = e.pxy();
-    r.pyy = e.pyy();
-    for (double v : {r.x_m, r.y_m, r.vx_mps, r.vy_mps, r.pxx, r.pxy, r.pyy})
-      if (!std::isfinite(v))
-        throw RunDiverged(where + ": the replayed estimate of agent " + std::to_string(id) + " is not a finite number");
-    ++a.out.rows;
-    static const char* kLogged[] = {"est_x_m", "est_y_m", "est_vx_mps", "est_vy_mps", "pxx_m2", "pxy_m2", "pyy_m2"};
-    bool all = true;
-    for (const char* c : kLogged) all = all && !rd.empty(c);
-    if (all) {  // compare with the logged estimate (on-board, or the simulator's own)
-      r.have_logged = true;
-      r.logged_x_m = rd.number("est_x_m");
-      r.logged_y_m = rd.number("est_y_m");
-      r.logged_pxx = rd.number("pxx_m2");
-      r.logged_pxy = rd.number("pxy_m2");
-      r.logged_pyy = rd.number("pyy_m2");
-      r.identical = r.x_m == r.logged_x_m && r.y_m == r.logged_y_m && r.vx_mps == rd.number("est_vx_mps") &&
-                    r.vy_mps == rd.number("est_vy_mps") && r.pxx == r.logged_pxx && r.pxy == r.logged_pxy &&
-                    r.pyy == r.logged_pyy;
-      ++a.out.compared_rows;
-      if (r.identical) ++a.out.identical_rows;
-      a.out.max_abs_diff_pos_m = std::max({a.out.max_abs_diff_pos_m, std::abs(r.x_m - r.logged_x_m), std::abs(r.y_m - r.logged_y_m)});
-      a.out.max_abs_diff_cov_m2 = std::max({a.out.max_abs_diff_cov_m2, std::abs(r.pxx - r.logged_pxx),
-                                            std::abs(r.pxy - r.logged_pxy), std::abs(r.pyy - r.logged_pyy)});
-    }
+    a.est->step(a.input, books);
+    ReplayRow r = replayed_row(rd, col, t_s, id, ln, a);
     res.rows.push_back(r);
   }
   if (col.empty()) throw InputError(path, "", "no header line", "the flight-log columns of firmware/README.md");
