@@ -31,7 +31,7 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # Raised again for issue 23 (broadcast swarm ranging on deck B, UWB_MAX_AGENTS 16 -> 32): the shared
 # uwb_swarm_ranging.c (~3.7 KB) and its engine glue (uwbB.protocol 1) in flash, its table
 # (uwb_sr_t, 32 neighbours, 2,520 B) and TDMA's per-peer state for 16 more peers (16 x 32 B) in RAM:
-# measured before (main at 40d163b) 332,544 / 100,724 / 23,499 / 7,427, with it 338,412 / 103,820 /
+# measured before (main at 40d163b) 331,600 / 100,724 / 23,499 / 7,427, with it 338,412 / 103,820 /
 # 29,369 / 10,525 (+5,870 B app flash, +3,098 B RAM); the main stack left is 27,252 B (the deck's
 # interrupt path needs 464 B, `make firmware-stack`). Not taken: the table could share storage with
 # the pairwise factors (never both in use: pairwise is refused on broadcast), -2,520 B of RAM.

@@ -97,6 +97,26 @@ TEST(UwbPeerTwr, CorruptFramesAreRejectedNeverRanged) {
   EXPECT_GT(bad, 0u);
 }
 
+// UWB_MAX_AGENTS = 32 on TDMA: the schedule's clamp (400 / (3 x 32) = 4.17 Hz) and every agent ranging.
+TEST(UwbPeerTwr, ThirtyTwoAgentsShareTheTdmaSchedule) {
+  const int n = 32;
+  Swarm s(n, UWB_SCHEME_CU, 10.0f, 6.0, 3);
+  s.StartAll();
+  s.RunForMs(3000);
+  for (int i = 0; i < n; i++) {
+    EXPECT_TRUE(s[i].twr.sched_valid) << i;
+    EXPECT_NEAR(s[i].twr.sched.rate_hz, 400.0 / (3 * n), 0.01) << i;
+    EXPECT_GT(s[i].twr.cnt.exchanges_ok, 5u) << i;  // 3 s of 4.17 Hz after one round of listening
+    for (const auto &m : s[i].fused) {
+      ASSERT_LT(m.anchorId, n);
+      EXPECT_NEAR(m.distance, TrueDistance(s, i, m.anchorId), 0.05);
+    }
+  }
+  uwb_peer_twr_config_t c = s[0].cfg;
+  c.n_agents = UWB_MAX_AGENTS + 1;
+  EXPECT_FALSE(uwb_peer_twr_set_config(&s[0].twr, &c, Air::Get().NowUs())) << "33 agents refused";
+}
+
 TEST(UwbPeerTwr, SilentAgentIsSkippedAndRecoveredWhenBack) {
   const int n = 4;
   Swarm s(n, UWB_SCHEME_CU, 12.0f);

@@ -13,6 +13,24 @@ extern "C" {
 
 namespace {
 
+// UWB_MAX_AGENTS = 32: n_agents takes 6 bits of byte 9; up to 31 the byte is what it was with 5.
+TEST(UwbTwrFrames, PollCarriesSwarmsOf32AndUpTo31AsBefore) {
+  uint8_t buf[UWB_POLL_BYTES];
+  uwb_poll_frame_t out{};
+  for (uint8_t n : {2, 16, 31, 32, 63}) {
+    const uwb_poll_frame_t p{1, 0, 9, 3, 7800, n, 0};
+    ASSERT_EQ(uwb_poll_encode(&p, buf, sizeof buf), static_cast<int>(UWB_POLL_BYTES)) << int(n);
+    if (n <= 31) {
+      EXPECT_EQ(buf[9], n) << "the wire is unchanged for the swarms older firmware took";
+    }
+    ASSERT_EQ(uwb_poll_decode(buf, UWB_POLL_BYTES, &out), 0) << int(n);
+    EXPECT_EQ(out.n_agents, n);
+  }
+  const uwb_poll_frame_t too_many{1, 0, 9, 3, 7800, 64, 0};
+  EXPECT_EQ(uwb_poll_encode(&too_many, buf, sizeof buf), UWB_PEER_MSG_ERR_FIELD);
+  EXPECT_GE(UWB_POLL_N_AGENTS_MASK, 32u);
+}
+
 TEST(UwbTwrFrames, PollRoundTripAndRejects) {
   const uwb_poll_frame_t p{3, 5, 77, 0xBEEF, 8334, 8, 0x3A7};
   uint8_t buf[UWB_POLL_BYTES + 1];
