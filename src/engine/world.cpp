@@ -176,6 +176,12 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
   w->input.ranging_all_peers = !(s.prefs.twr_range_m > 0);
   if (s.scheme->joint && s.flow)  // the joint filter fuses accelerometer, TDOA and TWR only
     throw InputError("preferences", "flow", "scheme=central does not fuse the Flowdeck", "flow=off with scheme=central");
+  // The joint filter replaces the agents' estimators: another implementation would be silently unused.
+  if (s.scheme->joint && s.prefs.estimator != "uwbsim")
+    throw InputError(s.prefs.where_of("estimator", "estimator"), "estimator",
+                     "'" + s.prefs.estimator + "' with scheme=central (the joint filter over every agent's "
+                     "[p, v, b] is the project's; a drone runs its own filter only)",
+                     "estimator=uwbsim with scheme=central");
   w->agents.resize(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) agent_init(s, i, w->agents[static_cast<size_t>(i)], s.scheme->joint);
   std::vector<Ekf> initial;  // every agent's initial filter: where a joint filter starts

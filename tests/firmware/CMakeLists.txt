@@ -36,6 +36,7 @@ add_library(uwb_fw_twr STATIC
   ${UWB_FW_DIR}/src/twr/uwb_twr_frames.c
   ${UWB_FW_DIR}/src/twr/uwb_schedule.c
   ${UWB_FW_DIR}/src/twr/uwb_range_step.c
+  ${UWB_FW_DIR}/src/twr/uwb_pw_link.c
   ${UWB_FW_DIR}/src/twr/uwb_peer_twr.c)
 target_include_directories(uwb_fw_twr PUBLIC ${UWB_FW_DIR}/include ${UWB_FAKES_DIR}/include)
 target_link_libraries(uwb_fw_twr PUBLIC uwb_schemes_f32)

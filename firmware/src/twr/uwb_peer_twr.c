@@ -101,151 +101,18 @@ static bool pairwise_on(const uwb_peer_twr_t *t) {
 
 /* ---- pairwise bookkeeping (uwb_pairwise.h) ---- */
 
-/* Factors toward every other agent, all 0 (Luft initialisation: independent
- * estimates), for the configured ids. */
 _Static_assert(UWB_PW_MAX_AGENTS >= 2u && UWB_PW_MAX_AGENTS <= 16u, "UWB_PW_MAX_AGENTS in 2..16");
 _Static_assert(UWB_MAX_AGENTS <= 32u, "lost mask: one bit per agent in 32 bits");
 _Static_assert(UWB_MAX_AGENTS <= UWB_POLL_N_AGENTS_MASK, "n_agents must fit the Poll");
 _Static_assert(UWB_MAX_AGENTS <= UWB_SR_MAX_NEIGHBOURS + 1u, "broadcast: every peer fits the neighbour table");
 
-static void pw_reinit(uwb_pw_link_t *l, uint8_t self_id, uint8_t n_agents) {
-  uint8_t ids[UWB_PW_MAX_AGENTS - 1u];
-  uint16_t n = 0;
-  for (uint8_t j = 0; j < n_agents; j++)
-    if (j != self_id) ids[n++] = j;
-  uwb_pw_agent_init(&l->agent, self_id, l->peers, n, ids);
-  l->self_id = self_id;
-  l->n_agents = n_agents;
-  l->pending = 0;
-  l->have_req_a = 0;
-  l->have_ref = 0;
-}
 
-/* The own state's transition since the last pairwise event, applied to the
- * factors before they are used: upstream's Kalman does not expose its F, so
- * this is the scheme's constant-velocity model over the elapsed MCU time
- * (uwb_pw_predict_cvb; also the clock of the scheme's weights). With the
- * position-only prior (uwb_pw_prior_from_estimate) the factors' velocity
- * rows are 0 and F leaves the cross-covariance unchanged: between exchanges
- * it is held, which is exact for a random walk (README, "Pairwise on the drone"). */
-static void pw_clock(uwb_peer_twr_t *t) {
-  uwb_pw_link_t *l = t->pw;
-  if (t->now_us > l->clock_us) {
-    uwb_pw_predict_cvb(&l->agent, (uwb_real)((float)(t->now_us - l->clock_us) * 1e-6f));
-  }
-  l->clock_us = t->now_us;
-}
 
-/* Symmetric square root of the SPD 2x2 {a, b, c} = [[a, b], [b, c]]:
- * sqrt(X) = (X + sqrt(det X) I) / sqrt(tr X + 2 sqrt(det X)). 0 if not SPD. */
-static int sqrt2(const float x[3], float out[3]) {
-  const float det = x[0] * x[2] - x[1] * x[1];
-  if (!(x[0] > 0.0f) || !(det > 0.0f)) return 0;
-  const float sd = sqrtf(det), t = sqrtf(x[0] + x[2] + 2.0f * sd);
-  if (!(t > 0.0f)) return 0;
-  out[0] = (x[0] + sd) / t;
-  out[1] = x[1] / t;
-  out[2] = (x[2] + sd) / t;
-  return 1;
-}
-
-/* The estimator's own updates between two pairwise events (deck A's TDoA,
- * flow; upstream exposes neither their K nor their H) as one transition of
- * the own position error, e_now = A e_ref, applied to every factor
- * (Sigma_ij <- A Sigma_ij: Luft's private update is (I - K H) sigma_ij).
- * Only the covariances are seen, P_ref then and P_now now:
- *   A = P_ref^{1/2} clip(M) P_ref^{-1/2},  M = P_ref^{-1/2} P_now P_ref^{-1/2},
- * clip: the eigenvalues of M capped at 1. For updates alone P_now = A P_ref
- * (each (I - K H) P is symmetric) and M <= I: A is exact; for predictions
- * alone (process noise; the factors' F is applied by pw_clock) M >= I and
- * A = I, also exact; in between it is an approximation (README). */
-static void pw_untold(uwb_peer_twr_t *t, const uwb_pos_estimate_t *now) {
-  uwb_pw_link_t *l = t->pw;
-  const float p_now[3] = {(float)now->pxx_m2, (float)now->pxy_m2, (float)now->pyy_m2};
-  if (!l->have_ref || (p_now[0] == l->ref_cov[0] && p_now[1] == l->ref_cov[1] && p_now[2] == l->ref_cov[2])) {
-    memcpy(l->ref_cov, p_now, sizeof l->ref_cov);
-    l->have_ref = 1;
-    return;
-  }
-  float r_half[3];
-  if (!sqrt2(l->ref_cov, r_half)) {
-    memcpy(l->ref_cov, p_now, sizeof l->ref_cov);
-    return;
-  }
-  const float rd = r_half[0] * r_half[2] - r_half[1] * r_half[1];
-  const float ri[3] = {r_half[2] / rd, -r_half[1] / rd, r_half[0] / rd}; /* P_ref^{-1/2} */
-  /* M = Ri P Ri (symmetric) */
-  const float q0 = ri[0] * p_now[0] + ri[1] * p_now[1], q1 = ri[0] * p_now[1] + ri[1] * p_now[2];
-  const float q2 = ri[1] * p_now[0] + ri[2] * p_now[1], q3 = ri[1] * p_now[1] + ri[2] * p_now[2];
-  const float m0 = q0 * ri[0] + q1 * ri[1], m1 = q0 * ri[1] + q1 * ri[2], m2 = q2 * ri[1] + q3 * ri[2];
-  /* eigen-decomposition of [[m0, m1], [m1, m2]], eigenvalues capped at 1 */
-  const float half_tr = 0.5f * (m0 + m2), dlt = 0.5f * (m0 - m2);
-  const float rad = sqrtf(dlt * dlt + m1 * m1);
-  const float l1 = half_tr + rad, l2 = half_tr - rad;
-  float c0, c1, c2; /* clip(M) */
-  if (l1 <= 1.0f) {
-    c0 = m0, c1 = m1, c2 = m2;
-  } else if (l2 >= 1.0f || !(rad > 0.0f)) {
-    c0 = 1.0f, c1 = 0.0f, c2 = 1.0f;
-  } else {
-    /* unit eigenvector of l1: (m1, l1 - m0) or (l1 - m2, m1), the better conditioned */
-    float vx = m1, vy = l1 - m0;
-    if (fabsf(l1 - m2) > fabsf(vy)) {
-      vx = l1 - m2;
-      vy = m1;
-    }
-    const float vn = sqrtf(vx * vx + vy * vy);
-    vx /= vn;
-    vy /= vn;
-    /* clip(M) = 1 v v^T + l2 (I - v v^T) */
-    c0 = l2 + (1.0f - l2) * vx * vx;
-    c1 = (1.0f - l2) * vx * vy;
-    c2 = l2 + (1.0f - l2) * vy * vy;
-  }
-  /* A = Rh clip(M) Ri (2x2, not symmetric) */
-  const float e0 = r_half[0] * c0 + r_half[1] * c1, e1 = r_half[0] * c1 + r_half[1] * c2;
-  const float e2 = r_half[1] * c0 + r_half[2] * c1, e3 = r_half[1] * c1 + r_half[2] * c2;
-  const float a00 = e0 * ri[0] + e1 * ri[1], a01 = e0 * ri[1] + e1 * ri[2];
-  const float a10 = e2 * ri[0] + e3 * ri[1], a11 = e2 * ri[1] + e3 * ri[2];
-  memcpy(l->ref_cov, p_now, sizeof l->ref_cov);
-  if (!isfinite(a00) || !isfinite(a01) || !isfinite(a10) || !isfinite(a11)) return;
-  if (a00 == 1.0f && a01 == 0.0f && a10 == 0.0f && a11 == 1.0f) return;
-  uwb_real A[UWB_PW_NN];
-  memset(A, 0, sizeof A);
-  for (int k = 0; k < UWB_PW_N; k++) A[k * UWB_PW_N + k] = (uwb_real)1;
-  A[0] = a00;
-  A[1] = a01;
-  A[UWB_PW_N] = a10;
-  A[UWB_PW_N + 1] = a11;
-  uwb_pw_apply_left(&l->agent, A);
-  l->cnt.contractions++;
-}
-
-/* After an own half was handed off: the position covariance the estimator
- * will hold once it applied it, P_pos - c c^T / S (c = P_pos h_pos,
- * S = h_pos^T P_pos h_pos + r): the reference of the next pw_untold. */
-static void pw_after_update(uwb_pw_link_t *l, const uwb_pos_estimate_t *prior, const uwb_pw_scalar_t *u) {
-  const float pxx = (float)prior->pxx_m2, pxy = (float)prior->pxy_m2, pyy = (float)prior->pyy_m2;
-  const float hx = (float)u->h[0], hy = (float)u->h[1];
-  const float cx = pxx * hx + pxy * hy, cy = pxy * hx + pyy * hy;
-  const float s = hx * cx + hy * cy + (float)u->r;
-  if (!(s > 0.0f) || !isfinite(s)) return;
-  l->ref_cov[0] = pxx - cx * cx / s;
-  l->ref_cov[1] = pxy - cx * cy / s;
-  l->ref_cov[2] = pyy - cy * cy / s;
-  l->have_ref = 1;
-}
 
 /* The requester's exchange ended without a Report (lost frame, late Final,
  * restart): the scheme must know whether the peer can have applied it. */
 static void pw_end_request(uwb_peer_twr_t *t) {
-  uwb_pw_link_t *l = t->pw;
-  if (l == NULL || l->pending == 0u) return;
-  const int final_sent = l->pending == 2u;
-  pw_clock(t);
-  uwb_pw_abort(&l->agent, final_sent);
-  if (final_sent) l->cnt.reports_lost++;
-  l->pending = 0;
+  if (t->pw != NULL) uwb_pw_link_end_request(t->pw, t->now_us);
 }
 
 static void pw_end_exchange(uwb_peer_twr_t *t) {
@@ -253,47 +120,19 @@ static void pw_end_exchange(uwb_peer_twr_t *t) {
   if (t->pw != NULL) t->pw->have_req_a = 0;
 }
 
-/* One own half into upstream's estimator through the distance hand-off.
- * true: queued (or nothing to apply), the caller commits the staged update;
- * false: not queued, nothing may be committed (counted). */
-static bool pw_hand_off(uwb_peer_twr_t *t, const uwb_pw_scalar_t *u, const uwb_pos_estimate_t *self, float z_m,
-                        uint8_t peer) {
-  distanceMeasurement_t dist;
-  uwb_range_meas_t meas;
-  const uwb_step_result_t r = uwb_range_step_pairwise(u, self, z_m, peer, &dist, &meas);
-  if (r == UWB_STEP_SCHEME_OFF) { /* no own correction: applied by doing nothing */
-    t->pw->cnt.applied++;
-    return true;
-  }
-  if (r != UWB_STEP_FUSED) { /* the hand-off cannot express it: not committed */
-    t->pw->cnt.handoff_fail++;
+
+/* The engine's books of one own half handed off (uwb_pw_link.c). */
+static void note_hand_off(uwb_peer_twr_t *t, const uwb_pw_handoff_t *ho, uint8_t peer) {
+  if (ho->step == UWB_STEP_FUSED) {
+    if (!ho->queued || peer >= UWB_MAX_AGENTS) return;
+    uwb_peer_stats_t *ps = &t->peers[peer];
+    ps->z_m = (float)ho->meas.z_m;
+    ps->r_m2 = (float)ho->meas.r_m2;
+    ps->fused++;
+  } else if (ho->step != UWB_STEP_SCHEME_OFF) { /* the hand-off cannot express it: not committed */
     t->cnt.scheme_skips++;
-    if (r == UWB_STEP_NOT_FINITE) t->cnt.not_finite++;
-    return false;
+    if (ho->step == UWB_STEP_NOT_FINITE) t->cnt.not_finite++;
   }
-  /* The anchor relative to the estimate the half was computed on: applied at
-   * the estimator's position then, the correction is the one computed now. */
-  distanceMeasurement_t rel = dist;
-  rel.x = dist.x - (float)self->x_m;
-  rel.y = dist.y - (float)self->y_m;
-  rel.z = 0.0f; /* the anchor's z is the own height (the message is 2-D) */
-  bool queued = true;
-  if (t->ops != NULL && t->ops->enqueue_pairwise != NULL) {
-    queued = t->ops->enqueue_pairwise(t->ops_ctx, &rel, &dist);
-  } else if (t->ops != NULL && t->ops->enqueue_distance != NULL) {
-    t->ops->enqueue_distance(t->ops_ctx, &dist);
-  }
-  if (!queued) {
-    t->pw->cnt.handoff_drops++;
-    return false;
-  }
-  uwb_peer_stats_t *ps = &t->peers[peer];
-  ps->z_m = (float)meas.z_m;
-  ps->r_m2 = (float)meas.r_m2;
-  ps->fused++;
-  t->pw->cnt.applied++;
-  pw_after_update(t->pw, self, u);
-  return true;
 }
 
 /* Own slot of round t->round. */
@@ -340,27 +179,7 @@ uint32_t uwb_peer_twr_lost_mask(const uwb_peer_twr_t *t) {
 /* Pairwise requester: snapshot the own estimate, REQ_A in l->scratch_req_a
  * (true; false if none: no estimate, busy), REQ_B kept for the Final. */
 static bool pw_request(uwb_peer_twr_t *t, uint8_t target) {
-  uwb_pw_link_t *l = t->pw;
-  pw_end_request(t); /* an exchange still open here ended without an answer */
-  const int idx = uwb_pw_find_peer(&l->agent, target);
-  uwb_pos_estimate_t est;
-  float z_m = 0.0f;
-  if (idx < 0 || t->ops == NULL || t->ops->get_estimate == NULL || !t->ops->get_estimate(t->ops_ctx, &est, &z_m)) {
-    l->cnt.plain++;
-    return false;
-  }
-  /* The link's working storage (static), not the deck task's stack: no
-   * responder step is in progress while we poll. */
-  uwb_pw_prior_from_estimate(&est, l->x, l->P);
-  pw_clock(t);
-  pw_untold(t, &est);
-  if (uwb_pw_begin(&l->agent, (uint16_t)idx, t->seq, l->x, l->P, &l->rq) != UWB_PW_OK) {
-    l->cnt.plain++;
-    return false;
-  }
-  uwb_pw_request_to_wire(&l->rq, &l->scratch_req_a, &l->final_msg);
-  l->pending = 1;
-  return true;
+  return uwb_pw_link_request(t->pw, t->ops, t->ops_ctx, t->now_us, target, t->seq);
 }
 
 static void send_poll(uwb_peer_twr_t *t, uint8_t target) {
@@ -426,10 +245,7 @@ static void on_answer(uwb_peer_twr_t *t, const uwb_answer_frame_t *a, const uwb_
   }
   /* The responder's certain gen settles our unresolved pair before the Final
    * can open a second question on it (uwb_pw_abort). */
-  if (pw_final) {
-    pw_clock(t);
-    uwb_pw_observe(&t->pw->agent, pw->sender_id, pw->gen, pw->flags);
-  }
+  if (pw_final) uwb_pw_link_answer(t->pw, t->now_us, pw->sender_id, pw->gen, pw->flags);
   dwTime_t tx;
   dwGetTransmitTimestamp(t->dev, &tx); /* the register still holds our Poll's departure */
   t->t_tx_poll = tx.full & UWB_DW_TICKS_MASK;
@@ -571,19 +387,11 @@ static void on_poll(uwb_peer_twr_t *t, const uwb_poll_frame_t *p, const uwb_pw_r
   int len;
   if (pairwise_on(t) && req_a != NULL) {
     uwb_pw_link_t *l = t->pw;
-    pw_clock(t);
-    /* The requester's gen settles our own open question on this pair first;
-     * if it cannot (the requester is unresolved too), stay silent: it then
-     * sends no Final and the two ends are never both uncertain. */
-    uwb_pw_observe(&l->agent, req_a->h.sender_id, req_a->h.gen, req_a->h.flags);
-    const int idx = uwb_pw_find_peer(&l->agent, p->sender_id);
-    if (idx < 0 || !uwb_pw_can_answer(&l->agent, p->sender_id)) {
-      l->cnt.silent++;
+    if (!uwb_pw_link_poll(l, t->now_us, p->sender_id, req_a)) {
       start_listen(t);
       return;
     }
-    l->req_a = *req_a;
-    l->have_req_a = 1;
+    const int idx = uwb_pw_find_peer(&l->agent, p->sender_id);
     const uwb_answer_pw_frame_t a = {
         .sender_id = t->cfg.agent_id, .dest_id = p->sender_id, .seq = p->seq, .gen = l->agent.peers[idx].gen,
         .flags = 0};
@@ -700,25 +508,11 @@ static void on_req_b(uwb_peer_twr_t *t, const uwb_pw_req_b_msg_t *b, uint64_t t_
   float range_m = 0.0f;
   if (!measure_range(t, b->t_tx_poll_ticks, b->t_rx_answer_ticks, b->t_tx_final_ticks, t_rx_ticks, &range_m)) return;
 
-  uwb_pos_estimate_t self;
-  float z_m;
-  const bool have_self = read_estimate(t, &self, &z_m);
-  if (have_self) uwb_pw_prior_from_estimate(&self, l->x, l->P);
-  memset(&l->rep, 0, sizeof l->rep);
-  pw_clock(t);
-  if (have_self) pw_untold(t, &self);
-  const uwb_pw_status_t st =
-      uwb_pw_respond_staged(&l->agent, &l->rq, (uwb_real)range_m, (uwb_real)t->cfg.sigma_twr_m,
-                            have_self ? l->x : NULL, have_self ? l->P : NULL, &l->rep, &l->half, &l->staged);
+  uwb_pw_handoff_t ho;
+  const uwb_pw_status_t st = uwb_pw_link_respond(l, t->ops, t->ops_ctx, t->now_us, range_m, t->cfg.sigma_twr_m,
+                                                 b->h.sender_id, &ho);
   if (st == UWB_PW_OK) {
-    /* Committed only once our half is in the estimator's queue; if it is not,
-     * the Report stays a refusal and the requester applies nothing either. */
-    if (pw_hand_off(t, &l->half, &self, z_m, b->h.sender_id)) {
-      uwb_pw_commit(&l->agent, &l->staged, &l->rep);
-    } else {
-      l->staged.valid = 0;
-      l->agent.count.refused++;
-    }
+    note_hand_off(t, &ho, b->h.sender_id);
   } else {
     t->cnt.scheme_skips++;
   }
@@ -744,47 +538,16 @@ static void on_report(uwb_peer_twr_t *t, const uwb_pw_report_msg_t *m) {
   }
   uwb_pw_report_t *rep = &l->rep;
   uwb_pw_report_from_wire(m, rep);
-  const int idx = uwb_pw_find_peer(&l->agent, m->h.sender_id);
-  const uint8_t gen_before = idx >= 0 ? l->agent.peers[idx].gen : 0u;
-  const uint8_t unresolved_before = idx >= 0 ? l->agent.peers[idx].unresolved : 0u;
-  uwb_pos_estimate_t self;
-  float z_m;
-  const bool have_self = read_estimate(t, &self, &z_m);
-  if (!have_self) {
-    /* No estimate to apply our half to: leave the pair unresolved as if the
-     * Report were lost. If the peer committed, the pair's cross-covariance is
-     * the same with its half alone, and its next gen says so. */
-    l->pending = 2;
-    pw_end_request(t);
+  uwb_pw_handoff_t ho;
+  const uwb_pw_status_t st = uwb_pw_link_report(l, t->ops, t->ops_ctx, t->now_us, t->cfg.sigma_twr_m, &ho);
+  if (st == UWB_PW_BAD_ARG) { /* no own estimate: unresolved, as if the Report were lost */
     t->cnt.scheme_skips++;
     go_listen(t);
     return;
   }
-  uwb_pw_prior_from_estimate(&self, l->x, l->P);
-  l->pending = 0;
-  pw_clock(t);
-  pw_untold(t, &self);
-  const uwb_pw_status_t st = uwb_pw_finish_staged(&l->agent, rep, (uwb_real)t->cfg.sigma_twr_m, l->P, &l->half, &l->staged);
   if (st == UWB_PW_OK) {
-    /* The peer applied its half. Ours corrects the other factors only once it
-     * is queued; if not, the factors stay those of a filter without it. */
-    if (pw_hand_off(t, &l->half, &self, z_m, m->h.sender_id)) {
-      uwb_pw_commit(&l->agent, &l->staged, NULL);
-    } else {
-      l->staged.valid = 0;
-    }
-  } else if (st == UWB_PW_NAK) {
-    l->cnt.naks++;
-    /* A refusal with a count that no lost frame explains: the peer's factors
-     * restarted (reboot, reconfiguration). Its new estimate is independent of
-     * ours, so zeroing our factor (Sigma = sigma_ij sigma_ji^T = 0) and taking
-     * its count re-synchronises the pair. */
-    if (idx >= 0 && !unresolved_before && rep->gen != gen_before && !l->agent.peers[idx].unresolved) {
-      memset(l->agent.peers[idx].sigma, 0, sizeof l->agent.peers[idx].sigma);
-      l->agent.peers[idx].gen = rep->gen;
-      l->cnt.resets++;
-    }
-  } else {
+    note_hand_off(t, &ho, m->h.sender_id);
+  } else if (st != UWB_PW_NAK) {
     t->cnt.scheme_skips++;
   }
   go_listen(t);
@@ -1215,7 +978,7 @@ bool uwb_peer_twr_set_config(uwb_peer_twr_t *t, const uwb_peer_twr_config_t *cfg
   /* New factors (all 0) when pairwise starts or the ids change. Ranges fused
    * by another scheme before were not tracked: switch on the ground. */
   if (pw && (pw_switch || t->pw->self_id != cfg->agent_id || t->pw->n_agents != cfg->n_agents)) {
-    pw_reinit(t->pw, cfg->agent_id, cfg->n_agents);
+    uwb_pw_link_init(t->pw, cfg->agent_id, cfg->n_agents);
     t->pw->clock_us = now_us;
   }
   return valid;

@@ -57,9 +57,13 @@ if(EXISTS ${UWBSIM_CF_FIXTURE})
     target_link_libraries(crazyflie_kalman PUBLIC ${CF_LIBM})
   endif()
 
-  # The firmware's scheme step and hand-off (firmware/src/twr/uwb_range_step.c, the file the image
-  # builds) against upstream's real headers; the scheme maths is the host's uwb_schemes (double).
-  add_library(crazyflie_fw_step STATIC ${CMAKE_SOURCE_DIR}/firmware/src/twr/uwb_range_step.c)
+  # The firmware's scheme step and hand-off (firmware/src/twr/uwb_range_step.c) and the drone's side
+  # of the pairwise scheme (uwb_pw_link.c: factors, clock, prior, hand-off into the estimator's queue),
+  # the files the image builds, against upstream's real headers; the scheme maths is the host's
+  # uwb_schemes (double). The drone's largest pairwise swarm (UWB_PW_MAX_AGENTS <= 16) sizes the link.
+  add_library(crazyflie_fw_step STATIC ${CMAKE_SOURCE_DIR}/firmware/src/twr/uwb_range_step.c
+    ${CMAKE_SOURCE_DIR}/firmware/src/twr/uwb_pw_link.c)
+  target_compile_definitions(crazyflie_fw_step PUBLIC UWB_PW_MAX_AGENTS=16u)
   add_dependencies(crazyflie_fw_step crazyflie_upstream_tree)
   target_link_libraries(crazyflie_fw_step PUBLIC crazyflie_kalman uwb_schemes)
   set_target_properties(crazyflie_fw_step PROPERTIES C_STANDARD 11 C_EXTENSIONS ON POSITION_INDEPENDENT_CODE ON)

@@ -41,6 +41,12 @@ class CrazyflieAgentEstimator final : public AgentEstimator {
     refresh();
   }
   const Ekf& estimate() const override { return view_; }
+  bool begin_request(TwrRequest& req) override { return cf_.begin_request(req); }
+  TwrRefusal respond(const TwrRequest& r, TwrRefusal why, TwrDelivery& d, EstimatorBooks& books,
+                     NoReply& requester_aborts) override {
+    return cf_.respond(s_, r, why, d, books.counts, requester_aborts);  // the half waits in the queue
+  }
+  void no_reply(NoReply how) override { cf_.no_reply(how); }
 
  private:
   void refresh() {

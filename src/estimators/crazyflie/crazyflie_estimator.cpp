@@ -6,6 +6,7 @@
 #include "uwb_range_step.h"
 #include "uwbsim/error.h"
 #include "../../estimator/robust.h"
+#include "../../adversary/adversary.h"
 #include "../../adversary/peer_check.h"
 
 namespace uwbsim::crazyflie {
@@ -26,9 +27,18 @@ void validate(const Scenario& s) {
   const std::string where = s.prefs.where_of("estimator", "estimator");
   const std::string sch = s.scheme_name();
   uwb_scheme_t scheme;
-  if (s.ranging && uwb_scheme_from_name(sch.c_str(), &scheme) != 0)
-    throw InputError(where, "estimator", "'crazyflie' does not run scheme=" + sch + " yet (issue 21 item 3)",
-                     "scheme=simple, cu or cicu with estimator=crazyflie, or estimator=uwbsim");
+  const bool pairwise = s.ranging && s.scheme->cross_covariance;
+  if (s.ranging && !pairwise && uwb_scheme_from_name(sch.c_str(), &scheme) != 0)
+    throw InputError(where, "estimator", "'crazyflie' does not run scheme=" + sch +
+                     " (the drone has no central filter: its filter is its own)",
+                     "scheme=simple, cu, cicu or pairwise with estimator=crazyflie, or estimator=uwbsim");
+  if (pairwise && s.n_agents() > static_cast<int>(UWB_PW_MAX_AGENTS))
+    throw InputError(where, "estimator", "'crazyflie' with scheme=pairwise and " + std::to_string(s.n_agents()) +
+                     " agents", "at most " + std::to_string(UWB_PW_MAX_AGENTS) +
+                     " agents: deck B keeps the pairwise factors for UWB_PW_MAX_AGENTS (firmware/include/uwb_pw_link.h)");
+  if (pairwise && s.adversary && s.adversary->mode == AdversaryMode::kLiar)
+    throw InputError(where, "estimator", "'crazyflie' with scheme=pairwise does not put a liar's claim in its frames",
+                     "adversary other than liar with estimator=crazyflie and scheme=pairwise");
   if (s.robust && s.robust->mode != RobustMode::kOff)
     throw InputError(where, "estimator", "'crazyflie' has upstream's own TDoA outlier filter, not robust=" + s.prefs.robust,
                      "robust=off with estimator=crazyflie");
@@ -48,6 +58,150 @@ void CrazyflieEstimator::init(const Scenario& s, int id, double x_m, double y_m,
           static_cast<float>(vx_mps), static_cast<float>(vy_mps), static_cast<float>(p.ekf_init_sigma_pos_m),
           static_cast<float>(p.ekf_init_sigma_vel_mps), 0);
   st_ = f_.state();
+  st_ms_ = 0;
+  queue_.clear();
+  pw_.reset();
+  if (s.ranging && s.scheme->cross_covariance) {  // deck B's link, configured as uwb_peer_twr_configure does
+    pw_ = std::make_unique<uwb_pw_link_t>();
+    *pw_ = uwb_pw_link_t{};
+    uwb_pw_link_init(pw_.get(), static_cast<uint8_t>(id), static_cast<uint8_t>(s.n_agents()));
+    pw_->clock_us = 0;
+    ops_.get_estimate = &CrazyflieEstimator::get_estimate;
+    ops_.enqueue_distance = nullptr;
+    ops_.enqueue_pairwise = &CrazyflieEstimator::enqueue_pairwise;
+    sigma_twr_m_ = p.ekf_sigma_twr_m;
+  }
+}
+
+// Deck B's getEstimate: the position and its xy covariance of the latest filter iteration
+// (estimatorKalmanGetPositionCovXY) and the height.
+bool CrazyflieEstimator::get_estimate(void* ctx, uwb_pos_estimate_t* est, float* z_m) {
+  const CfState& s = static_cast<const CrazyflieEstimator*>(ctx)->st_;
+  if (!std::isfinite(s.S[0]) || !std::isfinite(s.S[1]) || !std::isfinite(s.S[2])) return false;
+  est->x_m = s.S[0];
+  est->y_m = s.S[1];
+  est->pxx_m2 = s.P[0];
+  est->pxy_m2 = s.P[1];
+  est->pyy_m2 = s.P[10];
+  *z_m = s.S[2];
+  return true;
+}
+
+// Deck B's enqueuePairwise: MeasurementTypeDistanceRelative into upstream's queue (false when full).
+bool CrazyflieEstimator::enqueue_pairwise(void* ctx, const distanceMeasurement_t* rel, const distanceMeasurement_t* abs) {
+  (void)abs;
+  auto* e = static_cast<CrazyflieEstimator*>(ctx);
+  if (e->queue_.size() >= kQueueLength) return false;
+  e->queue_.push_back(*rel);
+  return true;
+}
+
+// updateQueuedMeasurements for the halves: anchor += state, then the distance update (cf_core.c).
+void CrazyflieEstimator::apply_queue() {
+  for (const distanceMeasurement_t& m : queue_) f_.distance_relative(m);
+  queue_.clear();
+}
+
+namespace {
+uint64_t ms_to_us(uint32_t ms) { return static_cast<uint64_t>(ms) * 1000u; }
+}  // namespace
+
+// The requester's Poll (REQ_A) and Final (REQ_B) payloads, as deck B's engine makes them (pw_request).
+bool CrazyflieEstimator::begin_request(TwrRequest& req) {
+  if (!pw_) return true;
+  uwb_pw_link_t* l = pw_.get();
+  // The previous exchange is still in flight (its Report comes at a later tick): the slot is skipped,
+  // as deck B's engine does not poll while it waits for a Report.
+  if (l->pending != 0u) return false;
+  if (!uwb_pw_link_request(l, &ops_, this, ms_to_us(st_ms_), static_cast<uint8_t>(req.to), ++seq_)) return false;
+  // The DS-TWR timestamps of the Final are the radio's business (the simulator's range comes from
+  // the true positions, SPEC 3.5): zeros.
+  if (uwb_pw_req_a_encode(&l->scratch_req_a, req.pw_frame_a.data(), req.pw_frame_a.size()) < 0 ||
+      uwb_pw_req_b_encode(&l->final_msg, req.pw_frame_b.data(), req.pw_frame_b.size()) < 0) {
+    uwb_pw_link_end_request(l, ms_to_us(st_ms_));  // nothing went out (pending 1: abort, not applied)
+    l->cnt.plain++;
+    return false;
+  }
+  req.pairwise = true;
+  return true;
+}
+
+// The responder: Poll (its gen settles ours, or silence), then the Final: the joint update, our half
+// into the queue, the Report back (on_poll and on_req_b of deck B's engine).
+TwrRefusal CrazyflieEstimator::respond(const Scenario& s, const TwrRequest& r, TwrRefusal why, TwrDelivery& d,
+                                       AgentResult& c, NoReply& requester_aborts) {
+  requester_aborts = NoReply::kNotApplied;  // the responder never measured: it cannot have applied anything
+  if (!pw_ || !r.pairwise || why != TwrRefusal::kNone) return why;
+  uwb_pw_link_t* l = pw_.get();
+  const uint64_t now_us = ms_to_us(st_ms_);
+  uwb_pw_req_a_msg_t a;
+  if (uwb_pw_req_a_decode(r.pw_frame_a.data(), r.pw_frame_a.size(), &a) != 0) return TwrRefusal::kLink;
+  if (!uwb_pw_link_poll(l, now_us, static_cast<uint8_t>(r.from), &a)) {
+    ++c.twr_skipped;
+    return TwrRefusal::kLink;  // silent: no Answer, so no Final went out
+  }
+  l->have_req_a = 0;
+  uwb_pw_req_b_msg_t b;
+  if (uwb_pw_req_b_decode(r.pw_frame_b.data(), r.pw_frame_b.size(), &b) != 0 ||
+      uwb_pw_request_from_wire(&l->req_a, &b, &l->rq) != 0) {
+    requester_aborts = NoReply::kMaybeApplied;  // the Final went out
+    return TwrRefusal::kLink;
+  }
+  uwb_pw_handoff_t ho{};
+  const uwb_pw_status_t st = uwb_pw_link_respond(l, &ops_, this, now_us, static_cast<float>(d.range_m),
+                                                 static_cast<float>(sigma_twr_m_), static_cast<uint8_t>(r.from), &ho);
+  if (st == UWB_PW_OK && ho.queued) {
+    ++c.twr_applied;
+  } else {
+    ++c.twr_skipped;  // refused, degenerate, or the queue refused the half (NAK: the requester applies nothing)
+  }
+  uwb_pw_report_to_wire(&l->rep, &l->rep_msg);
+  if (uwb_pw_report_encode(&l->rep_msg, d.pw_report.data(), d.pw_report.size()) < 0) {
+    requester_aborts = NoReply::kMaybeApplied;
+    return TwrRefusal::kLink;
+  }
+  (void)s;
+  d.pairwise = true;
+  return TwrRefusal::kNone;
+}
+
+void CrazyflieEstimator::no_reply(NoReply how) {
+  if (!pw_) return;
+  if (how == NoReply::kMaybeApplied && pw_->pending == 1u) pw_->pending = 2;  // the Final went out
+  uwb_pw_link_end_request(pw_.get(), ms_to_us(st_ms_));
+}
+
+// The requester at the Report (on_answer's gen, then on_report): our half into the queue.
+int CrazyflieEstimator::finish(const Scenario& s, const TwrDelivery& d, int64_t tick, AgentResult& c,
+                               std::vector<MeasurementEvent>* events) {
+  (void)s;
+  uwb_pw_link_t* l = pw_.get();
+  const uint64_t now_us = ms_to_us(st_ms_);
+  auto event = [&](double z, double r, bool ok) {
+    if (events) events->push_back({tick, MeasurementEvent::kTwr, id_, d.sender, id_, z, r, ok});
+  };
+  uwb_pw_report_msg_t m;
+  if (!d.pairwise || l->pending == 0u || uwb_pw_report_decode(d.pw_report.data(), d.pw_report.size(), &m) != 0 ||
+      m.h.sender_id != static_cast<uint8_t>(d.sender)) {
+    if (l->pending != 0u) l->pending = 2;
+    uwb_pw_link_end_request(l, now_us);  // as a Report that never came
+    ++c.twr_skipped;
+    event(d.range_m, 0.0, false);
+    return -1;
+  }
+  uwb_pw_link_answer(l, now_us, m.h.sender_id, m.h.gen, 0u);  // the Answer-PW: the responder's gen before, never unresolved
+  l->pending = 2;  // the Final went out (handle_sent)
+  uwb_pw_report_from_wire(&m, &l->rep);
+  uwb_pw_handoff_t ho{};
+  const uwb_pw_status_t st = uwb_pw_link_report(l, &ops_, this, now_us, static_cast<float>(sigma_twr_m_), &ho);
+  if (st != UWB_PW_OK || !ho.queued) {
+    ++c.twr_skipped;
+    event(d.range_m, 0.0, false);
+    return -1;
+  }
+  ++c.twr_applied;
+  event(ho.meas.z_m, ho.meas.r_m2, true);
+  return d.sender;
 }
 
 int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c, std::vector<MeasurementEvent>* events) {
@@ -85,6 +239,7 @@ int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c
   f_.loop_begin(now_ms);
   if (have_imu) f_.imu(imu);
   last_ms_ = now_ms;
+  apply_queue();  // the responder's halves queued since the last loop
 
   if (in.tdoa) {  // anchors at the held height (2-D world); distanceDiff = |p - a1| - |p - a0|
     const Point2& ai = p.anchors[static_cast<size_t>(in.tdoa->anchor_i)];
@@ -136,7 +291,13 @@ int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c
     }
   }
 
-  if (in.twr && !in.twr->empty()) {  // deck B: getEstimate, then uwb_range_step per range, as the image
+  if (pw_ && in.twr) {  // deck B's pairwise Reports: our halves into the queue, applied in this loop
+    for (const TwrDelivery& d : *in.twr) {
+      const int peer = finish(s, d, in.tick, c, events);
+      if (peer >= 0) last_peer = peer;
+    }
+    apply_queue();
+  } else if (in.twr && !in.twr->empty()) {  // deck B: getEstimate, then uwb_range_step per range, as the image
     uwb_scheme_t scheme = UWB_SCHEME_OFF;
     uwb_scheme_from_name(s.scheme_name().c_str(), &scheme);
     for (const TwrDelivery& d : *in.twr) {
@@ -168,6 +329,7 @@ int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c
 
   f_.loop_end(now_ms);
   st_ = f_.state();
+  st_ms_ = now_ms;
   return last_peer;
 }
 

@@ -30,7 +30,10 @@ TEST(CrazyflieEngines, SameBitsInEveryEngine) {
   for (const std::vector<std::string>& sets :
        {std::vector<std::string>{"estimator=crazyflie", "agents=4", "duration_s=4", "ranging_hz=20", "seed=3"},
         std::vector<std::string>{"estimator=crazyflie", "agents=3", "duration_s=3", "coverage=limited", "flow=on",
-                                 "scheme=cu", "seed=4"}}) {
+                                 "scheme=cu", "seed=4"},
+        // pairwise: the responder's half is queued in the serial stage, the requester's at its Report
+        std::vector<std::string>{"estimator=crazyflie", "agents=4", "duration_s=3", "coverage=limited",
+                                 "scheme=pairwise", "ranging_hz=20", "seed=5"}}) {
     std::string serial_log;
     const std::string serial = hash_of(sets, "engine=serial", &serial_log);
     ASSERT_GT(serial_log.size(), 1000u);
@@ -50,12 +53,32 @@ TEST(CrazyflieEngines, TheDronesFilterFlies) {
 }
 
 TEST(CrazyflieEngines, RefusesWhatItDoesNotRun) {
-  for (const char* bad : {"scheme=pairwise", "robust=gate", "peer_check=on"}) {
+  for (const char* bad : {"scheme=central", "robust=gate", "peer_check=on"}) {
     const test::Proc r = test::run_binary(std::string("2 --quiet --set duration_s=1 --set estimator=crazyflie --set ") + bad);
     EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
     EXPECT_NE(r.out.find("'estimator'"), std::string::npos) << r.out;  // the seam's contract: the key named
     EXPECT_NE(r.out.find(bad), std::string::npos) << r.out;            // ... and what it does not run
   }
+}
+
+// scheme=pairwise through the drone's filter: both ends apply their halves (the counts say so), and
+// the swarm the drone's link is sized for is the limit.
+TEST(CrazyflieEngines, PairwiseBothEndsApply) {
+  const std::string d = test::temp_dir("cf_pairwise");
+  const test::Proc r = test::run_binary("2 --quiet --summary '" + d +
+                                        "/s.json' --set estimator=crazyflie --set scheme=pairwise --set duration_s=3 "
+                                        "--set ranging_hz=10 --set seed=2");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string js = test::slurp(d + "/s.json");
+  // 10 Hz each for 3 s, two agents: ~60 exchanges, two halves each
+  const size_t k = js.find("\"twr_applied\": ");
+  ASSERT_NE(k, std::string::npos) << js;
+  const long applied = std::stol(js.substr(k + 15));
+  EXPECT_GE(applied, 100) << js;
+  EXPECT_LE(applied, 130) << js;
+  const test::Proc big = test::run_binary("17 --quiet --set duration_s=1 --set estimator=crazyflie --set scheme=pairwise");
+  EXPECT_EQ(big.status, 2) << big.out;
+  EXPECT_NE(big.out.find("UWB_PW_MAX_AGENTS"), std::string::npos) << big.out;
 }
 
 }  // namespace

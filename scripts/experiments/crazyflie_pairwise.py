@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""scheme=pairwise through the Crazyflie's own filter (issue 21 item 3, docs/crazyflie_estimator.md
+"Pairwise on the drone's filter", docs/results.md): estimator=crazyflie (upstream's 9-state Kalman
+filter built from the fixture, with the firmware's pairwise link and hand-off, firmware/src/twr/
+uwb_pw_link.c) beside estimator=uwbsim (the project's EKF, the same scheme code) on the same seeds,
+n agents, limited coverage, 10 Hz ranging, 65 s.
+
+Per n and estimator: median RMSE over seeds with its 95 % BCa bootstrap interval, mean horizontal
+NEES with its interval and the chi^2 band of the mean over the runs that finished, the runs that
+diverged (exit status 4; counted, never averaged) and the paired median difference crazyflie -
+uwbsim of RMSE (scripts/stats/intervals.py).
+
+Usage (repository root): scripts/experiments/crazyflie_pairwise.py [--seeds 30] [--jobs 2]
+                         [--agents 2,4,8] [--swarmulator PATH] [--out FILE.json] [--md FILE.md]
+"""
+import argparse
+import concurrent.futures as cf
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "stats"))
+import intervals  # noqa: E402
+
+ESTIMATORS = ("uwbsim", "crazyflie")
+
+
+def one(binary, n, est, seed):
+    with tempfile.TemporaryDirectory() as d:
+        out = os.path.join(d, "s.json")
+        cmd = [binary, str(n), "--engine", "serial", "--quiet", "--seed", str(seed), "--summary", out,
+               "--set", f"estimator={est}", "--set", "scheme=pairwise", "--set", "ranging_hz=10",
+               "--set", "duration_s=65", "--set", "coverage=limited"]
+        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if r.returncode == 4:
+            return {"diverged": True}
+        if r.returncode != 0:
+            raise SystemExit(f"crazyflie_pairwise: {' '.join(cmd)}: exit {r.returncode}: {r.stderr.strip()}")
+        with open(out) as f:
+            s = json.load(f)
+        return {"diverged": False, "rmse_m": s["rmse_m"], "nees": s["nees"]}
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--agents", default="2,4,8")
+    ap.add_argument("--swarmulator", default=os.path.join(here, "..", "..", "swarmulator"))
+    ap.add_argument("--out", default="")
+    ap.add_argument("--md", default="")
+    a = ap.parse_args()
+    agents = [int(x) for x in a.agents.split(",")]
+    jobs = [(n, est, seed) for n in agents for est in ESTIMATORS for seed in range(1, a.seeds + 1)]
+    res = {}
+    with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
+        futs = {ex.submit(one, a.swarmulator, *j): j for j in jobs}
+        for f in cf.as_completed(futs):
+            res[futs[f]] = f.result()
+    rows = []
+    lines = ["| n | estimator | median RMSE m [95 % CI] | mean NEES [95 % CI] | chi2 band | diverged | "
+             "RMSE crazyflie - uwbsim m [95 % CI] |", "|---|---|---|---|---|---|---|"]
+    for n in agents:
+        per = {est: [res[(n, est, s)] for s in range(1, a.seeds + 1)] for est in ESTIMATORS}
+        both = [s for s in range(a.seeds) if not per["uwbsim"][s]["diverged"] and not per["crazyflie"][s]["diverged"]]
+        diff = None
+        if len(both) >= 2:
+            diff = intervals.paired_difference([per["crazyflie"][s]["rmse_m"] for s in both],
+                                               [per["uwbsim"][s]["rmse_m"] for s in both])
+        for est in ESTIMATORS:
+            ok = [r for r in per[est] if not r["diverged"]]
+            row = {"agents": n, "estimator": est, "finished": len(ok), "diverged": a.seeds - len(ok)}
+            rm = ne = band = None
+            if len(ok) >= 2:
+                rm = intervals.interval([r["rmse_m"] for r in ok], stat="median")
+                ne = intervals.interval([r["nees"] for r in ok], stat="mean")
+                band = intervals.nees_band(len(ok))
+                row.update(rmse=[rm.value, rm.low, rm.high], nees=[ne.value, ne.low, ne.high], band=list(band))
+            if est == "crazyflie" and diff is not None:
+                row["rmse_diff"] = [diff.value, diff.low, diff.high]
+            rows.append(row)
+            lines.append(f"| {n} | {est} | {rm.fmt(3) if rm else '-'} | {ne.fmt(2) if ne else '-'} | "
+                         f"{f'[{band[0]:.2f}, {band[1]:.2f}]' if band else '-'} | {a.seeds - len(ok)}/{a.seeds} | "
+                         f"{diff.fmt(3) if (est == 'crazyflie' and diff) else ''} |")
+    table = "\n".join(lines)
+    print(table)
+    if a.out:
+        with open(a.out, "w") as f:
+            json.dump({"seeds": a.seeds, "rows": rows}, f, indent=1)
+    if a.md:
+        with open(a.md, "w") as f:
+            f.write(table + "\n")
+
+
+if __name__ == "__main__":
+    main()
