@@ -168,6 +168,16 @@ void uwb_pw_apply_left(uwb_pw_agent_t *a, const uwb_real *A);
  * every factor <- (I - k h^T) factor. */
 void uwb_pw_private_update(uwb_pw_agent_t *a, const uwb_real *k, const uwb_real *h);
 
+/* For a host whose prior carries the own velocity and bias (the drone's whole
+ * filter, uwb_pw_link.c) but whose own updates between exchanges are not told
+ * row by row: the own velocity and bias errors are taken to correlate with
+ * every peer only through the own position error, as the host's prior says
+ * they regress on it: rows 2..5 of every own matrix <- G rows 0..1, with
+ * G = P[vb, p] P[p, p]^{-1}. Call it with the prior of the exchange, after the
+ * factors were carried to now. 0 ok, -1 if P[p, p] is not positive definite
+ * (nothing changed). */
+int uwb_pw_condition_on_position(uwb_pw_agent_t *a, const uwb_real *P);
+
 /* Gain of a scalar update on the host's prior P: k = P h / (h^T P h + r). 0 ok, -1 if S <= 0 or not finite. */
 int uwb_pw_gain(const uwb_real *P, const uwb_real *h, uwb_real r, uwb_real *k);
 

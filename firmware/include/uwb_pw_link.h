@@ -30,6 +30,28 @@ extern "C" {
 #define UWB_PW_MAX_AGENTS 8u
 #endif
 
+/* Upstream's filter as the patched estimatorKalmanGetSnapshot gives it:
+ * S = [x, y, z, px, py, pz (body velocity), d0, d1, d2 (attitude error)],
+ * R body to world, P (row-major). */
+#define UWB_PW_KF_N 9
+#define UWB_PW_GRAVITY_MPS2 9.81f /* upstream's GRAVITY_MAGNITUDE (physicalConstants.h) */
+typedef struct {
+  float S[UWB_PW_KF_N];
+  float R[9];
+  float P[UWB_PW_KF_N * UWB_PW_KF_N];
+} uwb_pw_kalman_t;
+
+/* The scheme's own state [p, v, b] read off upstream's 9 (firmware/README.md,
+ * "Pairwise on the drone: the whole filter"): e = J e_9 with
+ *   p = (x, y), v = R[0:2, :] (px, py, pz) (world velocity),
+ *   b = g R22 R[0:2, 0:2] (-d1, d0) (the acceleration error a tilt error makes:
+ *       upstream's F has px' = g R22 d1, py' = -g R22 d0, and the scheme's v' = -b).
+ * x = J S (b = 0: no bias is estimated), P = J P_9 J^T. */
+void uwb_pw_prior_from_kalman(const uwb_pw_kalman_t *k, uwb_real x[UWB_PW_N], uwb_real P[UWB_PW_NN]);
+/* The own half u (uwb_pw_respond / uwb_pw_finish on that prior) as upstream's row:
+ * h_9 = J^T u.h, so that upstream's update gives J K_9 = P h / (h^T P h + r): Luft's own half. */
+void uwb_pw_kalman_row(const uwb_pw_kalman_t *k, const uwb_pw_scalar_t *u, uwb_real h9[UWB_PW_KF_N]);
+
 /* The engine's hooks into the rest of the firmware (deck B: uwb_deck_b.c). */
 typedef struct {
   /* Own 2-D estimate with covariance and height; false if there is none yet. */
@@ -44,8 +66,16 @@ typedef struct {
    * measurement with the absolute anchor for an estimator that cannot.
    * NULL: enqueue_distance(abs), taken as queued. */
   bool (*enqueue_pairwise)(void *ctx, const distanceMeasurement_t *rel, const distanceMeasurement_t *abs);
+  /* Pairwise with the whole filter (firmware/patches: estimatorKalmanGetSnapshot): its state,
+   * rotation and covariance of the latest iteration; false (or NULL): the position-only prior
+   * and the distance hand-off above. */
+  bool (*get_kalman)(void *ctx, uwb_pw_kalman_t *k);
+  /* ... and the own half as one scalar update of the 9 states (MeasurementTypeStateScalar:
+   * row h, innovation, stdDev, applied as an increment); false if not queued. */
+  bool (*enqueue_state_scalar)(void *ctx, const float h[UWB_PW_KF_N], float error, float std_dev);
 } uwb_peer_twr_ops_t;
 #define UWB_PEER_TWR_OPS_HAS_ENQUEUE_PAIRWISE 1
+#define UWB_PEER_TWR_OPS_HAS_KALMAN 1
 
 /* Pairwise bookkeeping of the engine (the scheme's own counters are in
  * agent.count: committed_as_responder / _requester, refused, lost, ...). */
@@ -86,6 +116,9 @@ typedef struct {
   uwb_pw_report_msg_t rep_msg;
   uwb_pw_scalar_t half;         /* our half of the joint update */
   uwb_real x[UWB_PW_N], P[UWB_PW_NN]; /* the prior of our estimate (either role) */
+  uwb_pw_kalman_t kf;                 /* the filter it was read from (get_kalman), when full = 1 */
+  uint8_t full;                       /* 1: the prior is the whole filter's, the half a state scalar */
+  uint64_t ref_us;                    /* full: the time of ref_cov, whose 6 x 6 is P (carried by F to the next read) */
   uint8_t tx[UWB_PW_REPORT_FRAME_BYTES]; /* the Report with its authentication trailer */
 } uwb_pw_link_t;
 

@@ -67,6 +67,12 @@ INDIRECT_TARGETS = {
     "uwb_peer_twr.c:get_estimate": ["uwb_deck_b.c:getEstimate"],
     "uwb_peer_twr.c:enqueue_distance": ["uwb_deck_b.c:enqueueDistance"],
     "uwb_peer_twr.c:enqueue_pairwise": ["uwb_deck_b.c:enqueuePairwise"],
+    # ... called from the drone's side of the pairwise scheme (uwb_pw_link.c), with the engine's ops.
+    "uwb_pw_link.c:get_estimate": ["uwb_deck_b.c:getEstimate"],
+    "uwb_pw_link.c:enqueue_distance": ["uwb_deck_b.c:enqueueDistance"],
+    "uwb_pw_link.c:enqueue_pairwise": ["uwb_deck_b.c:enqueuePairwise"],
+    "uwb_pw_link.c:get_kalman": ["uwb_deck_b.c:getKalman"],
+    "uwb_pw_link.c:enqueue_state_scalar": ["uwb_deck_b.c:enqueueStateScalar"],
     # The scheme's one operation on every own matrix (uwb_pairwise.c: row_op_fn).
     "uwb_pairwise.c:op": ["uwb_pairwise.c:op_cvb", "uwb_pairwise.c:op_left", "uwb_pairwise.c:op_rank1"],
     # upstream's console: DEBUG_PRINT -> consolePrintf -> evprintf(consolePutchar, ...).

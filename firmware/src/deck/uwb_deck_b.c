@@ -43,6 +43,7 @@
 /* Provided by firmware/patches/0001-*.patch; weak so an unpatched tree still
  * links and falls back to the diagonal variances from the log table. */
 extern void estimatorKalmanGetPositionCovXY(point_t *pos, float cov_m2[3]) __attribute__((weak));
+extern void estimatorKalmanGetSnapshot(float S[9], float R[9], float P[81]) __attribute__((weak));
 
 static dwDevice_t dwmB;
 static uwb_peer_twr_t twrB;
@@ -253,8 +254,36 @@ static bool enqueuePairwise(void *ctx, const distanceMeasurement_t *rel, const d
 #endif
 }
 
-static const uwb_peer_twr_ops_t twrOpsB = {
-    .get_estimate = getEstimate, .enqueue_distance = enqueueDistance, .enqueue_pairwise = enqueuePairwise};
+#ifdef ESTIMATOR_HAS_STATE_SCALAR
+/* Pairwise with the whole filter (firmware/patches): the snapshot of the
+ * latest iteration, and each own half as one state scalar (an increment with
+ * its row over the 9 states); false when the queue refused it. */
+static bool getKalman(void *ctx, uwb_pw_kalman_t *k) {
+  (void)ctx;
+  if (!estimatorKalmanGetSnapshot) return false;
+  estimatorKalmanGetSnapshot(k->S, k->R, k->P);
+  return true;
+}
+
+static bool enqueueStateScalar(void *ctx, const float h[UWB_PW_KF_N], float error, float std_dev) {
+  (void)ctx;
+  _Static_assert(ESTIMATOR_STATE_SCALAR_DIM == UWB_PW_KF_N, "the state scalar's row covers upstream's 9 states");
+  measurement_t m;
+  m.type = MeasurementTypeStateScalar;
+  memcpy(m.data.stateScalar.h, h, sizeof m.data.stateScalar.h);
+  m.data.stateScalar.error = error;
+  m.data.stateScalar.stdDev = std_dev;
+  return estimatorEnqueue(&m);
+}
+#define DECK_B_KALMAN_OPS .get_kalman = getKalman, .enqueue_state_scalar = enqueueStateScalar,
+#else
+#define DECK_B_KALMAN_OPS /* unpatched: the position-only prior and the distance hand-off */
+#endif
+
+static const uwb_peer_twr_ops_t twrOpsB = {.get_estimate = getEstimate,
+                                           .enqueue_distance = enqueueDistance,
+                                           .enqueue_pairwise = enqueuePairwise,
+                                           DECK_B_KALMAN_OPS};
 
 static uwb_peer_twr_config_t paramsToConfig(void) {
   const uwb_peer_twr_config_t c = {

@@ -126,6 +126,33 @@ void uwb_pw_private_update(uwb_pw_agent_t *a, const uwb_real *k, const uwb_real 
   for_each_own_matrix(a, op_rank1, &r1, -1);
 }
 
+/* rows 2..5 <- G rows 0..1 (G: 4 x 2, row-major) */
+static void op_condition(uwb_real *m, const void *ctx) {
+  const uwb_real *G = (const uwb_real *)ctx;
+  for (int r = 2; r < N; r++) {
+    const uwb_real g0 = G[2 * (r - 2)], g1 = G[2 * (r - 2) + 1];
+    for (int col = 0; col < N; col++) m[r * N + col] = g0 * m[col] + g1 * m[N + col];
+  }
+}
+
+int uwb_pw_condition_on_position(uwb_pw_agent_t *a, const uwb_real *P) {
+  if (a == NULL || P == NULL) return -1;
+  const uwb_real pxx = P[0], pxy = HALF * (P[1] + P[N]), pyy = P[N + 1];
+  const uwb_real det = pxx * pyy - pxy * pxy;
+  if (!(pxx > ZERO) || !(det > ZERO) || !isfinite(det)) return -1;
+  /* G = P[vb, p] P[p, p]^{-1} (Luft's conditional: e_vb = G e_p + a part independent of the peers) */
+  uwb_real G[2 * (N - 2)];
+  for (int r = 2; r < N; r++) {
+    const uwb_real c0 = P[r * N + 0], c1 = P[r * N + 1];
+    G[2 * (r - 2)] = (c0 * pyy - c1 * pxy) / det;
+    G[2 * (r - 2) + 1] = (c1 * pxx - c0 * pxy) / det;
+    if (!isfinite(G[2 * (r - 2)]) || !isfinite(G[2 * (r - 2) + 1])) return -1;
+  }
+  flush(a);
+  for_each_own_matrix(a, op_condition, G, -1);
+  return 0;
+}
+
 int uwb_pw_gain(const uwb_real *P, const uwb_real *h, uwb_real r, uwb_real *k) {
   if (P == NULL || h == NULL || k == NULL) return -1;
   uwb_real ph[N];

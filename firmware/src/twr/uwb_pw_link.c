@@ -62,12 +62,14 @@ static void pw_untold(uwb_pw_link_t *l, const uwb_pos_estimate_t *now) {
   const float p_now[3] = {(float)now->pxx_m2, (float)now->pxy_m2, (float)now->pyy_m2};
   if (!l->have_ref || (p_now[0] == l->ref_cov[0] && p_now[1] == l->ref_cov[1] && p_now[2] == l->ref_cov[2])) {
     memcpy(l->ref_cov, p_now, sizeof l->ref_cov);
+    l->ref_us = l->clock_us;
     l->have_ref = 1;
     return;
   }
   float r_half[3];
   if (!sqrt2(l->ref_cov, r_half)) {
     memcpy(l->ref_cov, p_now, sizeof l->ref_cov);
+    l->ref_us = l->clock_us;
     return;
   }
   const float rd = r_half[0] * r_half[2] - r_half[1] * r_half[1];
@@ -106,6 +108,7 @@ static void pw_untold(uwb_pw_link_t *l, const uwb_pos_estimate_t *now) {
   const float a00 = e0 * ri[0] + e1 * ri[1], a01 = e0 * ri[1] + e1 * ri[2];
   const float a10 = e2 * ri[0] + e3 * ri[1], a11 = e2 * ri[1] + e3 * ri[2];
   memcpy(l->ref_cov, p_now, sizeof l->ref_cov);
+  l->ref_us = l->clock_us;
   if (!isfinite(a00) || !isfinite(a01) || !isfinite(a10) || !isfinite(a11)) return;
   if (a00 == 1.0f && a01 == 0.0f && a10 == 0.0f && a11 == 1.0f) return;
   uwb_real A[UWB_PW_NN];
@@ -120,23 +123,152 @@ static void pw_untold(uwb_pw_link_t *l, const uwb_pos_estimate_t *now) {
 }
 
 /* After an own half was handed off: the position covariance the estimator
- * will hold once it applied it, P_pos - c c^T / S (c = P_pos h_pos,
- * S = h_pos^T P_pos h_pos + r): the reference of the next pw_untold. */
-static void pw_after_update(uwb_pw_link_t *l, const uwb_pos_estimate_t *prior, const uwb_pw_scalar_t *u) {
-  const float pxx = (float)prior->pxx_m2, pxy = (float)prior->pxy_m2, pyy = (float)prior->pyy_m2;
-  const float hx = (float)u->h[0], hy = (float)u->h[1];
-  const float cx = pxx * hx + pxy * hy, cy = pxy * hx + pyy * hy;
-  const float s = hx * cx + hy * cy + (float)u->r;
-  if (!(s > 0.0f) || !isfinite(s)) return;
-  l->ref_cov[0] = pxx - cx * cx / s;
-  l->ref_cov[1] = pxy - cx * cy / s;
-  l->ref_cov[2] = pyy - cy * cy / s;
+ * will hold once it applied it, P_pos - c c^T / S (c = P h, S = h^T P h + r
+ * on the prior the half was computed on): the reference of the next pw_untold. */
+static void pw_after_update(uwb_pw_link_t *l, const uwb_pw_scalar_t *u) {
+  uwb_real c[2] = {0, 0}, s = u->r;
+  for (int i = 0; i < UWB_PW_N; i++) {
+    uwb_real ci = 0;
+    for (int k = 0; k < UWB_PW_N; k++) ci += l->P[i * UWB_PW_N + k] * u->h[k];
+    s += u->h[i] * ci;
+    if (i < 2) c[i] = ci;
+  }
+  if (!(s > 0) || !isfinite(s)) return;
+  l->ref_cov[0] = (float)(l->P[0] - c[0] * c[0] / s);
+  l->ref_cov[1] = (float)(l->P[1] - c[0] * c[1] / s);
+  l->ref_cov[2] = (float)(l->P[UWB_PW_N + 1] - c[1] * c[1] / s);
   l->have_ref = 1;
+  if (l->full) { /* the whole posterior P - c c^T / S: the reference the next read carries to its time */
+    uwb_real cf[UWB_PW_N];
+    for (int i = 0; i < UWB_PW_N; i++) {
+      cf[i] = 0;
+      for (int k = 0; k < UWB_PW_N; k++) cf[i] += l->P[i * UWB_PW_N + k] * u->h[k];
+    }
+    for (int i = 0; i < UWB_PW_NN; i++) l->P[i] -= cf[i / UWB_PW_N] * cf[i % UWB_PW_N] / s;
+    l->ref_us = l->clock_us;
+  }
+}
+
+/* full: the reference carried to now by the scheme's F (uwb_pw_predict_cvb's model), so that what
+ * pw_untold attributes to the estimator's own updates is measured against the predicted covariance
+ * (the factors are carried by the same F in uwb_pw_link_clock). Before the read overwrites l->P. */
+static void ref_predict(uwb_pw_link_t *l, uint64_t now_us) {
+  if (!l->full || !l->have_ref || now_us <= l->ref_us) return;
+  const uwb_real dt = (uwb_real)((float)(now_us - l->ref_us) * 1e-6f), c = -(uwb_real)0.5 * dt * dt;
+  const uwb_real f[3] = {1, dt, c}; /* rows p of F: p + dt v - dt^2/2 b */
+  uwb_real q[3] = {0, 0, 0};        /* {xx, xy, yy} of F P F^T */
+  for (int a = 0; a < 3; a++)
+    for (int b = 0; b < 3; b++) {
+      const uwb_real w = f[a] * f[b];
+      q[0] += w * l->P[(2 * a) * UWB_PW_N + 2 * b];
+      q[1] += w * l->P[(2 * a) * UWB_PW_N + 2 * b + 1];
+      q[2] += w * l->P[(2 * a + 1) * UWB_PW_N + 2 * b + 1];
+    }
+  l->ref_cov[0] = (float)q[0];
+  l->ref_cov[1] = (float)q[1];
+  l->ref_cov[2] = (float)q[2];
+  l->ref_us = now_us;
+}
+
+/* Row i of J (uwb_pw_link.h): up to 3 (state, coefficient) pairs. */
+static int j_row(const uwb_pw_kalman_t *k, int i, int idx[3], uwb_real cf[3]) {
+  const float *R = k->R;
+  const uwb_real g22 = (uwb_real)UWB_PW_GRAVITY_MPS2 * (uwb_real)R[8];
+  switch (i) {
+    case 0: case 1:
+      idx[0] = i;
+      cf[0] = 1;
+      return 1;
+    case 2: case 3:
+      for (int c = 0; c < 3; c++) {
+        idx[c] = 3 + c;
+        cf[c] = (uwb_real)R[3 * (i - 2) + c];
+      }
+      return 3;
+    default: /* b = g R22 R[r, 0:2] (-d1, d0) */
+      idx[0] = 6;
+      cf[0] = g22 * (uwb_real)R[3 * (i - 4) + 1];
+      idx[1] = 7;
+      cf[1] = -g22 * (uwb_real)R[3 * (i - 4) + 0];
+      return 2;
+  }
+}
+
+void uwb_pw_prior_from_kalman(const uwb_pw_kalman_t *k, uwb_real x[UWB_PW_N], uwb_real P[UWB_PW_NN]) {
+  int ia[3], ib[3];
+  uwb_real ca[3], cb[3];
+  for (int i = 0; i < UWB_PW_N; i++) {
+    const int na = j_row(k, i, ia, ca);
+    x[i] = 0;
+    if (i < 4)
+      for (int a = 0; a < na; a++) x[i] += ca[a] * (uwb_real)k->S[ia[a]];
+    for (int j = 0; j <= i; j++) {
+      const int nb = j_row(k, j, ib, cb);
+      uwb_real v = 0;
+      for (int a = 0; a < na; a++)
+        for (int b = 0; b < nb; b++) v += ca[a] * cb[b] * (uwb_real)k->P[ia[a] * UWB_PW_KF_N + ib[b]];
+      P[i * UWB_PW_N + j] = v;
+      P[j * UWB_PW_N + i] = v;
+    }
+  }
+}
+
+void uwb_pw_kalman_row(const uwb_pw_kalman_t *k, const uwb_pw_scalar_t *u, uwb_real h9[UWB_PW_KF_N]) {
+  int idx[3];
+  uwb_real cf[3];
+  for (int a = 0; a < UWB_PW_KF_N; a++) h9[a] = 0;
+  for (int i = 0; i < UWB_PW_N; i++) {
+    const int n = j_row(k, i, idx, cf);
+    for (int a = 0; a < n; a++) h9[idx[a]] += u->h[i] * cf[a];
+  }
 }
 
 static bool read_estimate(const uwb_peer_twr_ops_t *ops, void *ctx, uwb_pos_estimate_t *self, float *z_m) {
   *z_m = 0.0f;
   return ops != NULL && ops->get_estimate != NULL && ops->get_estimate(ctx, self, z_m);
+}
+
+static bool finite_all(const float *v, int n) {
+  for (int i = 0; i < n; i++)
+    if (!isfinite(v[i])) return false;
+  return true;
+}
+
+/* The own estimate and the prior the scheme works on (l->x, l->P): the whole
+ * filter when the estimator gives it and takes state scalars (l->full), else
+ * deck B's position estimate with the position-only prior. */
+static bool read_prior(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ctx, uwb_pos_estimate_t *self,
+                       float *z_m) {
+  l->full = 0;
+  if (ops != NULL && ops->get_kalman != NULL && ops->enqueue_state_scalar != NULL && ops->get_kalman(ctx, &l->kf) &&
+      finite_all(l->kf.S, UWB_PW_KF_N) && finite_all(l->kf.R, 9) && finite_all(l->kf.P, UWB_PW_KF_N * UWB_PW_KF_N)) {
+    const float *P = l->kf.P;
+    self->x_m = l->kf.S[0];
+    self->y_m = l->kf.S[1];
+    self->pxx_m2 = P[0];
+    self->pxy_m2 = P[1];
+    self->pyy_m2 = P[UWB_PW_KF_N + 1];
+    *z_m = l->kf.S[2];
+    uwb_pw_prior_from_kalman(&l->kf, l->x, l->P);
+    l->full = 1;
+    return true;
+  }
+  if (!read_estimate(ops, ctx, self, z_m)) return false;
+  uwb_pw_prior_from_estimate(self, l->x, l->P);
+  return true;
+}
+
+/* The own half as one state scalar of upstream's filter (l->full). */
+static uwb_step_result_t state_scalar(const uwb_pw_link_t *l, float h[UWB_PW_KF_N], float *error, float *std_dev) {
+  uwb_real h9[UWB_PW_KF_N];
+  uwb_pw_kalman_row(&l->kf, &l->half, h9);
+  for (int a = 0; a < UWB_PW_KF_N; a++) h[a] = (float)h9[a];
+  *error = (float)l->half.innovation;
+  *std_dev = sqrtf((float)l->half.r);
+  if (!finite_all(h, UWB_PW_KF_N) || !isfinite(*error) || !isfinite(*std_dev) || !(*std_dev > 0.0f) ||
+      !isfinite(*std_dev * *std_dev))
+    return UWB_STEP_NOT_FINITE;
+  return UWB_STEP_FUSED;
 }
 
 void uwb_pw_link_end_request(uwb_pw_link_t *l, uint64_t now_us) {
@@ -155,6 +287,24 @@ static bool hand_off(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ctx,
                      float z_m, uint8_t peer, uwb_pw_handoff_t *ho) {
   distanceMeasurement_t dist;
   ho->queued = false;
+  if (l->full) { /* the whole filter: an increment with the row over its 9 states */
+    float h[UWB_PW_KF_N], error, std_dev;
+    ho->step = state_scalar(l, h, &error, &std_dev);
+    if (ho->step != UWB_STEP_FUSED) {
+      l->cnt.handoff_fail++;
+      return false;
+    }
+    ho->meas.z_m = (uwb_real)error;
+    ho->meas.r_m2 = (uwb_real)(std_dev * std_dev);
+    if (!ops->enqueue_state_scalar(ctx, h, error, std_dev)) {
+      l->cnt.handoff_drops++;
+      return false;
+    }
+    ho->queued = true;
+    l->cnt.applied++;
+    pw_after_update(l, &l->half);
+    return true;
+  }
   ho->step = uwb_range_step_pairwise(&l->half, self, z_m, peer, &dist, &ho->meas);
   if (ho->step == UWB_STEP_SCHEME_OFF) { /* no own correction: applied by doing nothing */
     l->cnt.applied++;
@@ -182,7 +332,7 @@ static bool hand_off(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ctx,
   }
   ho->queued = true;
   l->cnt.applied++;
-  pw_after_update(l, self, &l->half);
+  pw_after_update(l, &l->half);
   return true;
 }
 
@@ -192,15 +342,16 @@ bool uwb_pw_link_request(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *
   const int idx = uwb_pw_find_peer(&l->agent, target);
   uwb_pos_estimate_t est;
   float z_m = 0.0f;
-  if (idx < 0 || !read_estimate(ops, ctx, &est, &z_m)) {
+  /* The link's working storage (static), not the deck task's stack: no
+   * responder step is in progress while we poll. */
+  ref_predict(l, now_us);
+  if (idx < 0 || !read_prior(l, ops, ctx, &est, &z_m)) {
     l->cnt.plain++;
     return false;
   }
-  /* The link's working storage (static), not the deck task's stack: no
-   * responder step is in progress while we poll. */
-  uwb_pw_prior_from_estimate(&est, l->x, l->P);
   uwb_pw_link_clock(l, now_us);
   pw_untold(l, &est);
+  if (l->full) uwb_pw_condition_on_position(&l->agent, l->P);
   if (uwb_pw_begin(&l->agent, (uint16_t)idx, seq, l->x, l->P, &l->rq) != UWB_PW_OK) {
     l->cnt.plain++;
     return false;
@@ -237,11 +388,12 @@ uwb_pw_status_t uwb_pw_link_respond(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *
   float z_m;
   ho->step = UWB_STEP_NO_OWN_EST;
   ho->queued = false;
-  const bool have_self = read_estimate(ops, ctx, &self, &z_m);
-  if (have_self) uwb_pw_prior_from_estimate(&self, l->x, l->P);
+  ref_predict(l, now_us);
+  const bool have_self = read_prior(l, ops, ctx, &self, &z_m);
   memset(&l->rep, 0, sizeof l->rep);
   uwb_pw_link_clock(l, now_us);
   if (have_self) pw_untold(l, &self);
+  if (have_self && l->full) uwb_pw_condition_on_position(&l->agent, l->P);
   const uwb_pw_status_t st =
       uwb_pw_respond_staged(&l->agent, &l->rq, (uwb_real)range_m, (uwb_real)sigma_twr_m, have_self ? l->x : NULL,
                             have_self ? l->P : NULL, &l->rep, &l->half, &l->staged);
@@ -268,7 +420,8 @@ uwb_pw_status_t uwb_pw_link_report(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *o
   const uint8_t unresolved_before = idx >= 0 ? l->agent.peers[idx].unresolved : 0u;
   uwb_pos_estimate_t self;
   float z_m;
-  if (!read_estimate(ops, ctx, &self, &z_m)) {
+  ref_predict(l, now_us);
+  if (!read_prior(l, ops, ctx, &self, &z_m)) {
     /* No estimate to apply our half to: leave the pair unresolved as if the
      * Report were lost. If the peer committed, the pair's cross-covariance is
      * the same with its half alone, and its next gen says so. */
@@ -276,10 +429,10 @@ uwb_pw_status_t uwb_pw_link_report(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *o
     uwb_pw_link_end_request(l, now_us);
     return UWB_PW_BAD_ARG;
   }
-  uwb_pw_prior_from_estimate(&self, l->x, l->P);
   l->pending = 0;
   uwb_pw_link_clock(l, now_us);
   pw_untold(l, &self);
+  if (l->full) uwb_pw_condition_on_position(&l->agent, l->P);
   const uwb_pw_status_t st = uwb_pw_finish_staged(&l->agent, rep, (uwb_real)sigma_twr_m, l->P, &l->half, &l->staged);
   if (st == UWB_PW_OK) {
     /* The peer applied its half. Ours corrects the other factors only once it

@@ -15,7 +15,7 @@
 #include "outlierFilterTdoa.h"
 #include "physicalConstants.h"
 
-#ifndef ESTIMATOR_HAS_DISTANCE_RELATIVE
+#if !defined(ESTIMATOR_HAS_DISTANCE_RELATIVE) || !defined(ESTIMATOR_HAS_STATE_SCALAR)
 #error "upstream's estimator.h without firmware/patches applied"
 #endif
 
@@ -106,6 +106,16 @@ void cf_agent_distance_relative(cf_agent_t *a, const distanceMeasurement_t *m) {
   d.y += a->core.S[KC_STATE_Y];
   d.z += a->core.S[KC_STATE_Z];
   kalmanCoreUpdateWithDistance(&a->core, &d);
+}
+
+void cf_agent_state_scalar(cf_agent_t *a, const float h[9], float error, float std_dev) {
+  /* The patched updateQueuedMeasurements: the queued row into kalmanCoreScalarUpdate. */
+  stateScalarMeasurement_t m;
+  memcpy(m.h, h, sizeof m.h);
+  m.error = error;
+  m.stdDev = std_dev;
+  arm_matrix_instance_f32 H = {1, KC_STATE_DIM, m.h};
+  kalmanCoreScalarUpdate(&a->core, &H, m.error, m.stdDev);
 }
 
 void cf_agent_tof(cf_agent_t *a, const tofMeasurement_t *m) {

@@ -35,6 +35,8 @@ void cf_agent_loop_end(cf_agent_t *a, uint32_t now_ms);
 int cf_agent_tdoa(cf_agent_t *a, const tdoaMeasurement_t *m, uint32_t now_ms);
 void cf_agent_distance(cf_agent_t *a, const distanceMeasurement_t *m);
 void cf_agent_distance_relative(cf_agent_t *a, const distanceMeasurement_t *m); /* anchor relative to the state */
+/* MeasurementTypeStateScalar (firmware/patches): one scalar update with row h over the 9 states. */
+void cf_agent_state_scalar(cf_agent_t *a, const float h[9], float error, float std_dev);
 void cf_agent_tof(cf_agent_t *a, const tofMeasurement_t *m);
 void cf_agent_flow(cf_agent_t *a, const flowMeasurement_t *m);
 

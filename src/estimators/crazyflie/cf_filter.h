@@ -41,6 +41,7 @@ class CfFilter {
   bool tdoa(const tdoaMeasurement_t& m, uint32_t now_ms) { return cf_agent_tdoa(a_.get(), &m, now_ms) != 0; }
   void distance(const distanceMeasurement_t& m) { cf_agent_distance(a_.get(), &m); }
   void distance_relative(const distanceMeasurement_t& m) { cf_agent_distance_relative(a_.get(), &m); }
+  void state_scalar(const float h[9], float error, float std_dev) { cf_agent_state_scalar(a_.get(), h, error, std_dev); }
   void tof(const tofMeasurement_t& m) { cf_agent_tof(a_.get(), &m); }
   void flow(const flowMeasurement_t& m) { cf_agent_flow(a_.get(), &m); }
 

@@ -1,5 +1,6 @@
 #include "crazyflie_estimator.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "lift.h"
@@ -69,6 +70,9 @@ void CrazyflieEstimator::init(const Scenario& s, int id, double x_m, double y_m,
     ops_.get_estimate = &CrazyflieEstimator::get_estimate;
     ops_.enqueue_distance = nullptr;
     ops_.enqueue_pairwise = &CrazyflieEstimator::enqueue_pairwise;
+    // The patched image's deck B: the whole filter read, each half a state scalar (issue 21 item 3).
+    ops_.get_kalman = &CrazyflieEstimator::get_kalman;
+    ops_.enqueue_state_scalar = &CrazyflieEstimator::enqueue_state_scalar;
     sigma_twr_m_ = p.ekf_sigma_twr_m;
   }
 }
@@ -91,14 +95,45 @@ bool CrazyflieEstimator::get_estimate(void* ctx, uwb_pos_estimate_t* est, float*
 bool CrazyflieEstimator::enqueue_pairwise(void* ctx, const distanceMeasurement_t* rel, const distanceMeasurement_t* abs) {
   (void)abs;
   auto* e = static_cast<CrazyflieEstimator*>(ctx);
-  if (e->queue_.size() >= kQueueLength) return false;
-  e->queue_.push_back(*rel);
+  if (e->queue_full()) return false;
+  Queued q{};
+  q.scalar = false;
+  q.dist = *rel;
+  e->queue_.push_back(q);
   return true;
 }
 
-// updateQueuedMeasurements for the halves: anchor += state, then the distance update (cf_core.c).
+// Deck B's getKalman: the patched estimatorKalmanGetSnapshot (S, R, P of the latest filter iteration).
+bool CrazyflieEstimator::get_kalman(void* ctx, uwb_pw_kalman_t* k) {
+  const CfState& s = static_cast<const CrazyflieEstimator*>(ctx)->st_;
+  std::copy(s.S.begin(), s.S.end(), k->S);
+  std::copy(s.R.begin(), s.R.end(), k->R);
+  std::copy(s.P.begin(), s.P.end(), k->P);
+  return true;
+}
+
+// Deck B's enqueueStateScalar: MeasurementTypeStateScalar into upstream's queue (false when full).
+bool CrazyflieEstimator::enqueue_state_scalar(void* ctx, const float h[UWB_PW_KF_N], float error, float std_dev) {
+  auto* e = static_cast<CrazyflieEstimator*>(ctx);
+  if (e->queue_full()) return false;
+  Queued q{};
+  q.scalar = true;
+  std::copy(h, h + UWB_PW_KF_N, q.h);
+  q.error = error;
+  q.std_dev = std_dev;
+  e->queue_.push_back(q);
+  return true;
+}
+
+// updateQueuedMeasurements for the halves, in queue order (cf_core.c: the patched cases).
 void CrazyflieEstimator::apply_queue() {
-  for (const distanceMeasurement_t& m : queue_) f_.distance_relative(m);
+  for (const Queued& q : queue_) {
+    if (q.scalar) {
+      f_.state_scalar(q.h, q.error, q.std_dev);
+    } else {
+      f_.distance_relative(q.dist);
+    }
+  }
   queue_.clear();
 }
 

@@ -71,6 +71,9 @@ class CrazyflieEstimator {
  private:
   static bool get_estimate(void* ctx, uwb_pos_estimate_t* est, float* z_m);
   static bool enqueue_pairwise(void* ctx, const distanceMeasurement_t* rel, const distanceMeasurement_t* abs);
+  static bool get_kalman(void* ctx, uwb_pw_kalman_t* k);
+  static bool enqueue_state_scalar(void* ctx, const float h[UWB_PW_KF_N], float error, float std_dev);
+  bool queue_full() const { return queue_.size() >= kQueueLength; }
   void apply_queue();
   int finish(const Scenario& s, const TwrDelivery& d, int64_t tick, AgentResult& c,
              std::vector<MeasurementEvent>* events);
@@ -84,7 +87,12 @@ class CrazyflieEstimator {
   CfState st_{};
   uint32_t st_ms_ = 0;  // the time of st_ (the latest filter iteration): the link's clock
   std::unique_ptr<uwb_pw_link_t> pw_;          // its peers pointer points into itself: never moved
-  std::vector<distanceMeasurement_t> queue_;   // own halves waiting for the next filter loop
+  struct Queued {  // one own half waiting for the next filter loop (upstream's measurement_t)
+    bool scalar;    // MeasurementTypeStateScalar, else MeasurementTypeDistanceRelative
+    distanceMeasurement_t dist;
+    float h[UWB_PW_KF_N], error, std_dev;
+  };
+  std::vector<Queued> queue_;
   uwb_peer_twr_ops_t ops_{};
   double sigma_twr_m_ = 0;
   uint8_t seq_ = 0;

@@ -114,7 +114,10 @@ struct SimAgent : Actor {
     return true;
   }
   static const uwb_peer_twr_ops_t *Ops() {
-#ifdef UWB_PEER_TWR_OPS_HAS_ENQUEUE_PAIRWISE
+#if defined(UWB_PEER_TWR_OPS_HAS_KALMAN)  // the fake filter is 2-D: no whole-filter snapshot, the distance hand-off
+    static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue, &SimAgent::EnqueuePairwise,
+                                        nullptr, nullptr};
+#elif defined(UWB_PEER_TWR_OPS_HAS_ENQUEUE_PAIRWISE)
     static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue, &SimAgent::EnqueuePairwise};
 #else  // an engine before the pairwise hook (scripts/regressions_vs_old.sh): every half through Enqueue
     static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue};
