@@ -35,6 +35,11 @@ extern "C" {
  * R body to world, P (row-major). */
 #define UWB_PW_KF_N 9
 #define UWB_PW_GRAVITY_MPS2 9.81f /* upstream's GRAVITY_MAGNITUDE (physicalConstants.h) */
+/* The scheme's CI window per third party (uwb_pairwise.h, UWB_PW_CI_WINDOW_S) with the whole
+ * filter: 0, Luft's update unweighted. Chosen on the drone's filter in the simulator (limited
+ * coverage, 10 Hz, n = 4 and 8, seeds 31-40, against 0.0125 and 0.025: docs/crazyflie_estimator.md,
+ * "Pairwise on the drone's filter"); the position-only prior keeps UWB_PW_CI_WINDOW_S. */
+#define UWB_PW_KF_CI_WINDOW_S 0.0
 typedef struct {
   float S[UWB_PW_KF_N];
   float R[9];

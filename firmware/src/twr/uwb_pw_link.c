@@ -251,8 +251,10 @@ static bool read_prior(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ct
     *z_m = l->kf.S[2];
     uwb_pw_prior_from_kalman(&l->kf, l->x, l->P);
     l->full = 1;
+    l->agent.window_s = (uwb_real)UWB_PW_KF_CI_WINDOW_S;
     return true;
   }
+  l->agent.window_s = (uwb_real)UWB_PW_CI_WINDOW_S;
   if (!read_estimate(ops, ctx, self, z_m)) return false;
   uwb_pw_prior_from_estimate(self, l->x, l->P);
   return true;
