@@ -35,9 +35,16 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # 29,369 / 10,525 (+5,870 B app flash, +3,098 B RAM); the main stack left is 27,252 B (the deck's
 # interrupt path needs 464 B, `make firmware-stack`). Not taken: the table could share storage with
 # the pairwise factors (never both in use: pairwise is refused on broadcast), -2,520 B of RAM.
+# App flash raised again for issue 21 item 3 (pairwise with the whole filter): deck B's pairwise
+# link keeps the snapshot of upstream's filter it read for the exchange in flight (S, R, P: 396 B of
+# RAM, within the RAM budgets above; the prior, the row of the half and the next reference are made
+# from it) and links the whole filter's prior (J P J^T), the factors' conditioning on the position,
+# the reference carried by F and the state-scalar hand-off beside the position-only path unpatched
+# trees keep: +2,158 B of app flash and +408 B of app RAM measured on 40d163b's tree (23,499 ->
+# 25,657 / 7,427 -> 7,835; image 334,876 / 101,524).
 FLASH_BUDGET=${FLASH_BUDGET:-344064}        # 336 KiB of the 1008 KiB upstream gives the app
 RAM_BUDGET=${RAM_BUDGET:-106496}            # 104 KiB of 128 KiB: the rest is main stack / ISR headroom
-APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-30720} # our code, params, logs, constants, the shared scheme and ranging code
+APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-32768} # our code, params, logs, constants, the shared scheme and ranging code
 APP_RAM_BUDGET=${APP_RAM_BUDGET:-11264}     # our .data + .bss (engine state, SPI buffers, pairwise factors, broadcast table, deck-B stack)
 
 die() { echo "firmware-image: $*" >&2; exit 2; }

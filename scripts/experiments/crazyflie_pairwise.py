@@ -10,13 +10,18 @@ NEES with its interval and the chi^2 band of the mean over the runs that finishe
 diverged (exit status 4; counted, never averaged) and the paired median difference crazyflie -
 uwbsim of RMSE (scripts/stats/intervals.py).
 
+With --before PATH (a swarmulator built at another commit): estimator=crazyflie through both on the
+same seeds, the paired median difference this - before of RMSE with its interval, the median NEES
+of each and the runs with NEES above 10.
+
 Usage (repository root): scripts/experiments/crazyflie_pairwise.py [--seeds 30] [--jobs 2]
-                         [--agents 2,4,8] [--swarmulator PATH] [--out FILE.json] [--md FILE.md]
+                         [--agents 2,4,8] [--swarmulator PATH] [--before PATH] [--out FILE.json] [--md FILE.md]
 """
 import argparse
 import concurrent.futures as cf
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -50,16 +55,20 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--agents", default="2,4,8")
     ap.add_argument("--swarmulator", default=os.path.join(here, "..", "..", "swarmulator"))
+    ap.add_argument("--before", default="")
     ap.add_argument("--out", default="")
     ap.add_argument("--md", default="")
     a = ap.parse_args()
     agents = [int(x) for x in a.agents.split(",")]
-    jobs = [(n, est, seed) for n in agents for est in ESTIMATORS for seed in range(1, a.seeds + 1)]
-    res = {}
+    jobs = [(a.swarmulator, n, est, seed) for n in agents for est in ESTIMATORS for seed in range(1, a.seeds + 1)]
+    if a.before:
+        jobs += [(a.before, n, "crazyflie", seed) for n in agents for seed in range(1, a.seeds + 1)]
+    res, before = {}, {}
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
-        futs = {ex.submit(one, a.swarmulator, *j): j for j in jobs}
+        futs = {ex.submit(one, *j): j for j in jobs}
         for f in cf.as_completed(futs):
-            res[futs[f]] = f.result()
+            b, n, est, seed = futs[f]
+            (before if (a.before and b == a.before) else res)[(n, est, seed)] = f.result()
     rows = []
     lines = ["| n | estimator | median RMSE m [95 % CI] | mean NEES [95 % CI] | chi2 band | diverged | "
              "RMSE crazyflie - uwbsim m [95 % CI] |", "|---|---|---|---|---|---|---|"]
@@ -85,6 +94,22 @@ def main():
             lines.append(f"| {n} | {est} | {rm.fmt(3) if rm else '-'} | {ne.fmt(2) if ne else '-'} | "
                          f"{f'[{band[0]:.2f}, {band[1]:.2f}]' if band else '-'} | {a.seeds - len(ok)}/{a.seeds} | "
                          f"{diff.fmt(3) if (est == 'crazyflie' and diff) else ''} |")
+    if a.before:
+        lines += ["", "| n | crazyflie RMSE this - before m [95 % CI] | median NEES before / this | NEES > 10 before / this |",
+                  "|---|---|---|---|"]
+        for n in agents:
+            ok = [s for s in range(1, a.seeds + 1)
+                  if not res[(n, "crazyflie", s)]["diverged"] and not before[(n, "crazyflie", s)]["diverged"]]
+            if len(ok) < 2:
+                continue
+            now = [res[(n, "crazyflie", s)] for s in ok]
+            old = [before[(n, "crazyflie", s)] for s in ok]
+            d = intervals.paired_difference([r["rmse_m"] for r in now], [r["rmse_m"] for r in old])
+            rows.append({"agents": n, "estimator": "crazyflie", "vs_before_rmse_diff": [d.value, d.low, d.high],
+                         "paired_runs": len(ok)})
+            lines.append(f"| {n} | {d.fmt(3)} | {statistics.median(r['nees'] for r in old):.2f} / "
+                         f"{statistics.median(r['nees'] for r in now):.2f} | {sum(r['nees'] > 10 for r in old)} / "
+                         f"{sum(r['nees'] > 10 for r in now)} of {len(ok)} |")
     table = "\n".join(lines)
     print(table)
     if a.out:
