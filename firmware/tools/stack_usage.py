@@ -74,7 +74,8 @@ INDIRECT_TARGETS = {
     "uwb_pw_link.c:get_kalman": ["uwb_deck_b.c:getKalman"],
     "uwb_pw_link.c:enqueue_state_scalar": ["uwb_deck_b.c:enqueueStateScalar"],
     # The scheme's one operation on every own matrix (uwb_pairwise.c: row_op_fn).
-    "uwb_pairwise.c:op": ["uwb_pairwise.c:op_cvb", "uwb_pairwise.c:op_left", "uwb_pairwise.c:op_rank1"],
+    "uwb_pairwise.c:op": ["uwb_pairwise.c:op_cvb", "uwb_pairwise.c:op_left", "uwb_pairwise.c:op_rank1",
+                          "uwb_pairwise.c:op_condition"],
     # upstream's console: DEBUG_PRINT -> consolePrintf -> evprintf(consolePutchar, ...).
     "eprintf.c:putcf": ["consolePutchar"],
     # estimatorEnqueue > eventTrigger: the only registration in the image is usddeck.c's (the micro-SD

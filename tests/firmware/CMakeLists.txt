@@ -69,6 +69,7 @@ uwb_fw_test(test_uwb_dstwr LIBS uwb_fw_twr)
 uwb_fw_test(test_uwb_twr_frames LIBS uwb_fw_twr)
 uwb_fw_test(test_uwb_schedule LIBS uwb_fw_twr)
 uwb_fw_test(test_uwb_range_step LIBS uwb_fw_twr)
+uwb_fw_test(test_uwb_pw_link LIBS uwb_fw_twr)
 # The same scheme step on the double-precision scheme code (the simulator's flavour).
 add_library(uwb_fw_range_step_f64 STATIC ${UWB_FW_DIR}/src/twr/uwb_range_step.c)
 target_include_directories(uwb_fw_range_step_f64 PUBLIC ${UWB_FW_DIR}/include ${UWB_FAKES_DIR}/include)
