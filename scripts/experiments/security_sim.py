@@ -124,6 +124,8 @@ def main():
     ap.add_argument("--swarmulator", default=os.path.join(REPO, "swarmulator"))
     ap.add_argument("--out", default="")
     ap.add_argument("--cost-only", action="store_true", help="only the cost table (the runs take long on a busy machine)")
+    ap.add_argument("--ratio-only", action="store_true",
+                    help="only the acceptance ratio: the liar with the defence over the liar-free run, e.g. with --seeds 200")
     a = ap.parse_args()
     rng = random.Random(24)
     res = {}
@@ -132,6 +134,10 @@ def main():
         for att, (sets, schemes, start) in ({} if a.cost_only else ATTACKS).items():
             for sc in schemes:
                 for dname, dsets in DEFENCE.items():
+                    if a.ratio_only and (att, dname) not in (("none", "off"), ("liar", "on")):
+                        continue
+                    if a.ratio_only and sc not in ATTACKS["liar"][1]:
+                        continue
                     for seed in range(1, a.seeds + 1):
                         cfg = BASE + [f"scheme={sc}", f"seed={seed}"] + sets + dsets
                         futs[ex.submit(run, a.swarmulator, cfg, tmp)] = (att, sc, dname, seed, start)
@@ -142,7 +148,7 @@ def main():
         # Also the CPU time of each run (getrusage of the children, one run at a time): on a shared machine
         # the wall time measures the other jobs more than this one.
         cost = {}
-        for sc in ATTACKS["none"][1]:
+        for sc in ([] if a.ratio_only else ATTACKS["none"][1]):
             best = {"off": math.inf, "on": math.inf}
             cpu = {"off": [], "on": []}
             for _ in range(a.reps):
@@ -160,6 +166,15 @@ def main():
 
     if res is None:
         print_cost(cost, a.reps)
+        return
+    if a.ratio_only:
+        print(f"# One liar (5 m, 1e-6) with the defence over the liar-free run (defence off), {a.seeds} seeds paired\n")
+        print("| scheme | ratio of median honest RMSE (95 % CI) | liar excluded <= 2 s |")
+        print("|---|---|---|")
+        for sc in ATTACKS["liar"][1]:
+            r = ratio_ci(col("liar", sc, "on", "rmse"), col("none", sc, "off", "rmse"), rng)
+            det = col("liar", sc, "on", "detect_s")
+            print(f"| {sc} | {r[0]:.3f} ({r[1]:.3f}-{r[2]:.3f}) | {sum(1 for x in det if x <= 2.0)}/{len(det)} |")
         return
     print(f"# Security in the simulator: 8 agents, limited, 10 Hz, 65 s, {a.seeds} seeds, attacker agent {LIAR}\n")
     print("| attack | scheme | defence | honest median RMSE [m] (95 % CI) | honest mean NEES | detection s (median / max) |"
