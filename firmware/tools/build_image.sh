@@ -41,7 +41,8 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # from it) and links the whole filter's prior (J P J^T), the factors' conditioning on the position,
 # the reference carried by F and the state-scalar hand-off beside the position-only path unpatched
 # trees keep: +2,158 B of app flash and +408 B of app RAM measured on 40d163b's tree (23,499 ->
-# 25,657 / 7,427 -> 7,835; image 334,876 / 101,524).
+# 25,657 / 7,427 -> 7,835; image 334,876 / 101,524); with issue 23 too (main at 20d910f + these):
+# 340,796 / 104,628 / 31,527 / 10,933.
 FLASH_BUDGET=${FLASH_BUDGET:-344064}        # 336 KiB of the 1008 KiB upstream gives the app
 RAM_BUDGET=${RAM_BUDGET:-106496}            # 104 KiB of 128 KiB: the rest is main stack / ISR headroom
 APP_FLASH_BUDGET=${APP_FLASH_BUDGET:-32768} # our code, params, logs, constants, the shared scheme and ranging code
