@@ -262,6 +262,8 @@
   <real_rest_s>1</real_rest_s>
   <!-- flow=on: PMW3901 counts per radian of flow the real-flight flow model uses [counts/rad] (1 .. 10000) -->
   <real_flow_counts_per_rad>488.3</real_flow_counts_per_rad>
+  <!-- estimator=crazyflie: upstream's filter as built for a quadrotor (in the air quadIsFlying: thrust along body z only) or with CONFIG_ESTIMATOR_KALMAN_GENERAL_PURPOSE (a tracker: the whole accelerometer, attitude reversion, procNoiseAcc_z 0.5) (quadrotor | general_purpose) -->
+  <real_cf_build>quadrotor</real_cf_build>
   <!-- ===== Adversary and peer defences (issue 24, src/adversary/, docs/security.md): off by default ===== -->
   <!-- attack on the inter-agent exchange (docs/security.md): liar: false position/covariance; replay: old frames resent; forge: frames without the key; range_offset: ranges lengthened/shortened; jam: exchanges dropped (off | liar | replay | forge | range_offset | jam) -->
   <adversary>off</adversary>

@@ -148,6 +148,7 @@ struct Params {
   double real_takeoff_m = 0.2;   // the filter starts when the height source first exceeds this
   double real_rest_s = 1.0;      // the drone rests this long at the log's start (gyro bias, gravity)
   double real_flow_counts_per_rad = 488.3;  // flow counts per radian of the real PMW3901 (C N / theta by default)
+  std::string real_cf_build = "quadrotor";  // estimator=crazyflie on --real-flight: quadrotor|general_purpose
   // --- adversary and peer defences (issue 24, src/adversary/, docs/security.md) --
   std::string adversary = "off";      // off|liar|replay|forge|range_offset|jam
   std::string adversary_agents;       // comma-separated agent ids (the liars, or the impersonated)

@@ -39,6 +39,10 @@ int real_flight_main(Params prefs, const RealFlightOptions& o) {
   else if (s->prefs.estimator != "uwbsim")
     throw InputError(s->prefs.where_of("estimator", "command line"), "estimator",
                      "'" + s->prefs.estimator + "' is not run on a flight by " + opt, "estimator=uwbsim or crazyflie");
+  else if (s->prefs.real_cf_build != "quadrotor")
+    throw InputError(s->prefs.where_of("real_cf_build", "command line"), "real_cf_build",
+                     "'" + s->prefs.real_cf_build + "' is a build of the drone's filter, not of estimator=uwbsim",
+                     "estimator=crazyflie with it, or real_cf_build=quadrotor");
   const realflight::BuildSettings b = realflight::build_settings(s->prefs);
   const realflight::Inputs in = o.twin ? realflight::twin_inputs(*s, f, b, "command line")
                                        : realflight::from_flight(f, b, "command line");

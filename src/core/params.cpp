@@ -404,6 +404,10 @@ std::vector<Entry> make_table() {
        "--real-flight/--twin: the drone rests this long at the log's start (gyro bias and gravity are taken there)");
   real("real_flow_counts_per_rad", &Params::real_flow_counts_per_rad, "counts/rad", 1, 10000,
        "--real-flight/--twin with flow=on: PMW3901 counts per radian of flow the real-flight flow model uses");
+  choice("real_cf_build", &Params::real_cf_build, "quadrotor|general_purpose",
+         "--real-flight with estimator=crazyflie: upstream's filter as built for a quadrotor (in the air quadIsFlying: "
+         "thrust along body z only) or with CONFIG_ESTIMATOR_KALMAN_GENERAL_PURPOSE (a tracker: the whole "
+         "accelerometer, attitude reversion, procNoiseAcc_z 0.5)");
   // Adversary and peer defences (issue 24, src/adversary/, docs/security.md)
   choice("adversary", &Params::adversary, "off|liar|replay|forge|range_offset|jam",
          "attack on the inter-agent exchange (docs/security.md): liar: false position/covariance; replay: old frames resent; "

@@ -42,6 +42,7 @@ crazyflie::RecordedTape crazyflie_tape(const Scenario& s, const Flight& f, const
   t.z_m = p0.p_m.z + l0.z;
   t.sigma_xy_m = p.ekf_init_sigma_pos_m;
   t.sigma_v_mps = p.ekf_init_sigma_vel_mps;
+  t.general_purpose = p.real_cf_build == "general_purpose";
   // The IMU as the sensors task enqueued it: the log's values (its rest bias already removed on board).
   for (const ImuSample& m : f.imu)
     if (m.t_s > in.takeoff_s)

@@ -27,10 +27,14 @@ std::shared_ptr<const Scenario> cf_scenario(std::initializer_list<std::string> e
   return compile_scenario(p, "test");
 }
 
-TEST(RealFlightCrazyflie, SyntheticFlightIsRecoveredWithinItsNoise) {
-  const std::string d = write_flight("rfcf_synth");
+class RealFlightCrazyflieBuild : public ::testing::TestWithParam<const char*> {};
+
+// Both builds of upstream's filter: the quadrotor's (thrust along body z in the air) and the general-purpose
+// tracker's (the whole accelerometer); the synthetic quadrotor has no drag, so both models hold exactly.
+TEST_P(RealFlightCrazyflieBuild, SyntheticFlightIsRecoveredWithinItsNoise) {
+  const std::string d = write_flight(std::string("rfcf_synth_") + GetParam());
   const realflight::Flight f = realflight::load_flight(d);
-  const auto s = cf_scenario();
+  const auto s = cf_scenario({std::string("real_cf_build=") + GetParam()});
   const realflight::Inputs in = realflight::from_flight(f, realflight::build_settings(s->prefs), "test");
   const realflight::FlightResult r = realflight::run_crazyflie(*s, f, in, true);
   EXPECT_EQ(r.estimator, "crazyflie");
@@ -58,6 +62,7 @@ TEST(RealFlightCrazyflie, SyntheticFlightIsRecoveredWithinItsNoise) {
   // The same scores as the EKF's (one FlightScorer): the residuals against the truth are the written noise.
   EXPECT_NEAR(r.all_pairs.mad_sigma_m, kSigmaTdoa, 0.006);
 }
+INSTANTIATE_TEST_SUITE_P(Builds, RealFlightCrazyflieBuild, ::testing::Values("quadrotor", "general_purpose"));
 
 TEST(RealFlightCrazyflie, TapeIsInTheDronesUnitsAndFrames) {
   const std::string d = write_flight("rfcf_tape");
@@ -133,6 +138,10 @@ TEST(RealFlightCrazyflie, BadCombinationsExit2AndWriteNothing) {
   r = test::run_binary("--real-flight '" + d + "' --set flow=on" + cf);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("flow"), std::string::npos) << r.out;
+  // A build of the drone's filter asked of the agent's EKF.
+  r = test::run_binary("--real-flight '" + d + "' --set real_cf_build=general_purpose --summary '" + sum + "' --quiet");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("'real_cf_build'"), std::string::npos) << r.out;
   EXPECT_FALSE(std::ifstream(sum).good());
   // The good run writes the same summary keys as the EKF's, and says which estimator ran.
   r = test::run_binary("--conf conf/real_flights.xml --set robust=off --real-flight '" + d + "'" + cf);

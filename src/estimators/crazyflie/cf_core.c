@@ -19,9 +19,9 @@
 #error "upstream's estimator.h without firmware/patches applied"
 #endif
 
-/* estimator_kalman.c: predictions every 10 ms; the drone is flying (supervisorIsFlying) all run. */
+/* estimator_kalman.c: predictions every 10 ms; the drone is flying (supervisorIsFlying) all run,
+ * unless built for general purpose (cf_agent_general_purpose). */
 #define CF_PREDICTION_INTERVAL_MS 10u
-#define CF_QUAD_IS_FLYING true
 
 struct cf_agent_s {
   kalmanCoreParams_t params;
@@ -31,6 +31,7 @@ struct cf_agent_s {
   Axis3f gyro_latest;
   uint32_t next_prediction_ms;
   int64_t resets;
+  bool general_purpose;
 };
 
 cf_agent_t *cf_agent_new(void) { return (cf_agent_t *)calloc(1, sizeof(cf_agent_t)); }
@@ -61,6 +62,12 @@ void cf_agent_init(cf_agent_t *a, float x_m, float y_m, float z_m, float vx_mps,
   a->core.S[KC_STATE_PY] = vy_mps;
 }
 
+void cf_agent_general_purpose(cf_agent_t *a) {
+  /* estimator_kalman.c: quadIsFlying = false; kalman_core_params_defaults.h: procNoiseAcc_z = 0.5. */
+  a->general_purpose = true;
+  a->params.procNoiseAcc_z = 0.5f;
+}
+
 void cf_agent_imu(cf_agent_t *a, const Axis3f *acc_g, const Axis3f *gyro_dps) {
   axis3fSubSamplerAccumulate(&a->acc_sub, acc_g);
   axis3fSubSamplerAccumulate(&a->gyro_sub, gyro_dps);
@@ -71,7 +78,7 @@ void cf_agent_loop_begin(cf_agent_t *a, uint32_t now_ms) {
   if (now_ms >= a->next_prediction_ms) {
     axis3fSubSamplerFinalize(&a->acc_sub);
     axis3fSubSamplerFinalize(&a->gyro_sub);
-    kalmanCorePredict(&a->core, &a->params, &a->acc_sub.subSample, &a->gyro_sub.subSample, now_ms, CF_QUAD_IS_FLYING);
+    kalmanCorePredict(&a->core, &a->params, &a->acc_sub.subSample, &a->gyro_sub.subSample, now_ms, !a->general_purpose);
     a->next_prediction_ms = now_ms + CF_PREDICTION_INTERVAL_MS;
   }
   kalmanCoreAddProcessNoise(&a->core, &a->params, now_ms);

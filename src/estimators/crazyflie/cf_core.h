@@ -23,6 +23,9 @@ void cf_agent_free(cf_agent_t *a);
  * velocity (level start: body = world) and the xy position / velocity standard deviations. */
 void cf_agent_init(cf_agent_t *a, float x_m, float y_m, float z_m, float vx_mps, float vy_mps, float sigma_xy_m,
                    float sigma_v_mps, uint32_t now_ms);
+/* After cf_agent_init: the filter as built with CONFIG_ESTIMATOR_KALMAN_GENERAL_PURPOSE (a tracker, not a
+ * quadrotor): quadIsFlying false (the whole accelerometer, attitude reversion), procNoiseAcc_z 0.5. */
+void cf_agent_general_purpose(cf_agent_t *a);
 /* The sensors task's push: accelerometer in g, gyroscope in deg/s, into the sub-samplers. */
 void cf_agent_imu(cf_agent_t *a, const Axis3f *acc_g, const Axis3f *gyro_dps);
 /* kalmanTask's loop at now_ms up to the measurements: the prediction when due (100 Hz), process noise. */

@@ -35,6 +35,7 @@ class CfFilter {
             uint32_t now_ms) {
     cf_agent_init(a_.get(), x_m, y_m, z_m, vx_mps, vy_mps, sigma_xy_m, sigma_v_mps, now_ms);
   }
+  void general_purpose() { cf_agent_general_purpose(a_.get()); }
   void imu(const ImuSample& s) { cf_agent_imu(a_.get(), &s.acc_g, &s.gyro_dps); }
   void loop_begin(uint32_t now_ms) { cf_agent_loop_begin(a_.get(), now_ms); }
   void loop_end(uint32_t now_ms) { cf_agent_loop_end(a_.get(), now_ms); }

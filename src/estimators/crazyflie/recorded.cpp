@@ -32,6 +32,7 @@ RecordedRun replay_recorded(const RecordedTape& tape) {
   std::lock_guard<std::mutex> lock(upstream_lock());
   f.init(static_cast<float>(tape.x_m), static_cast<float>(tape.y_m), static_cast<float>(tape.z_m), 0.0f, 0.0f,
          static_cast<float>(tape.sigma_xy_m), static_cast<float>(tape.sigma_v_mps), ms0);
+  if (tape.general_purpose) f.general_purpose();
   size_t ii = 0, it = 0, io = 0, ifl = 0, is = 0;
   const size_t ns = tape.sample_t_s.size();
   for (uint32_t ms = ms0 + 1; is < ns; ++ms) {

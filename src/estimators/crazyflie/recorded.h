@@ -33,6 +33,9 @@ struct RecordedFlow {
 struct RecordedTape {
   // estimatorKalmanInit at start_s with kalman.initialX/Y/Z = the start position (level, yaw 0, at rest).
   double start_s = 0, x_m = 0, y_m = 0, z_m = 0, sigma_xy_m = 0, sigma_v_mps = 0;
+  // The firmware as built for a quadrotor (false: quadIsFlying in the air, thrust along body z only) or with
+  // CONFIG_ESTIMATOR_KALMAN_GENERAL_PURPOSE (true: a tracker; the whole accelerometer, attitude reversion).
+  bool general_purpose = false;
   // Each stream in time order, all after start_s, on the log's clock.
   std::vector<RecordedImu> imu;
   std::vector<RecordedTdoa> tdoa;
