@@ -100,6 +100,8 @@ add_library(uwbsim_core STATIC
   src/estimator/central_ekf.cpp
   src/estimator/pcrb.cpp
   src/reference/reference.cpp
+  src/reference/smoother/smoother.cpp
+  src/reference/smoother/smoother_reference.cpp
   src/estimator/mm_flow.cpp
   src/sensors/flow.cpp
   src/engine/world.cpp

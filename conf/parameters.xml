@@ -180,6 +180,14 @@
   <gate_sigma>0</gate_sigma>
   <!-- on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering (off | on) -->
   <oracle>off</oracle>
+  <!-- linearisations per TDOA/TWR update of the joint filter (scheme=central and the oracle): 1 = the EKF, more = the iterated EKF (1 .. 100) -->
+  <joint_iterations>1</joint_iterations>
+  <!-- smoother: the batch MAP estimate of every trajectory from all the run's measurements beside the scheme (docs/results.md) (off | smoother) -->
+  <reference>off</reference>
+  <!-- rate of the smoother's NEES samples (its RMSE uses every EKF tick); divides ekf_hz [Hz] (1 .. 100000) -->
+  <smoother_nees_hz>10</smoother_nees_hz>
+  <!-- most Gauss-Newton passes of the smoother (1 .. 1000) -->
+  <smoother_iterations>20</smoother_iterations>
 
   <!-- ===== UWB channel (SPEC 3.6, docs/channel.md): off by default, and then nothing below but robust* is used ===== -->
   <!-- off: the Gaussian noise of sigma_tdoa_m/sigma_twr_m; fitted: the UWB channel of channel_file (obstacles, NLOS, loss, drift) (off | fitted) -->

@@ -19,6 +19,7 @@ file(GLOB core_tests CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/app/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/beacons/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/reference/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/reference/smoother/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/replay/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/realflight/test_*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/adversary/test_*.cpp

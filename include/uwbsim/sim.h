@@ -21,6 +21,7 @@ struct AgentResult {
   int64_t twr_no_reply_budget = 0, twr_no_reply_range = 0;
   // With oracle=on (SPEC 5.1): the centralised filter beside the run, and the PCRB; rmse_over_bound = rmse_m / bound_m.
   double oracle_rmse_m = 0, oracle_nees = 0, bound_m = 0, rmse_over_bound = 0;
+  double smoother_rmse_m = 0, smoother_nees = 0;  // reference=smoother (SPEC 5.3)
   // The Flowdeck (flow = on): frames applied (two scalar updates each), frames the filter rejected, and frames
   // dropped by the sensor's limits (too low, too fast, outlier, no motion) or for want of a ToF height.
   int64_t flow_applied = 0, flow_rejected = 0, flow_dropped = 0;
@@ -67,6 +68,11 @@ struct RunResult {
   bool oracle = false;              // oracle=on: the fields below are filled
   double oracle_rmse_m = 0, oracle_nees = 0, bound_m = 0, rmse_over_bound = 0;
   int64_t oracle_rejected = 0;      // measurements the oracle could not apply (degenerate geometry or gated)
+  bool smoother = false;            // reference=smoother (SPEC 5.3): the batch MAP smoother's fields below
+  double smoother_rmse_m = 0, smoother_nees = 0;
+  int smoother_iterations = 0;      // Gauss-Newton passes (src/reference/smoother/smoother.h)
+  bool smoother_converged = false;  // the last step moved no position by 1e-6 m or more
+  int64_t smoother_dropped = 0;     // measurements whose model was undefined at the solution (not fused)
   // adversary != off or peer_check = on (issue 24): the summary's security keys are written.
   bool security = false;
   std::string adversary, peer_check;

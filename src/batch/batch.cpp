@@ -47,13 +47,16 @@ std::string clock_text(double s) {
 
 }  // namespace
 
-const std::vector<std::string>& result_columns(bool oracle) {
+std::vector<std::string> result_columns(bool oracle, bool smoother) {
   static const std::vector<std::string> plain = {"rmse_m", "nees", "rejected_updates", "wall_s", "trace_hash", "status", "row_crc"};
   // SPEC 5.1 beside the run: the centralised EKF's RMSE, NEES and refused measurements, the PCRB, and rmse_m / bound_m.
   static const std::vector<std::string> with_oracle = {
       "rmse_m",  "nees",           "rejected_updates", "oracle_rmse_m", "oracle_nees", "oracle_rejected",
       "bound_m", "rmse_over_bound", "wall_s",          "trace_hash",    "status",      "row_crc"};
-  return oracle ? with_oracle : plain;
+  std::vector<std::string> c = oracle ? with_oracle : plain;
+  if (smoother)  // SPEC 5.3: the batch MAP smoother beside the run
+    c.insert(c.end() - 4, {"smoother_rmse_m", "smoother_nees", "smoother_iterations", "smoother_converged"});
+  return c;
 }
 
 Params load_base(const BaseConfig& base) {
@@ -101,11 +104,13 @@ JobTable read_jobs(std::istream& in, const std::string& name, const Params& base
   std::set<std::string> trajectories;
   std::set<std::pair<std::string, int>> probed;
   t.oracle = base.oracle == "on";
+  t.smoother = base.reference == "smoother";
   for (size_t r = 0; r < t.rows.size(); ++r) {
     const std::shared_ptr<const Scenario> sc = job_scenario(base, t, r, name);  // plug-ins, ranges, trajectories
     const Params& p = sc->prefs;
     t.cost.push_back(run_cost(p));
     t.oracle = t.oracle || p.oracle == "on";
+    t.smoother = t.smoother || p.reference == "smoother";
     if (probed.insert({p.trajectory_file, p.agents}).second) {
       trajectories.insert(p.trajectory_file);
       for (int i = 0; i < p.agents; ++i)  // the numbered per-agent files that exist
@@ -124,10 +129,12 @@ bool diverged(const RunResult& r) {
   if (r.oracle &&  // the reference beside the run is a result too: never a NaN in its columns
       (!std::isfinite(r.oracle_rmse_m) || !std::isfinite(r.oracle_nees) || !std::isfinite(r.bound_m) || !std::isfinite(r.rmse_over_bound)))
     return true;
+  if (r.smoother && (!std::isfinite(r.smoother_rmse_m) || !std::isfinite(r.smoother_nees))) return true;
   return false;
 }
 
-std::string result_row(const std::vector<std::string>& values, const RunResult& r, bool oracle_columns) {
+std::string result_row(const std::vector<std::string>& values, const RunResult& r, bool oracle_columns,
+                       bool smoother_columns) {
   std::vector<std::string> f = values;
   char b[64];
   // A diverged run is a row with status 'diverged' and no result values, never a NaN row.
@@ -146,6 +153,13 @@ std::string result_row(const std::vector<std::string>& values, const RunResult& 
     f.push_back(have ? std::to_string(r.oracle_rejected) : "");
     number(r.bound_m, have);
     number(r.rmse_over_bound, have);
+  }
+  if (smoother_columns) {  // likewise empty for a run with reference=off
+    const bool have = !bad && r.smoother;
+    number(r.smoother_rmse_m, have);
+    number(r.smoother_nees, have);
+    f.push_back(have ? std::to_string(r.smoother_iterations) : "");
+    f.push_back(have ? (r.smoother_converged ? "1" : "0") : "");
   }
   std::snprintf(b, sizeof b, "%.4f", r.wall_s);
   f.emplace_back(b);
@@ -208,7 +222,7 @@ size_t run_jobs(const Params& base, const JobTable& t, const RunnerOptions& opt,
           r.rmse_m = r.nees = std::nan("");
           r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
         }
-        const std::string line = result_row(t.rows[row], r, t.oracle) + "\n";
+        const std::string line = result_row(t.rows[row], r, t.oracle, t.smoother) + "\n";
         std::lock_guard<std::mutex> lock(mu);
         errno = 0;
         if (std::fputs(line.c_str(), out) < 0 || std::fflush(out) != 0) {

@@ -27,13 +27,16 @@ struct JobTable {
   std::vector<std::vector<std::string>> rows;
   std::vector<double> cost;  // relative run cost (for scheduling and the ETA)
   std::vector<std::string> inputs;  // the trajectory files the runs read (sorted)
+  bool smoother = false;  // some run (or the base) has reference=smoother: the smoother columns too
   bool oracle = false;  // some run (or the base) has oracle=on: the table carries the oracle columns
 };
 
 /// The result columns that follow the job columns (SPEC 8). With `oracle` (a table in which some run has
 /// oracle=on), oracle_rmse_m, oracle_nees, oracle_rejected, bound_m and rmse_over_bound follow
 /// rejected_updates; a table without them keeps the old layout, so old tables stay readable and resumable.
-const std::vector<std::string>& result_columns(bool oracle = false);
+/// With `smoother` (some run has reference=smoother, SPEC 5.3), smoother_rmse_m, smoother_nees,
+/// smoother_iterations and smoother_converged follow (after the oracle's columns when both are there).
+std::vector<std::string> result_columns(bool oracle = false, bool smoother = false);
 
 /// Loads the base preferences (file + overrides). Throws InputError.
 Params load_base(const BaseConfig& base);
@@ -55,7 +58,8 @@ bool diverged(const RunResult& r);
 /// One results row: the job's values, then rmse_m, nees, rejected_updates, [with `oracle_columns`:
 /// oracle_rmse_m, oracle_nees, oracle_rejected, bound_m, rmse_over_bound, empty for a run with oracle=off,]
 /// wall_s, trace_hash, status (ok|diverged; a diverged run has no result values) and row_crc.
-std::string result_row(const std::vector<std::string>& values, const RunResult& r, bool oracle_columns = false);
+std::string result_row(const std::vector<std::string>& values, const RunResult& r, bool oracle_columns = false,
+                       bool smoother_columns = false);
 
 struct RunnerOptions {
   int threads = 1;

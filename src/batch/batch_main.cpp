@@ -29,7 +29,9 @@ const char* kUsage =
     "(status ok, or diverged: a run that stopped being finite, with no result values;\n"
     "row_crc: CRC-32 of the other fields joined by U+001F). When some run has oracle=on\n"
     "(SPEC 5.1), oracle_rmse_m,oracle_nees,oracle_rejected,bound_m,rmse_over_bound follow\n"
-    "rejected_updates (empty for the runs with oracle=off).\n"
+    "rejected_updates (empty for the runs with oracle=off). When some run has\n"
+    "reference=smoother (SPEC 5.3), smoother_rmse_m,smoother_nees,smoother_iterations,\n"
+    "smoother_converged follow (empty for the runs without it).\n"
     "Every row is validated before the first run; bad input exits with status 2\n"
     "and leaves the results table untouched; a table that cannot be written (disk\n"
     "full) exits with status 3 naming it and the reason. Rows appear in completion order.\n"
@@ -191,7 +193,7 @@ int run_batch(const BatchRequest& q) {
     t = uwbsim::batch::read_jobs(in, q.name.empty() ? q.jobs_path : q.name, p);
   }
   std::vector<std::string> header = t.columns;
-  for (const std::string& c : uwbsim::batch::result_columns(t.oracle)) header.push_back(c);
+  for (const std::string& c : uwbsim::batch::result_columns(t.oracle, t.smoother)) header.push_back(c);
   const std::string header_line = uwbsim::batch::csv_line(header);
   if (q.check) {
     std::printf("%zu jobs OK\n", t.rows.size());

@@ -330,6 +330,13 @@ std::vector<Entry> make_table() {
   real("gate_sigma", &Params::gate_sigma, "sigma", 0, 1e3, "reject an update whose innovation exceeds this many sigmas; 0 = no gating");
   choice("oracle", &Params::oracle, "off|on",
          "on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering");
+  integer("joint_iterations", &Params::joint_iterations, "", 1, 100,
+          "linearisations per TDOA/TWR update of the joint filter (scheme=central and the oracle): 1 = the EKF, more = the iterated EKF");
+  choice("reference", &Params::reference, "off|smoother",
+         "smoother: the batch MAP estimate of every trajectory from all the run's measurements beside the scheme (docs/results.md)");
+  integer("smoother_nees_hz", &Params::smoother_nees_hz, "Hz", 1, 100000,
+          "rate of the smoother's NEES samples (its RMSE uses every EKF tick); divides ekf_hz");
+  integer("smoother_iterations", &Params::smoother_iterations, "", 1, 1000, "most Gauss-Newton passes of the smoother");
   // UWB channel (SPEC 3.6, docs/channel.md)
   choice("channel", &Params::channel, "off|fitted",
          "off: the Gaussian noise of sigma_tdoa_m/sigma_twr_m; fitted: the UWB channel of channel_file (obstacles, NLOS, loss, drift)");
@@ -517,6 +524,21 @@ void validate_params(const Params& p, const std::string& where) {
   divides("ekf_hz", p.ekf_hz, p.sim_hz, "sim_hz");
   divides("tdoa_update_hz", p.tdoa_update_hz, p.sim_hz, "sim_hz");
   divides("log_hz", p.log_hz, p.ekf_hz, "ekf_hz");
+  divides("smoother_nees_hz", p.smoother_nees_hz, p.ekf_hz, "ekf_hz");
+  if (p.reference == "smoother") {  // the smoother reads the oracle's records: TDOA pairs and TWR ranges
+    if (p.flow == "on")
+      throw InputError(p.where_of("reference", where), "reference",
+                       "smoother with flow=on: the smoother fuses TDOA and TWR only, so it would not see the flow frames "
+                       "the agents fused", "reference=off, or flow=off");
+    // It keeps one gain (6 n doubles) per measurement for the whole run: refuse what would not fit in memory.
+    const double meas = p.duration_s * p.agents * (p.tdoa_update_hz + 2.0 * p.ranging_hz);
+    const double gb = meas * 6.0 * p.agents * 8.0 / 1e9;
+    if (gb > 4.0)
+      throw InputError(p.where_of("reference", where), "reference",
+                       "smoother on " + std::to_string(p.agents) + " agents for " + fmt_real(p.duration_s) +
+                           " s would keep about " + fmt_real(std::round(gb)) + " GB of gains",
+                       "fewer agents or a shorter run (at most about 4 GB)");
+  }
   if (std::llround(p.duration_s * p.sim_hz) < 1)  // would run 0 ticks and report an RMSE of 0
     throw InputError(p.where_of("duration_s", where), "duration_s", "shorter than one tick at sim_hz=" + std::to_string(p.sim_hz),
                      "duration_s >= 1/sim_hz = " + fmt_real(1.0 / p.sim_hz) + " s");

@@ -49,10 +49,11 @@ void step_epoch(World& w, int64_t k, int i0, int i1) {
 }
 
 void between_epochs(World& w, int64_t k) {
-  if (w.reference) {  // the oracle and the bound read the epoch's tape
+  if (w.reference || w.smoother) {  // the oracle and the bound, and the smoother, read the epoch's tape
     SwarmTape tape;
     for (const AgentSim& a : w.agents) tape.push_back(&a.tape);
-    w.reference->epoch(tape);
+    if (w.reference) w.reference->epoch(tape);
+    if (w.smoother) w.smoother->epoch(tape);
   }
   radio_answer(w, k);
   // The estimate stage of the pairwise exchanges: the responder's half is an input of its estimator;

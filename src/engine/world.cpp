@@ -199,6 +199,10 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
     w->reference = std::make_unique<Reference>(s, initial);
     w->input.tape = true;
   }
+  if (s.prefs.reference == "smoother") {
+    w->smoother = std::make_unique<SmootherReference>(s, initial);
+    w->input.tape = true;
+  }
   if (s.ranging && !w->input.ranging_all_peers) refresh_neighbours(*w);
   if (s.broadcast) {
     w->air = std::make_unique<airtime::AirMedium>(s);
@@ -279,6 +283,7 @@ RunResult world_results(const World& w) {
     if (w.S.broadcast) r.per_agent[i].frames_refused = w.agents[i].bcast.refused;
   }
   r.pair_range_hz = w.pair_s > 0 ? static_cast<double>(ranges) / w.pair_s : 0.0;
+  if (w.smoother) w.smoother->fill(r);
   return r;
 }
 

@@ -25,6 +25,7 @@
 #include "../radio/twr_measurement.h"
 #include "../beacons/central/joint_filter.h"
 #include "../reference/reference.h"
+#include "../reference/smoother/smoother_reference.h"
 #include "uwbsim/scenario.h"
 #include "uwbsim/sim.h"
 
@@ -45,6 +46,7 @@ struct World {
   std::vector<int64_t> grid_head;    // spatial hash for range-limited ranging
   std::vector<int> grid_next;
   std::unique_ptr<Reference> reference;  // oracle=on: the oracle and the bound, fed between epochs
+  std::unique_ptr<SmootherReference> smoother;  // reference=smoother: keeps the same tape, solves at the end
   std::unique_ptr<JointFilter> joint;    // scheme central: the one filter of the swarm, steering (src/beacons/central/)
   // A pairwise exchange answered by the responder's dynamic anchor, waiting for the responder's half.
   struct Exchange {

@@ -2,6 +2,7 @@
 // (src/estimator/ekf.cpp) on agent i's rows and columns of the joint matrices.
 #include "central_ekf.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "uwbsim/geometry.h"
@@ -158,14 +159,85 @@ UpdateOutcome CentralEkf::update_agent(int i, const ScalarMeasurement& m, double
   return update(m.innovation, row_, m.r, gate_sigma);
 }
 
+bool CentralEkf::tdoa_row(const Eigen::VectorXd& xl, int i, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m,
+                          double d_m, JointRow& row, double& innovation) {
+  const auto m = mm_tdoa(xl.segment<kB>(kB * i), ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, 1.0);
+  if (!m) return false;
+  row.clear();
+  row.add_block(i, m->H);
+  innovation = m->innovation;
+  return true;
+}
+
+bool CentralEkf::range_row(const Eigen::VectorXd& xl, int i, int j, double z_m, JointRow& row, double& innovation) {
+  if (i == j) return false;
+  const auto m = mm_twr(xl.segment<kB>(kB * i), xl(kB * j), xl(kB * j + 1), z_m, 1.0);
+  if (!m) return false;
+  row.clear();
+  if (i < j) {
+    row.add_block(i, m->H);
+    row.add_block(j, m->H, -1.0);
+  } else {
+    row.add_block(j, m->H, -1.0);
+    row.add_block(i, m->H);
+  }
+  innovation = m->innovation;
+  return true;
+}
+
+template <typename Model>
+UpdateOutcome CentralEkf::update_iterated(const Model& model, double r, double gate_sigma) {
+  // Iterated EKF: x_{k+1} = x + K_k (z - h(x_k) - H_k (x - x_k)), K_k = P H_k^T / (H_k P H_k^T + r), from
+  // x_0 = x, until the linearisation point stops moving (1e-9 m) or `iterations_` linearisations; then
+  // the Joseph update with the last H_k. Only P H_k^T is recomputed per iteration (O(m) for a sparse
+  // row); the O(m^2) covariance update runs once.
+  double inn = 0, s = 0;
+  xl_ = x_;
+  if (!model(xl_, row_, inn)) return UpdateOutcome::kRejected;
+  if (!cov_.innovation_covariance(row_, r, s) || !std::isfinite(inn)) return UpdateOutcome::kRejected;
+  if (gate_sigma > 0.0 && inn * inn > gate_sigma * gate_sigma * s) return UpdateOutcome::kRejected;
+  double nu = inn;  // at x_0 = x
+  for (int k = 1; k < iterations_; ++k) {
+    const Eigen::VectorXd next = x_ + cov_.gain() * nu;
+    double moved = 0;
+    for (const auto& [c, h] : row_.entries) moved = std::max(moved, std::abs(next(c) - xl_(c)));
+    if (!(moved > 1e-9)) break;
+    double inn_k = 0, s_k = 0;
+    JointRow row_k;
+    if (!model(next, row_k, inn_k) || !cov_.innovation_covariance(row_k, r, s_k)) {
+      cov_.innovation_covariance(row_, r, s);  // keep the last good linearisation
+      break;
+    }
+    ++relinearisations_;
+    xl_ = next;
+    row_ = row_k;
+    s = s_k;
+    nu = inn_k;
+    for (const auto& [c, h] : row_.entries) nu -= h * (x_(c) - xl_(c));
+  }
+  x_ += cov_.gain() * nu;
+  cov_.joseph_update(s);
+  return UpdateOutcome::kApplied;
+}
+
 UpdateOutcome CentralEkf::update_tdoa(int i, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m, double d_m,
                                       double sigma_m, double gate_sigma) {
+  if (iterations_ > 1)
+    return update_iterated(
+        [&](const Eigen::VectorXd& xl, JointRow& row, double& inn) {
+          return tdoa_row(xl, i, ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, row, inn);
+        },
+        sigma_m * sigma_m, gate_sigma);
   const auto m = mm_tdoa(block(i), ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, sigma_m);
   return m ? update_agent(i, *m, gate_sigma) : UpdateOutcome::kRejected;
 }
 
 UpdateOutcome CentralEkf::update_range(int i, int j, double z_m, double r_m2, double gate_sigma) {
   if (i == j) return UpdateOutcome::kRejected;
+  if (iterations_ > 1)
+    return update_iterated(
+        [&](const Eigen::VectorXd& xl, JointRow& row, double& inn) { return range_row(xl, i, j, z_m, row, inn); }, r_m2,
+        gate_sigma);
   // mm_twr with agent j's estimate as the anchor gives z - |p_i - p_j| and H_i = u^T; H_j = -u^T.
   const auto m = mm_twr(block(i), px(j), py(j), z_m, r_m2);
   if (!m) return UpdateOutcome::kRejected;

@@ -77,6 +77,13 @@ class CentralEkf {
 
   explicit CentralEkf(int agents);
   int agents() const { return cov_.agents(); }
+  /// Iterated updates (preference joint_iterations): each TDOA and TWR update relinearises its model up to
+  /// `k` times about the updated estimate (the iterated EKF: Gauss-Newton on the update's MAP problem,
+  /// Bell and Cathey 1993); k = 1 is the EKF, bit for bit. The gate tests the first linearisation.
+  void set_iterations(int k) { iterations_ = k < 1 ? 1 : k; }
+  int iterations() const { return iterations_; }
+  /// Relinearisations the iterated updates ran, in all (0 with k = 1).
+  int64_t relinearisations() const { return relinearisations_; }
 
   /// Agent i starts at (x, y, vx, vy) with zero bias, uncorrelated with the others (as Ekf::init).
   void init_agent(int i, double x_m, double y_m, double vx_mps, double vy_mps, double sigma_pos_m,
@@ -94,6 +101,10 @@ class CentralEkf {
   /// H_i = u^T, H_j = -u^T, u = (p_i - p_j)/|p_i - p_j| at the joint estimate. Rejected when i == j or
   /// the two estimates coincide.
   UpdateOutcome update_range(int i, int j, double z_m, double r_m2, double gate_sigma);
+  /// The 2.5-D-free TDOA and TWR models' row and z - h at the joint state xl (false where undefined).
+  static bool tdoa_row(const Eigen::VectorXd& xl, int i, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m,
+                       double d_m, JointRow& row, double& innovation);
+  static bool range_row(const Eigen::VectorXd& xl, int i, int j, double z_m, JointRow& row, double& innovation);
 
   /// Agent i's block of the state, [px, py, vx, vy, bx, by].
   Ekf::Vec block(int i) const { return x_.segment<kB>(kB * i); }
@@ -108,9 +119,16 @@ class CentralEkf {
   const Eigen::MatrixXd& P() const { return cov_.P(); }
 
  private:
+  // The iterated update of a model given as row(xl, row, innovation); r its variance.
+  template <typename Model>
+  UpdateOutcome update_iterated(const Model& model, double r, double gate_sigma);
+
   Eigen::VectorXd x_;
   JointCovariance cov_;
   JointRow row_;  // reused by the model updates
+  int iterations_ = 1;
+  int64_t relinearisations_ = 0;
+  Eigen::VectorXd xl_;  // the iterated update's linearisation point
 };
 
 }  // namespace uwbsim

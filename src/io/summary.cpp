@@ -63,6 +63,13 @@ std::string summary_json(const RunResult& r) {
     o << "  \"rmse_over_bound\": " << num(r.rmse_over_bound) << ",\n";
     o << "  \"oracle_rejected\": " << r.oracle_rejected << ",\n";
   }
+  if (r.smoother) {  // reference=smoother (SPEC 5.3): the batch MAP smoother on the same run
+    o << "  \"smoother_rmse_m\": " << num(r.smoother_rmse_m) << ",\n";
+    o << "  \"smoother_nees\": " << num(r.smoother_nees) << ",\n";
+    o << "  \"smoother_iterations\": " << r.smoother_iterations << ",\n";
+    o << "  \"smoother_converged\": " << (r.smoother_converged ? "true" : "false") << ",\n";
+    o << "  \"smoother_dropped\": " << r.smoother_dropped << ",\n";
+  }
   o << "  \"rejected_updates\": " << r.rejected_updates << ",\n";
   o << "  \"tdoa_applied\": " << tdoa_app << ",\n";
   o << "  \"twr_applied\": " << twr_app << ",\n";
@@ -133,6 +140,7 @@ std::string summary_json(const RunResult& r) {
     if (r.oracle)
       o << ", \"oracle_rmse_m\": " << num(a.oracle_rmse_m) << ", \"oracle_nees\": " << num(a.oracle_nees)
         << ", \"bound_m\": " << num(a.bound_m) << ", \"rmse_over_bound\": " << num(a.rmse_over_bound);
+    if (r.smoother) o << ", \"smoother_rmse_m\": " << num(a.smoother_rmse_m) << ", \"smoother_nees\": " << num(a.smoother_nees);
     o << "}" << (i + 1 < r.per_agent.size() ? "," : "") << "\n";
   }
   o << "  ],\n";
@@ -191,6 +199,10 @@ void print_table(const RunResult& r, std::FILE* out) {
   if (r.oracle)
     std::fprintf(out, "oracle  %10.4f %9.3f   bound_m %.4f, rmse/bound %.2f, oracle rejected %" PRId64 "\n",
                  r.oracle_rmse_m, r.oracle_nees, r.bound_m, r.rmse_over_bound, r.oracle_rejected);
+  if (r.smoother)
+    std::fprintf(out, "smoother %9.4f %9.3f   %d Gauss-Newton passes, %s, %" PRId64 " measurements dropped\n",
+                 r.smoother_rmse_m, r.smoother_nees, r.smoother_iterations, r.smoother_converged ? "converged" : "NOT converged",
+                 r.smoother_dropped);
   std::fprintf(out, "trace_hash %016" PRIx64 "\n", r.trace_hash);
 }
 
