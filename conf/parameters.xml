@@ -182,6 +182,8 @@
   <oracle>off</oracle>
   <!-- linearisations per TDOA/TWR update of the joint filter (scheme=central and the oracle): 1 = the EKF, more = the iterated EKF (1 .. 100) -->
   <joint_iterations>1</joint_iterations>
+  <!-- on: the joint filter's TDOA/TWR updates carry the models' curvature (Gaussian second-order filter); needs joint_iterations=1 (off | on) -->
+  <joint_second_order>off</joint_second_order>
   <!-- smoother: the batch MAP estimate of every trajectory from all the run's measurements beside the scheme (docs/results.md) (off | smoother) -->
   <reference>off</reference>
   <!-- rate of the smoother's NEES samples (its RMSE uses every EKF tick); divides ekf_hz [Hz] (1 .. 100000) -->

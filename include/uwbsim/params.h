@@ -108,6 +108,7 @@ struct Params {
   int ekf_tdoa_iterations = 1;  // 1 = the plain EKF update; more = iterated (Gauss-Newton) TDOA update
   std::string oracle = "off";  // on: the centralised EKF and the PCRB beside the run (SPEC 5.1)
   int joint_iterations = 1;       // linearisations per TDOA/TWR update of the joint filter (central, oracle); 1 = EKF
+  std::string joint_second_order = "off";  // on: Gaussian second-order TDOA/TWR updates in the joint filter
   std::string reference = "off";  // smoother: the batch MAP smoother beside the run (SPEC 5.3)
   int smoother_nees_hz = 10;      // rate of the smoother's NEES samples; divides ekf_hz
   int smoother_iterations = 20;   // most Gauss-Newton passes of the smoother

@@ -332,6 +332,8 @@ std::vector<Entry> make_table() {
          "on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering");
   integer("joint_iterations", &Params::joint_iterations, "", 1, 100,
           "linearisations per TDOA/TWR update of the joint filter (scheme=central and the oracle): 1 = the EKF, more = the iterated EKF");
+  choice("joint_second_order", &Params::joint_second_order, "off|on",
+         "on: the joint filter's TDOA/TWR updates carry the models' curvature (Gaussian second-order filter); needs joint_iterations=1");
   choice("reference", &Params::reference, "off|smoother",
          "smoother: the batch MAP estimate of every trajectory from all the run's measurements beside the scheme (docs/results.md)");
   integer("smoother_nees_hz", &Params::smoother_nees_hz, "Hz", 1, 100000,
@@ -525,6 +527,10 @@ void validate_params(const Params& p, const std::string& where) {
   divides("tdoa_update_hz", p.tdoa_update_hz, p.sim_hz, "sim_hz");
   divides("log_hz", p.log_hz, p.ekf_hz, "ekf_hz");
   divides("smoother_nees_hz", p.smoother_nees_hz, p.ekf_hz, "ekf_hz");
+  if (p.joint_second_order == "on" && p.joint_iterations > 1)
+    throw InputError(p.where_of("joint_second_order", where), "joint_second_order",
+                     "on with joint_iterations=" + std::to_string(p.joint_iterations) + ": the two remedies are not combined",
+                     "joint_second_order=off, or joint_iterations=1");
   if (p.reference == "smoother") {  // the smoother reads the oracle's records: TDOA pairs and TWR ranges
     if (p.flow == "on")
       throw InputError(p.where_of("reference", where), "reference",

@@ -228,7 +228,19 @@ UpdateOutcome CentralEkf::update_tdoa(int i, double ai_x_m, double ai_y_m, doubl
           return tdoa_row(xl, i, ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, row, inn);
         },
         sigma_m * sigma_m, gate_sigma);
-  const auto m = mm_tdoa(block(i), ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, sigma_m);
+  auto m = mm_tdoa(block(i), ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, sigma_m);
+  if (m && second_order_) {
+    // M = (I - u_j u_j^T) / r_j - (I - u_i u_i^T) / r_i over (x, y); P = agent i's position block.
+    const Eigen::Vector2d p(px(i), py(i)), dj = p - Eigen::Vector2d(aj_x_m, aj_y_m), di = p - Eigen::Vector2d(ai_x_m, ai_y_m);
+    const double rj = dj.norm(), ri = di.norm();
+    const Eigen::Matrix2d M = (Eigen::Matrix2d::Identity() - dj * dj.transpose() / (rj * rj)) / rj -
+                              (Eigen::Matrix2d::Identity() - di * di.transpose() / (ri * ri)) / ri;
+    Eigen::Matrix2d P;
+    P << pxx(i), pxy(i), pxy(i), pyy(i);
+    const Eigen::Matrix2d MP = M * P;
+    m->innovation -= 0.5 * MP.trace();
+    m->r += 0.5 * (MP * MP).trace();
+  }
   return m ? update_agent(i, *m, gate_sigma) : UpdateOutcome::kRejected;
 }
 
@@ -239,8 +251,21 @@ UpdateOutcome CentralEkf::update_range(int i, int j, double z_m, double r_m2, do
         [&](const Eigen::VectorXd& xl, JointRow& row, double& inn) { return range_row(xl, i, j, z_m, row, inn); }, r_m2,
         gate_sigma);
   // mm_twr with agent j's estimate as the anchor gives z - |p_i - p_j| and H_i = u^T; H_j = -u^T.
-  const auto m = mm_twr(block(i), px(j), py(j), z_m, r_m2);
+  auto m = mm_twr(block(i), px(j), py(j), z_m, r_m2);
   if (!m) return UpdateOutcome::kRejected;
+  if (second_order_) {
+    // M = u_perp u_perp^T / d over p_i - p_j, whose covariance is P_ii + P_jj - P_ij - P_ji.
+    const int a = kB * i, b = kB * j;
+    Eigen::Matrix2d P;
+    for (int r = 0; r < 2; ++r)
+      for (int c = 0; c < 2; ++c)
+        P(r, c) = cov_.entry(a + r, a + c) + cov_.entry(b + r, b + c) - cov_.entry(a + r, b + c) - cov_.entry(b + r, a + c);
+    const double d = distance_m(px(i) - px(j), py(i) - py(j));
+    const Eigen::Vector2d up(-m->H(1), m->H(0));  // H = u^T
+    const double s_perp = up.dot(P * up);
+    m->innovation -= 0.5 * s_perp / d;
+    m->r += 0.5 * s_perp * s_perp / (d * d);
+  }
   row_.clear();
   // Entries in increasing index order, as the update sums them.
   if (i < j) {

@@ -58,6 +58,11 @@ class JointCovariance {
   double pxx(int i) const { return P_(kB * i, kB * i); }
   double pxy(int i) const { return P_(kB * i + 1, kB * i); }  // the lower triangle is the stored one
   double pyy(int i) const { return P_(kB * i + 1, kB * i + 1); }
+  /// Any entry P(r, c) (applies the deferred propagation first).
+  double entry(int r, int c) const {
+    flush();
+    return r >= c ? P_(r, c) : P_(c, r);
+  }
   /// Agent i's 6x6 diagonal block (always current: predictions update it at once).
   Ekf::Mat block(int i) const { return P_.block<kB, kB>(kB * i, kB * i).selfadjointView<Eigen::Lower>(); }
 
@@ -82,6 +87,10 @@ class CentralEkf {
   /// Bell and Cathey 1993); k = 1 is the EKF, bit for bit. The gate tests the first linearisation.
   void set_iterations(int k) { iterations_ = k < 1 ? 1 : k; }
   int iterations() const { return iterations_; }
+  /// Second-order updates (preference joint_second_order): the TDOA and TWR models' curvature over the
+  /// position covariance enters the update as the Gaussian second-order filter's terms (Gelb 1974, 6.1):
+  /// h += tr(M P) / 2 and r += tr(M P M P) / 2, M = the model's Hessian over the positions. Off: the EKF.
+  void set_second_order(bool on) { second_order_ = on; }
   /// Relinearisations the iterated updates ran, in all (0 with k = 1).
   int64_t relinearisations() const { return relinearisations_; }
 
@@ -127,6 +136,7 @@ class CentralEkf {
   JointCovariance cov_;
   JointRow row_;  // reused by the model updates
   int iterations_ = 1;
+  bool second_order_ = false;
   int64_t relinearisations_ = 0;
   Eigen::VectorXd xl_;  // the iterated update's linearisation point
 };

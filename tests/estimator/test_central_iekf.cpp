@@ -48,7 +48,12 @@ TEST(CentralIekf, OneIterationIsTheEkf) {
 
 TEST(CentralIekf, IteratedRangeUpdateIsTheUpdatesMap) {
   const double z = 3.4, r = 0.01;
-  CentralEkf ekf = two_agents(1), iekf = two_agents(20);
+  // A TDOA fix first makes agent 0's prior anisotropic, so the range update moves the bearing between the
+  // two (with an isotropic relative prior the update moves along u and the EKF is exact).
+  CentralEkf ekf = two_agents(1);
+  ASSERT_EQ(ekf.update_tdoa(0, -4, 0, 4, 0, 0.5, 0.1, 0), UpdateOutcome::kApplied);
+  CentralEkf iekf = ekf;
+  iekf.set_iterations(20);
   const Eigen::VectorXd x0 = ekf.x();
   const Eigen::MatrixXd P0 = ekf.P();
   ASSERT_EQ(ekf.update_range(0, 1, z, r, 0), UpdateOutcome::kApplied);

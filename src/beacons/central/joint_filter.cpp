@@ -9,6 +9,7 @@ namespace uwbsim {
 JointFilter::JointFilter(const Scenario& s, const std::vector<Ekf>& initial, double r_twr_m2)
     : s_(s), f_(s.n_agents()), q_(EkfNoise::from(s.prefs)), r_twr_m2_(r_twr_m2) {
   f_.set_iterations(s.prefs.joint_iterations);  // the iterated EKF when joint_iterations > 1 (issue 25)
+  f_.set_second_order(s.prefs.joint_second_order == "on");  // the Gaussian second-order updates (issue 25)
   for (int i = 0; i < s.n_agents(); ++i) {
     const Ekf& e = initial[static_cast<size_t>(i)];
     // Each agent's filter starts at x0 with a diagonal P0 (Ekf::init): the joint filter starts from the same.
