@@ -8,6 +8,7 @@
 
 #include "estimator/central_ekf.h"
 #include "test_util.h"
+#include "uwbsim/error.h"
 
 namespace uwbsim {
 namespace {
@@ -66,6 +67,27 @@ TEST(CentralIekf, IteratedRangeUpdateIsTheUpdatesMap) {
   const Eigen::MatrixXd P = iekf.P();
   EXPECT_EQ((P - P.transpose()).norm(), 0.0);
   EXPECT_GT(P.ldlt().vectorD().minCoeff(), 0.0);
+}
+
+TEST(CentralIekf, SecondOrderTermsVanishFarAndMatterNear) {
+  // The curvature terms scale as sigma_perp^2 / d and sigma_perp^4 / d^2: nothing at 1 km, much at 0.5 m.
+  for (double d : {1000.0, 0.5}) {
+    CentralEkf a(2), b(2);
+    b.set_second_order(true);
+    for (CentralEkf* f : {&a, &b}) {
+      f->init_agent(0, 0.0, 0.0, 0.0, 0.0, 0.4, 0.1, 0.01);
+      f->init_agent(1, d, 0.0, 0.0, 0.0, 0.4, 0.1, 0.01);
+      ASSERT_EQ(f->update_range(0, 1, d + 0.05, 0.0256, 0), UpdateOutcome::kApplied);
+    }
+    const double dx = std::abs(a.x()(0) - b.x()(0)), dp = std::abs(a.P()(0, 0) - b.P()(0, 0));
+    if (d > 10) {
+      EXPECT_LT(dx, 1e-2 * std::abs(a.x()(0)));
+      EXPECT_LT(dp, 1e-3 * a.P()(0, 0));
+    } else {
+      EXPECT_GT(b.P()(0, 0), a.P()(0, 0) * 1.2) << "the hidden variance makes the near range count less";
+    }
+  }
+  EXPECT_THROW(test::run(test::params({"joint_second_order=on", "joint_iterations=3"})), InputError);
 }
 
 TEST(CentralIekf, PreferenceReachesTheOracleAndCentral) {
