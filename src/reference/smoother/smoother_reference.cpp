@@ -1,4 +1,4 @@
-// Records the run's measurements for the smoother and turns its solution into metrics (SPEC 5.3, 6).
+// Keeps the run's measurements from the tape for the smoother and turns its solution into metrics (SPEC 5.3, 6).
 #include "smoother_reference.h"
 
 #include <cmath>
