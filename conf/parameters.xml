@@ -189,7 +189,7 @@
   <!-- rate of the smoother's NEES samples (its RMSE uses every EKF tick); divides ekf_hz [Hz] (1 .. 100000) -->
   <smoother_nees_hz>10</smoother_nees_hz>
   <!-- most Gauss-Newton passes of the smoother (1 .. 1000) -->
-  <smoother_iterations>20</smoother_iterations>
+  <smoother_iterations>50</smoother_iterations>
 
   <!-- ===== UWB channel (SPEC 3.6, docs/channel.md): off by default, and then nothing below but robust* is used ===== -->
   <!-- off: the Gaussian noise of sigma_tdoa_m/sigma_twr_m; fitted: the UWB channel of channel_file (obstacles, NLOS, loss, drift) (off | fitted) -->

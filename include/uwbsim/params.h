@@ -111,7 +111,7 @@ struct Params {
   std::string joint_second_order = "off";  // on: Gaussian second-order TDOA/TWR updates in the joint filter
   std::string reference = "off";  // smoother: the batch MAP smoother beside the run (SPEC 5.3)
   int smoother_nees_hz = 10;      // rate of the smoother's NEES samples; divides ekf_hz
-  int smoother_iterations = 20;   // most Gauss-Newton passes of the smoother
+  int smoother_iterations = 50;   // most Gauss-Newton passes of the smoother
   // --- UWB channel (SPEC 3.6, docs/channel.md) -------------------------------
   std::string channel = "off";  // off|fitted
   std::string channel_file = "conf/channel/util.xml";

@@ -34,7 +34,8 @@ def run(a, agents, ranges):
         with open(a.out, newline="") as f:
             for r in csv.DictReader(f):
                 done.add((int(r["agents"]), float(r["twr_range_m"]), int(r["seed"])))
-    todo = [(n, r, s) for n in agents for r in ranges for s in range(1, a.seeds + 1) if (n, r, s) not in done]
+    # Seed by seed, so that a table cut short has the same seeds at every (n, range) and pairs stay pairs.
+    todo = [(n, r, s) for s in range(1, a.seeds + 1) for n in agents for r in ranges if (n, r, s) not in done]
     if not todo:
         return
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)

@@ -316,49 +316,96 @@ double largest_position_step(const std::vector<double>& a, const std::vector<dou
   return step;
 }
 
+// The positions of the step b - a (ticks x agents x 2).
+void position_step(const std::vector<double>& a, const std::vector<double>& b, std::vector<double>& d) {
+  d.resize(a.size() / kB * 2);
+  for (size_t k = 0, j = 0; k < a.size(); k += kB, j += 2) {
+    d[j] = b[k] - a[k];
+    d[j + 1] = b[k + 1] - a[k + 1];
+  }
+}
+
+// w = u + alpha (v - u).
+void blend(double alpha, const std::vector<double>& u, const std::vector<double>& v, std::vector<double>& w) {
+  w.resize(u.size());
+  for (size_t k = 0; k < u.size(); ++k) w[k] = u[k] + alpha * (v[k] - u[k]);
+}
+
 }  // namespace
 
 SmootherSolution smooth(const SmootherProblem& p, const SmootherOptions& o) {
   SmootherSolution sol;
   Pass f;
-  // a: the accepted trajectory and its adjoint; b: the Gauss-Newton candidate; c: a damped step.
+  // a: the accepted trajectory and its adjoint; b: the Gauss-Newton candidate; c: a damped or extended step.
   std::vector<double> lam_a, init_a, x_a, lam_b, init_b, x_b, lam_c, init_c, x_c;
+  std::vector<double> d_prev, d_cur;  // positions of the previous and the current plain Gauss-Newton step
+  bool have_prev = false;
   forward(p, nullptr, false, f);
   backward(p, f, lam_a, init_a, nullptr);
   sweep(p, lam_a, init_a, x_a);
   double J = cost(p, x_a, lam_a, init_a);
   sol.cost_eks = J;
+  // The trajectory is affine in the adjoint, so any point a + alpha (b - a) is a trajectory of the model
+  // with its own J, computed from (lam, init) and x alike.
+  auto try_step = [&](double alpha) {
+    blend(alpha, lam_a, lam_b, lam_c);
+    blend(alpha, init_a, init_b, init_c);
+    blend(alpha, x_a, x_b, x_c);
+    return cost(p, x_c, lam_c, init_c);
+  };
+  auto take_c = [&] {
+    lam_b.swap(lam_c);
+    init_b.swap(init_c);
+    x_b.swap(x_c);
+  };
   for (int it = 0; it < o.max_iterations; ++it) {
     forward(p, x_a.data(), false, f);
     backward(p, f, lam_b, init_b, nullptr);
     sweep(p, lam_b, init_b, x_b);
     const double full_step = largest_position_step(x_a, x_b);
+    position_step(x_a, x_b, d_cur);
     double Jb = cost(p, x_b, lam_b, init_b);
     ++sol.iterations;
-    // Backtracking on J along the Gauss-Newton direction (the trajectory is affine in the adjoint).
+    // Backtracking on J along the Gauss-Newton direction.
     double alpha = 1.0;
-    bool damped = false;
     while (!(Jb <= J) && alpha > 1.0 / 1024) {
       alpha *= 0.5;
-      damped = true;
-      auto blend = [alpha](const std::vector<double>& u, const std::vector<double>& v, std::vector<double>& w) {
-        w.resize(u.size());
-        for (size_t k = 0; k < u.size(); ++k) w[k] = u[k] + alpha * (v[k] - u[k]);
-      };
-      blend(lam_a, lam_b, lam_c);
-      blend(init_a, init_b, init_c);
-      blend(x_a, x_b, x_c);
-      Jb = cost(p, x_c, lam_c, init_c);
+      Jb = try_step(alpha);
     }
     if (!(Jb <= J)) {  // no descent left along the step: the minimum to rounding if the step is that small
       sol.converged = full_step < o.step_tol_m;
       break;
     }
-    if (damped) {
-      lam_b.swap(lam_c);
-      init_b.swap(init_c);
-      x_b.swap(x_c);
+    bool extended = false;
+    if (alpha < 1.0) {
+      take_c();
+    } else if (have_prev) {
+      // Gauss-Newton converges linearly where the curvature it drops (the residuals times the models'
+      // Hessians) is not small against the information it keeps, i.e. along weakly observed directions
+      // (a range-limited cluster's rotation in the no-coverage zone): there successive steps are nearly
+      // parallel and shrink by a steady ratio rho (0.6 per pass measured at n = 32, twr_range_m=4).
+      // Then the limit of the iteration lies at alpha = 1 / (1 - rho) along the step (Aitken's
+      // extrapolation of the dominant mode); taken only where J is lower there than at the full step.
+      double dd = 0, pp = 0, cc = 0;
+      for (size_t k = 0; k < d_cur.size(); ++k) {
+        dd += d_cur[k] * d_prev[k];
+        pp += d_prev[k] * d_prev[k];
+        cc += d_cur[k] * d_cur[k];
+      }
+      const double rho = pp > 0 ? dd / pp : 0;
+      if (pp > 0 && cc > 0 && dd > 0.99 * std::sqrt(pp * cc) && rho > 0 && rho < o.extrapolate_max_ratio) {
+        const double Jc = try_step(1.0 / (1.0 - rho));
+        if (Jc < Jb) {
+          take_c();
+          Jb = Jc;
+          extended = true;
+          ++sol.extrapolations;
+        }
+      }
     }
+    // The next step is compared with this one only when this one was a plain full step.
+    have_prev = alpha == 1.0 && !extended;
+    d_prev.swap(d_cur);
     sol.last_step_m = largest_position_step(x_a, x_b);
     lam_a.swap(lam_b);
     init_a.swap(init_b);

@@ -16,8 +16,10 @@
 // block-tridiagonal normal equations, needing P0 and Q only, never their inverses. We run:
 //   pass 0: the EKF + smoother (linearised at the running estimate: an extended Kalman smoother);
 //   pass k: the linear filter + smoother about pass k-1's trajectory, with a backtracking line search
-//           on J (damped Gauss-Newton, so J never increases), until the largest position step is
-//           below step_tol_m or max_iterations;
+//           on J (damped Gauss-Newton, so J never increases) and, where two full steps in a row are
+//           parallel and shrink by a steady ratio rho (GN's linear convergence along a weakly observed
+//           direction), the step extended to 1 / (1 - rho) when J is lower there (Aitken); until the
+//           largest position step of a full Gauss-Newton step is below step_tol_m, or max_iterations;
 //   last:   one more pass about the final trajectory for the covariance (the Laplace approximation:
 //           the inverse of J's Gauss-Newton Hessian there), whose 2x2 position marginals give NEES.
 // The smoother is the modified Bryson-Frazier form (Bierman 1973): a backward adjoint lambda over the
@@ -53,7 +55,7 @@ struct SmootherMeasurement {
   double z = 0, r = 0;  // value and noise variance
 };
 
-/// A whole run's estimation problem (recorded by SmootherRecorder, or built by a test).
+/// A whole run's estimation problem (kept from the tape by SmootherReference, or built by a test).
 struct SmootherProblem {
   static constexpr int kB = Ekf::kN;  // states per agent
   int agents = 0;
@@ -74,8 +76,10 @@ struct SmootherProblem {
 };
 
 struct SmootherOptions {
-  int max_iterations = 20;   // Gauss-Newton passes after the extended smoother
+  int max_iterations = 50;   // Gauss-Newton passes after the extended smoother
   double step_tol_m = 1e-6;  // converged when no position moves more than this in a step
+  // Aitken's extrapolation of a steady linear convergence (smoother.cpp) up to this step ratio; 0 = off.
+  double extrapolate_max_ratio = 0.95;
 };
 
 struct SmootherSolution {
@@ -85,6 +89,7 @@ struct SmootherSolution {
   double cost_eks = 0;          // J at the extended smoother's trajectory (pass 0)
   double last_step_m = 0;       // largest position change of the last accepted step
   int iterations = 0;           // Gauss-Newton passes run (pass 0 and the covariance pass not counted)
+  int extrapolations = 0;       // of them, steps extended by Aitken's extrapolation
   bool converged = false;
   int64_t dropped = 0;          // measurements whose model was undefined at the final linearisation (not fused)
 };

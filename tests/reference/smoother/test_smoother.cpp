@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -311,6 +313,37 @@ TEST(Smoother, NonlinearReachesTheMinimumOfTheMapCost) {
     ASSERT_GT(d2, 0.0);
     EXPECT_LT(std::abs(d1 / d2), 1e-4) << "the minimum along direction " << d << " is at t = " << -d1 / d2;
   }
+}
+
+TEST(Smoother, ExtrapolationReachesTheSameMinimumInFewerPasses) {
+  // Gauss-Newton converges linearly where the curvature it drops is not small against the information
+  // it keeps (here an agent with ranges only, weakly tied, the case of a range-limited cluster): the
+  // extended steps (Aitken, smoother.cpp) must land on the same minimum as the plain iteration, in no
+  // more passes, and fire somewhere in these cases.
+  int fired = 0, passes_on = 0, passes_off = 0;
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    const Case c = make_case(3, 500, seed, false);
+    SmootherOptions off;
+    off.extrapolate_max_ratio = 0;
+    off.max_iterations = 200;
+    SmootherOptions on = off;
+    on.extrapolate_max_ratio = 0.95;
+    const SmootherSolution a = smooth(c.p, off), b = smooth(c.p, on);
+    ASSERT_TRUE(a.converged) << "seed " << seed;
+    ASSERT_TRUE(b.converged) << "seed " << seed;
+    EXPECT_EQ(a.extrapolations, 0);
+    EXPECT_LE(b.cost, a.cost * (1 + 1e-12)) << "seed " << seed;
+    double moved = 0;
+    for (size_t k = 0; k < a.x.size(); k += kB) moved = std::max({moved, std::abs(a.x[k] - b.x[k]), std::abs(a.x[k + 1] - b.x[k + 1])});
+    EXPECT_LT(moved, 1e-5) << "seed " << seed;
+    fired += b.extrapolations;
+    passes_on += b.iterations;
+    passes_off += a.iterations;
+    std::printf("seed %d: passes %d plain, %d with %d extended steps\n", static_cast<int>(seed), a.iterations, b.iterations,
+                b.extrapolations);
+  }
+  EXPECT_GT(fired, 0);
+  EXPECT_LT(passes_on, passes_off);
 }
 
 TEST(Smoother, BesideARunItChangesNoBitAndTheSummaryCarriesIt) {
