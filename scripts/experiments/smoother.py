@@ -69,6 +69,7 @@ def main():
     print("| n | TWR range | runs | smoother NEES | oracle NEES | smoother RMSE [m] | oracle RMSE [m] "
           "| smoother − oracle, mean RMSE [m] | GN passes |")
     print("|---|---|---|---|---|---|---|---|---|")
+    counts = set()
     for n in agents:
         for rg in ranges:
             g = [r for r in rows if int(r["agents"]) == n and float(r["twr_range_m"]) == rg and r.get("status", "ok") == "ok"
@@ -83,12 +84,13 @@ def main():
             sr, orr = I.interval(col("smoother_rmse_m")), I.interval(col("oracle_rmse_m"))
             d = I.paired_difference(col("smoother_rmse_m"), col("oracle_rmse_m"), "mean")
             passes = col("smoother_iterations")
-            bad = sum(1 for r in g if r["smoother_converged"] not in ("1", "True"))
+            bad = [r["seed"] for r in g if r["smoother_converged"] not in ("1", "True")]  # reported, never dropped
+            counts.add(len(g))
             print(f"| {n} | {'∞' if rg == 0 else f'{rg:g} m'} | {len(g)} | {sn.fmt(2)} {inb(sn)} | {on.fmt(2)} {inb(on)} "
                   f"| {sr.fmt(4)} | {orr.fmt(4)} | {d.fmt(4)} {I.ranking_verdict(d)} "
-                  f"| {min(passes):.0f}–{max(passes):.0f}{f', {bad} not converged' if bad else ''} |")
-    lo, hi = I.nees_band(a.seeds)
-    print(f"\nχ² band of the mean NEES over {a.seeds} runs: [{lo:.2f}, {hi:.2f}] ('in'/'out': the mean against it).")
+                  f"| {min(passes):.0f}–{max(passes):.0f}{f', {len(bad)} not converged (seeds {sorted(bad, key=int)})' if bad else ''} |")
+    bands = "; ".join(f"{k} runs [{I.nees_band(k)[0]:.2f}, {I.nees_band(k)[1]:.2f}]" for k in sorted(counts, reverse=True))
+    print(f"\nχ² band of the mean NEES: {bands} ('in'/'out': the mean against the band of its run count).")
 
 
 if __name__ == "__main__":
