@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "fake_platform.hpp"
+#include "raw_radio.hpp"
 #include "swarm.hpp"
 
 extern "C" {
@@ -34,60 +35,7 @@ constexpr int kAgents = kEngines + 1;  // 16 firmware instances
 constexpr uint16_t kPeriodMs = 50;
 constexpr double kRadiusM = 4.0;
 
-// A radio that is no agent: records the frames it hears, sends raw frames at chosen times.
-struct Radio : fake::Actor {
-  dwDevice_t dev{};
-  std::vector<std::vector<uint8_t>> heard;
-  std::deque<std::pair<int64_t, std::vector<uint8_t>>> to_send;  // (air ticks, frame)
-  int64_t irq_due = INT64_MAX;
-  uint32_t sent = 0;
-
-  Radio(double x_m, double y_m) {
-    dwInit(&dev, nullptr);
-    dwSetChannel(&dev, CHANNEL_5);
-    Air::Get().Config(&dev).x_m = x_m;
-    Air::Get().Config(&dev).y_m = y_m;
-    dwSetUserdata(&dev, this);
-    dwAttachReceivedHandler(&dev, [](dwDevice_t *d) {
-      auto *r = static_cast<Radio *>(dwGetUserdata(d));
-      std::vector<uint8_t> f(dwGetDataLength(d));
-      dwGetData(d, f.data(), static_cast<unsigned>(f.size()));
-      r->heard.push_back(f);
-      r->Listen();
-    });
-    dwAttachSentHandler(&dev, [](dwDevice_t *d) { static_cast<Radio *>(dwGetUserdata(d))->Listen(); });
-    dwAttachReceiveFailedHandler(&dev, [](dwDevice_t *d) { static_cast<Radio *>(dwGetUserdata(d))->Listen(); });
-    dwAttachReceiveTimeoutHandler(&dev, [](dwDevice_t *d) { static_cast<Radio *>(dwGetUserdata(d))->Listen(); });
-    Air::Get().AddActor(this);
-    Listen();
-  }
-  void Listen() {
-    dwNewReceive(&dev);
-    dwStartReceive(&dev);
-  }
-  int64_t NextTicks() const override {
-    const int64_t t = to_send.empty() ? INT64_MAX : to_send.front().first;
-    return irq_due < t ? irq_due : t;
-  }
-  void Run(int64_t now) override {
-    if (irq_due <= now) {
-      irq_due = INT64_MAX;
-      dwHandleInterrupt(&dev);
-      if (Air::Get().IrqPending(&dev)) irq_due = now + fake::UsToTicks(fake::kIrqLatencyUs);
-      return;
-    }
-    std::vector<uint8_t> f = to_send.front().second;
-    to_send.pop_front();
-    dwNewTransmit(&dev);
-    dwSetData(&dev, f.data(), static_cast<unsigned>(f.size()));
-    dwStartTransmit(&dev);
-    sent++;
-  }
-  void OnIrq() {
-    const int64_t due = Air::Get().NowTicks() + fake::UsToTicks(fake::kIrqLatencyUs);
-    if (due < irq_due) irq_due = due;
-  }
-};
+using Radio = fake::RawRadio;
 
 class SwarmBroadcast : public ::testing::Test {
  protected:
