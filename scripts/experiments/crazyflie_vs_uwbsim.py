@@ -22,6 +22,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "stats"))
+import estimator_rows  # noqa: E402
 import intervals  # noqa: E402
 
 WORLDS = {
@@ -84,29 +85,12 @@ def main():
             diff = intervals.paired_difference([per["crazyflie"][s]["rmse_m"] for s in both],
                                                [per["uwbsim"][s]["rmse_m"] for s in both])
         for est in ("uwbsim", "crazyflie"):
-            ok = [r for r in per[est] if not r["diverged"]]
-            row = {"agents": n, "scheme": scheme, "world": world, "estimator": est, "finished": len(ok),
-                   "diverged": a.seeds - len(ok)}
-            rm = ne = band = None
-            if len(ok) >= 2:
-                rm = intervals.interval([r["rmse_m"] for r in ok], stat="median")
-                ne = intervals.interval([r["nees"] for r in ok], stat="mean")
-                band = intervals.nees_band(len(ok))
-                row.update(rmse=[rm.value, rm.low, rm.high], nees=[ne.value, ne.low, ne.high], band=list(band))
-            if est == "crazyflie" and diff is not None:
-                row["rmse_diff"] = [diff.value, diff.low, diff.high]
+            row, cells = estimator_rows.estimator_row(
+                {"agents": n, "scheme": scheme, "world": world, "estimator": est}, per[est], a.seeds,
+                diff if est == "crazyflie" else None)
             rows.append(row)
-            lines.append(f"| {n} | {scheme} | {world} | {est} | {rm.fmt(3) if rm else '-'} | {ne.fmt(2) if ne else '-'} | "
-                         f"{f'[{band[0]:.2f}, {band[1]:.2f}]' if band else '-'} | {a.seeds - len(ok)}/{a.seeds} | "
-                         f"{diff.fmt(3) if (est == 'crazyflie' and diff) else ''} |")
-    table = "\n".join(lines)
-    print(table)
-    if a.out:
-        with open(a.out, "w") as f:
-            json.dump({"seeds": a.seeds, "rows": rows}, f, indent=1)
-    if a.md:
-        with open(a.md, "w") as f:
-            f.write(table + "\n")
+            lines.append(f"| {n} | {scheme} | {world} | {est} | {cells} |")
+    estimator_rows.write_outputs(a.seeds, rows, "\n".join(lines), a.out, a.md)
 
 
 if __name__ == "__main__":
