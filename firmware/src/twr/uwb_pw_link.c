@@ -282,6 +282,19 @@ void uwb_pw_link_end_request(uwb_pw_link_t *l, uint64_t now_us) {
   l->pending = 0;
 }
 
+/* The hand-off's queue took the half (applied, the half's bookkeeping
+ * advanced) or was full (counted, nothing may be committed). */
+static bool queued_or_dropped(uwb_pw_link_t *l, uwb_pw_handoff_t *ho, bool queued) {
+  if (!queued) {
+    l->cnt.handoff_drops++;
+    return false;
+  }
+  ho->queued = true;
+  l->cnt.applied++;
+  pw_after_update(l, &l->half);
+  return true;
+}
+
 /* One own half into upstream's estimator through the distance hand-off.
  * true: queued (or nothing to apply), the caller commits the staged update;
  * false: not queued, nothing may be committed (counted). */
@@ -298,14 +311,7 @@ static bool hand_off(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ctx,
     }
     ho->meas.z_m = (uwb_real)error;
     ho->meas.r_m2 = (uwb_real)(std_dev * std_dev);
-    if (!ops->enqueue_state_scalar(ctx, h, error, std_dev)) {
-      l->cnt.handoff_drops++;
-      return false;
-    }
-    ho->queued = true;
-    l->cnt.applied++;
-    pw_after_update(l, &l->half);
-    return true;
+    return queued_or_dropped(l, ho, ops->enqueue_state_scalar(ctx, h, error, std_dev));
   }
   ho->step = uwb_range_step_pairwise(&l->half, self, z_m, peer, &dist, &ho->meas);
   if (ho->step == UWB_STEP_SCHEME_OFF) { /* no own correction: applied by doing nothing */
@@ -328,14 +334,7 @@ static bool hand_off(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ctx,
   } else if (ops != NULL && ops->enqueue_distance != NULL) {
     ops->enqueue_distance(ctx, &dist);
   }
-  if (!queued) {
-    l->cnt.handoff_drops++;
-    return false;
-  }
-  ho->queued = true;
-  l->cnt.applied++;
-  pw_after_update(l, &l->half);
-  return true;
+  return queued_or_dropped(l, ho, queued);
 }
 
 bool uwb_pw_link_request(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ctx, uint64_t now_us,
