@@ -15,6 +15,7 @@
 #include <random>
 #include <sstream>
 
+#include "deck_b.hpp"
 #include "fake_platform.hpp"
 #include "swarm.hpp"
 
@@ -28,6 +29,9 @@ namespace {
 
 using fake::Air;
 using fake::Platform;
+using fake::deck_b::Log;
+using fake::deck_b::ProvideKey;
+using fake::deck_b::RunTaskMs;
 
 constexpr int kPeers = 2;  // simulated agents 0, 1; deck B is agent 2
 
@@ -81,23 +85,7 @@ class DeckB : public ::testing::Test {
     Air::Get().Config(uwbDeckBDevice()).y_m = 0.0;
     swarm->StartAll();
   }
-  // The ground tool's key packet (uwb_deck_b.h), delivered at the next task step.
-  static void ProvideKey(const std::vector<uint8_t> &key) {
-    std::vector<uint8_t> p = {UWB_DECK_B_KEY_PACKET_MAGIC0, UWB_DECK_B_KEY_PACKET_MAGIC1, UWB_DECK_B_KEY_PACKET_SET};
-    p.insert(p.end(), key.begin(), key.end());
-    Platform::Get().appchannel_rx.push_back(p);
-  }
   bool provision_key = true;
-  // Run the deck task (and, through its blocking calls, the air and peers).
-  static void RunTaskMs(double ms) {
-    const uint64_t end = Air::Get().NowUs() + static_cast<uint64_t>(ms * 1000);
-    while (Air::Get().NowUs() < end) uwbDeckBTaskStep();
-  }
-  static double Log(const char *name) {
-    double v = NAN;
-    EXPECT_TRUE(fake::ReadLog("uwbB", name, &v)) << name;
-    return v;
-  }
   // Every distance queued, pairwise halves (anchor relative to the state at
   // apply time on a patched tree) made absolute at the fake Kalman's position.
   static std::vector<distanceMeasurement_t> Distances() {

@@ -14,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "deck_b.hpp"
 #include "fake_platform.hpp"
 #include "raw_radio.hpp"
 #include "swarm.hpp"
@@ -29,6 +30,9 @@ namespace {
 
 using fake::Air;
 using fake::Platform;
+using fake::deck_b::Log;
+using fake::deck_b::ProvideKey;
+using fake::deck_b::RunTaskMs;
 
 constexpr int kEngines = 15;          // agents 0..14; deck B is agent 15
 constexpr int kAgents = kEngines + 1;  // 16 firmware instances
@@ -79,23 +83,11 @@ class SwarmBroadcast : public ::testing::Test {
     DeckInfo info{};
     d->init(&info);
     ASSERT_TRUE(d->test());
-    std::vector<uint8_t> p = {UWB_DECK_B_KEY_PACKET_MAGIC0, UWB_DECK_B_KEY_PACKET_MAGIC1, UWB_DECK_B_KEY_PACKET_SET};
-    const auto key = fake::TestSwarmKeyBytes();
-    p.insert(p.end(), key.begin(), key.end());
-    Platform::Get().appchannel_rx.push_back(p);
+    ProvideKey(fake::TestSwarmKeyBytes());
     Air::Get().Config(uwbDeckBDevice()).x_m = 0.0;
     Air::Get().Config(uwbDeckBDevice()).y_m = 0.0;
     Air::Get().Config(uwbDeckBDevice()).clock_ppm = 7.5;
     swarm->StartAll();
-  }
-  static void RunTaskMs(double ms) {
-    const uint64_t end = Air::Get().NowUs() + static_cast<uint64_t>(ms * 1000);
-    while (Air::Get().NowUs() < end) uwbDeckBTaskStep();
-  }
-  static double Log(const char *name) {
-    double v = NAN;
-    EXPECT_TRUE(fake::ReadLog("uwbB", name, &v)) << name;
-    return v;
   }
   // Ranges agent i obtained from agent j so far.
   uint32_t Ranges(int i, int j) const {
