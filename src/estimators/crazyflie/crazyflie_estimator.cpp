@@ -294,12 +294,13 @@ int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c
                          p.ekf_sigma_tdoa_m * p.ekf_sigma_tdoa_m, ok});
   }
 
-  // ToF: the Flowdeck's reading when flow = on, else the drone's VL53L1x drawn here at its rate.
+  // ToF: the Flowdeck's reading when flow = on, else the drone's VL53L1x drawn here at its rate; either
+  // way the range the tilted sensor reports (lift.h: the Flowdeck model's reading is the height).
   bool tof = false;
   double tof_m = 0;
   if (s.flow) {
     tof = in.tof_new && in.tof_valid;
-    tof_m = in.tof_height_m;
+    tof_m = tof_range_m(in.tof_height_m, in.roll_rad, in.pitch_rad);
   } else if (in.tick % s.ticks_per_tof == 0) {
     tof = true;
     tof_m = tof_range_m(h, in.roll_rad, in.pitch_rad) + tof_rng_.normal(tof_sigma_m(h));

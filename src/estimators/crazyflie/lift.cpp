@@ -1,5 +1,6 @@
 #include "lift.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace uwbsim::crazyflie {
@@ -27,7 +28,10 @@ BodyImu lift_imu(double ax_mps2, double ay_mps2, double roll_rad, double pitch_r
 }
 
 double tof_range_m(double height_m, double roll_rad, double pitch_rad) {
-  return height_m / (std::cos(roll_rad) * std::cos(pitch_rad));
+  // The body z axis is acos(R22) from the vertical; the cone's ray nearest the vertical is kTofHalfConeRad
+  // closer (the vertical itself once the tilt is inside the cone).
+  const double tilt = std::acos(std::clamp(std::cos(roll_rad) * std::cos(pitch_rad), -1.0, 1.0));
+  return height_m / std::cos(std::max(0.0, tilt - kTofHalfConeRad));
 }
 
 }  // namespace uwbsim::crazyflie
