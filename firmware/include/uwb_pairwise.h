@@ -92,6 +92,10 @@ typedef struct {
 
 typedef struct {
   uint8_t self_id;
+  /* 1: the range's second-order term in the innovation and its variance (joint_terms in
+   * uwb_pairwise.c); 0 after init, set by the host whose prior may be metres wide against the
+   * range (deck B with the whole Kalman filter, uwb_pw_link.c) */
+  uint8_t second_order;
   uint16_t n_peers;
   uwb_pw_peer_t *peers;
   uwb_pw_pending_t pending;

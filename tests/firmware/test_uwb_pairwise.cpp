@@ -521,6 +521,58 @@ TEST(Pairwise, RefusesDegenerateAndForeignInput) {
   EXPECT_STREQ(uwb_pw_status_name(UWB_PW_REFUSED), "refused");
 }
 
+// The second-order term (uwb_pw_agent_t.second_order, joint_terms): with a relative prior wide across
+// the line of sight, the measured range's mean and spread are those of |d u + e|, e ~ N(0, P_i + P_j),
+// which a fine grid integrates here; both ends use the same S; off, the update is first order exactly.
+TEST(Pairwise, SecondOrderTermIsTheRangesMeanAndSpread) {
+  const double d = 2.0, sa = 0.1, sp = 0.6;  // relative sigmas along and across the line of sight
+  Vec xi = Vec::Zero(), xj = Vec::Zero();
+  xi(0) = d;  // i at (d, 0), j at the origin: u along x, the cross direction y
+  Mat P = P0();
+  P(0, 0) = 0.5 * sa * sa;
+  P(1, 1) = 0.5 * sp * sp;
+  P(0, 1) = P(1, 0) = 0;
+  // E and Var of |d u + e| on a grid over +-8 sigma
+  const int m = 401;
+  double w_sum = 0, m1 = 0, m2 = 0;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b) {
+      const double ex = sa * (16.0 * a / (m - 1) - 8.0), ey = sp * (16.0 * b / (m - 1) - 8.0);
+      const double w = std::exp(-0.5 * (ex * ex / (sa * sa) + ey * ey / (sp * sp)));
+      const double r = std::hypot(d + ex, ey);
+      w_sum += w;
+      m1 += w * r;
+      m2 += w * r * r;
+    }
+  const double mean = m1 / w_sum, var = m2 / w_sum - mean * mean;
+  const double r_twr = kSigmaTwr * kSigmaTwr;
+  double nu[2], spread[2];
+  for (int second : {0, 1}) {
+    Agent i(0, {1}, xi, P), j(1, {0}, xj, P);
+    i.pw.second_order = j.pw.second_order = static_cast<uint8_t>(second);
+    uwb_pw_request_t rq{};
+    ASSERT_EQ(uwb_pw_begin(&i.pw, 0, 1, i.x.data(), i.P.data(), &rq), UWB_PW_OK);
+    uwb_pw_report_t rep{};
+    uwb_pw_scalar_t uj{}, ui{};
+    uwb_pw_staged_t sj{}, si{};
+    ASSERT_EQ(uwb_pw_respond_staged(&j.pw, &rq, mean, kSigmaTwr, j.x.data(), j.P.data(), &rep, &uj, &sj), UWB_PW_OK);
+    uwb_pw_commit(&j.pw, &sj, &rep);
+    ASSERT_EQ(uwb_pw_finish_staged(&i.pw, &rep, kSigmaTwr, i.P.data(), &ui, &si), UWB_PW_OK);
+    EXPECT_NEAR(si.s, sj.s, 1e-12);  // the pair's S, the same at both ends
+    EXPECT_NEAR(ui.innovation, uj.innovation, 1e-12);
+    nu[second] = uj.innovation;
+    spread[second] = sj.s - r_twr;
+  }
+  // Off: first order exactly (the innovation is the range's mean bias, S the spread along u only).
+  EXPECT_NEAR(nu[0], mean - d, 1e-12);
+  EXPECT_NEAR(spread[0], sa * sa, 1e-12);
+  EXPECT_GT(nu[0], 0.07);
+  // On: z at the range's mean is (nearly) no innovation, and S is much closer to the range's spread
+  // (what is left are the next orders, e.g. -12 s_perp^3 / (8 d^4) of the variance).
+  EXPECT_LT(std::fabs(nu[1]), 0.1 * nu[0]);
+  EXPECT_LT(std::fabs(spread[1] - var), 0.4 * std::fabs(spread[0] - var));
+}
+
 // Three agents: the factor toward the third peer is corrected only locally
 // (Luft's approximation), so the scheme is no longer the joint filter. It
 // must still be consistent: Monte-Carlo NEES of every agent near 2 (truth

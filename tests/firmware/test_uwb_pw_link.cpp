@@ -77,4 +77,35 @@ TEST(PwLink, RowIsJtH) {
   }
 }
 
+// The scheme's second-order term is taken where the prior is the whole filter's (upstream's
+// covariance grows to metres outside the anchors' coverage), not with deck B's position estimate.
+bool est_hook(void*, uwb_pos_estimate_t* e, float* z_m) {
+  *e = uwb_pos_estimate_t{1.5f, -2.0f, 0.05f, 0.0f, 0.05f};
+  *z_m = 0.5f;
+  return true;
+}
+bool kalman_hook(void*, uwb_pw_kalman_t* k) {
+  *k = drone();
+  return true;
+}
+bool scalar_hook(void*, const float*, float, float) { return true; }
+
+TEST(PwLink, SecondOrderOnTheWholeFilterOnly) {
+  static uwb_pw_link_t l;  // static as on the drone (large)
+  uwb_pw_link_init(&l, 0, 2);
+  EXPECT_EQ(l.agent.second_order, 0);
+  uwb_peer_twr_ops_t ops{};
+  ops.get_estimate = &est_hook;
+  ops.get_kalman = &kalman_hook;
+  ops.enqueue_state_scalar = &scalar_hook;
+  ASSERT_TRUE(uwb_pw_link_request(&l, &ops, nullptr, 1000, 1, 1));
+  EXPECT_EQ(l.full, 1);
+  EXPECT_EQ(l.agent.second_order, 1);
+  uwb_pw_link_end_request(&l, 2000);
+  ops.get_kalman = nullptr;  // deck B's 2-D estimate: the distance hand-off, first order as before
+  ASSERT_TRUE(uwb_pw_link_request(&l, &ops, nullptr, 3000, 1, 2));
+  EXPECT_EQ(l.full, 0);
+  EXPECT_EQ(l.agent.second_order, 0);
+}
+
 }  // namespace

@@ -228,11 +228,17 @@ static int omega_valid(uwb_real w) { return w > ZERO && w <= ONE; }
 /* Luft relative update on the joint state [x_a; x_b] with the SPEC §5.1 range
  * row H = [u^T 0 | -u^T 0]; only the pieces agent a needs:
  *   sa: a's factor toward b (N x N); sb_pos: rows px, py of b's factor toward a;
- *   omega: the pair's CI weight (1: Luft's update exactly). */
+ *   omega: the pair's CI weight (1: Luft's update exactly);
+ *   second_order: the range's second-order term (Gaussian second-order filter): with e the
+ *   relative position error and s_perp = Var(e across the line of sight), |d u + e| =
+ *   d + u^T e + e_perp^2 / (2 d) + ..., so E[z] = d + s_perp / (2 d) and the innovation's variance
+ *   gains s_perp^2 / (2 d^2) (Var of e_perp^2 / (2 d)); Cov(e, nu) is unchanged (no third
+ *   moments). Once s_perp is comparable to d^2 the first-order update moves the estimate
+ *   along the wrong line of sight and shrinks the covariance across it. */
 static uwb_pw_status_t joint_terms(const uwb_real *xa, const uwb_real *Pa, const uwb_real *sa, uwb_real xb,
                                    uwb_real yb, uwb_real pbxx, uwb_real pbxy, uwb_real pbyy,
                                    const uwb_real sb_pos[2][N], uwb_real z, uwb_real r, uwb_real omega,
-                                   joint_terms_t *t) {
+                                   int second_order, joint_terms_t *t) {
   /* §5: u = (x_a - x_b) / |x_a - x_b| between the estimates; h = |x_a - x_b| */
   const uwb_real dx = xa[0] - xb, dy = xa[1] - yb;
   const uwb_real d = PW_SQRT(dx * dx + dy * dy);
@@ -261,6 +267,19 @@ static uwb_pw_status_t joint_terms(const uwb_real *xa, const uwb_real *Pa, const
   t->s = (s_aa + s_bb) / omega - ((uwb_real)2) * s_ab + r;
   /* innovation z - h(x) */
   t->nu = z - d;
+  if (second_order) { /* the same quadratic form across the line of sight, e_perp = (-uy, ux) */
+    const uwb_real ex = -uy, ey = ux;
+    const uwb_real p_aa = Pa[0] * ex * ex + (Pa[1] + Pa[N]) * ex * ey + Pa[N + 1] * ey * ey;
+    const uwb_real p_bb = pbxx * ex * ex + ((uwb_real)2) * pbxy * ex * ey + pbyy * ey * ey;
+    uwb_real p_ab = ZERO;
+    for (int k = 0; k < N; k++)
+      p_ab += (ex * sa[0 * N + k] + ey * sa[1 * N + k]) * (sb_pos[0][k] * ex + sb_pos[1][k] * ey);
+    const uwb_real s_perp = (p_aa + p_bb) / omega - ((uwb_real)2) * p_ab;
+    if (s_perp > ZERO) {
+      t->nu -= s_perp / (((uwb_real)2) * d);
+      t->s += s_perp * s_perp / (((uwb_real)2) * d * d);
+    }
+  }
   if (!isfinite(t->s) || !(t->s > ZERO) || !isfinite(t->nu)) return UWB_PW_SKIP_NONFINITE;
   for (int m = 0; m < N; m++)
     if (!isfinite(t->c[m])) return UWB_PW_SKIP_NONFINITE;
@@ -433,7 +452,7 @@ uwb_pw_status_t uwb_pw_respond_staged(uwb_pw_agent_t *a, const uwb_pw_request_t 
   joint_terms_t t;
   uwb_pw_status_t st = joint_terms(x, P, p->sigma, req->x_m, req->y_m, req->pcol[0][0],
                                    HALF * (req->pcol[0][1] + req->pcol[1][0]), req->pcol[1][1], sb_pos, range_m, r,
-                                   omega, &t);
+                                   omega, a->second_order, &t);
   uwb_real w[N];
   if (st == UWB_PW_OK && chol_solve(P, t.c, w) != 0) st = UWB_PW_SKIP_NONFINITE;
   if (st != UWB_PW_OK) {
@@ -538,7 +557,7 @@ uwb_pw_status_t uwb_pw_finish_staged(uwb_pw_agent_t *a, const uwb_pw_report_t *r
   uwb_pw_status_t st = UWB_PW_SKIP_NONFINITE; /* a committed report with an invalid weight: our half cannot match */
   if (omega_valid(rep->omega)) {
     st = joint_terms(pd->x0, pd->P0, pd->sigma0, rep->x_m, rep->y_m, rep->pxx_m2, rep->pxy_m2, rep->pyy_m2,
-                     rep->sigma_pos, rep->range_m, sigma_twr_m * sigma_twr_m, rep->omega, &t);
+                     rep->sigma_pos, rep->range_m, sigma_twr_m * sigma_twr_m, rep->omega, a->second_order, &t);
   }
   /* The snapshot's Cov(e_0, nu) carried to now: Cov(e_now, nu) = T c_0. */
   uwb_real c_now[N], w[N];

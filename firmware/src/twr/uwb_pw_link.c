@@ -252,9 +252,14 @@ static bool read_prior(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ct
     uwb_pw_prior_from_kalman(&l->kf, l->x, l->P);
     l->full = 1;
     l->agent.window_s = (uwb_real)UWB_PW_KF_CI_WINDOW_S;
+    /* Upstream's filter sizes its tilt noise for a real gyro (0.1 rad/s): out of the anchors'
+     * coverage its position covariance grows to metres within seconds, as wide as the range to a
+     * peer, where the range's first-order update fails (uwb_pairwise.c, joint_terms). */
+    l->agent.second_order = 1;
     return true;
   }
   l->agent.window_s = (uwb_real)UWB_PW_CI_WINDOW_S;
+  l->agent.second_order = 0;
   if (!read_estimate(ops, ctx, self, z_m)) return false;
   uwb_pw_prior_from_estimate(self, l->x, l->P);
   return true;
