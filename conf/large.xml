@@ -22,4 +22,7 @@
   <zone_size_x_m>30</zone_size_x_m>
   <zone_size_y_m>34</zone_size_y_m>
   <twr_range_m>12</twr_range_m>
+  <!-- broadcast: the neighbourhood, not the swarm, shares a channel here (about 25 peers within 12 m at 256 agents):
+       the channel-load rule of 26 agents (uwb_sr_period_ms) gives 51 ms; the derived default (0) would take all 256 -->
+  <bcast_period_ms>50</bcast_period_ms>
 </parameters>

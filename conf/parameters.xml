@@ -112,13 +112,13 @@
   <!-- ===== Broadcast swarm ranging and the air-time radio (issue 23, docs/ranging.md) ===== -->
   <!-- tdma: request/reply exchanges at ranging_hz (radio_budget_pps); broadcast: swarm ranging, one frame per agent per bcast_period_ms on the air-time radio, ranges from consecutive frames (firmware/src/ranging/, docs/ranging.md) (tdma | broadcast) -->
   <ranging_protocol>tdma</ranging_protocol>
-  <!-- broadcast: period of each agent's frame [ms] (5 .. 1000) -->
-  <bcast_period_ms>50</bcast_period_ms>
+  <!-- broadcast: period of each agent's frame; 0 = the channel-load rule of the swarm size (uwb_sr_period_ms: N x max(6 air times, the drone's guard), docs/ranging.md); else 5 .. 1000 [ms] (0 .. 1000) -->
+  <bcast_period_ms>0</bcast_period_ms>
   <!-- broadcast: adaptive: strictly periodic, a frame moves into the largest free gap when a neighbour's predicted frame would overlap it or its frames go unquoted (uwb_sr_next_tx); random: every period plus a uniform back-off in [0, bcast_jitter_ms) (adaptive | random) -->
   <bcast_backoff>adaptive</bcast_backoff>
   <!-- broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms [ms] (0 .. 1000) -->
   <bcast_jitter_ms>5</bcast_jitter_ms>
-  <!-- broadcast: at most this many ranges per second into each agent's filter (a token bucket; the others are counted in ranges_unfused); 0 = every range [Hz] (0 .. 10000) -->
+  <!-- broadcast: at most this many ranges per second into each agent's filter (a token bucket, round the neighbours: uwb_sr_fuse; the others are counted in ranges_unfused); 0 = every range [Hz] (0 .. 10000) -->
   <bcast_fuse_hz>10</bcast_fuse_hz>
   <!-- air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096) [symbols] (64 .. 4096) -->
   <airtime_preamble_symbols>128</airtime_preamble_symbols>

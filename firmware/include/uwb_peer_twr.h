@@ -117,7 +117,7 @@ extern "C" {
  * its 124 B over SPI (~60 us at 21 MHz), with UWB_FINAL_MIN_LEAD_US left.
  * From programming to departure the chip does not receive (0.3-1.3 ms of a
  * period, the cost of the tick). */
-#define UWB_BCAST_TX_LEAD_US 1300u
+#define UWB_BCAST_TX_LEAD_US UWB_SR_TX_LEAD_US /* 1300 us (uwb_swarm_ranging.h: the simulator's guard has it too) */
 /* uwb_sr_next_tx's guard: the simulator's two air times of a full frame
  * (124 B + FCS at 6.8 Mbps with 128 preamble symbols: 314 us) plus the
  * lead, during which our chip does not receive: a neighbour whose frame falls
@@ -234,8 +234,6 @@ typedef struct {
   uwb_sr_t *sr;              /* NULL: broadcast refused as invalid */
   uint64_t bc_wake_us;       /* MCU time to program our next frame (its instant - UWB_BCAST_TX_LEAD_US) */
   uint64_t bc_next_ticks;    /* its instant in the radio's clock (40 bits) */
-  uint64_t bc_token_us;      /* rate cap: time of the last refill */
-  float bc_tokens;           /* rate cap: ranges that may be fused now (<= 1) */
   uint32_t bc_rnd;           /* xorshift32 state: start phase and back-off draws */
 } uwb_peer_twr_t;
 

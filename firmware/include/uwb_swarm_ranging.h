@@ -97,6 +97,15 @@ extern "C" {
 #define UWB_SR_MAX_SKEW_TICKS ((int64_t)1 << 24)
 #define UWB_SR_MIN_PERIOD_MS 5u
 #define UWB_SR_MAX_PERIOD_MS 1000u
+/* The drone wakes this long before its frame's programmed instant and its
+ * DW1000 does not receive in between (deck B, uwb_peer_twr.h): part of the
+ * guard every frame needs clear of the others. */
+#define UWB_SR_TX_LEAD_US 1300u
+/* uwb_sr_period_ms's floor: SEU-NetSI's firmware bounds its ranging period
+ * below by 20 ms (RANGING_PERIOD_MIN); below it every neighbour's frame costs
+ * the MCU more often than a filter needs ranges (and the simulator's 20 ms
+ * from a frame to its receiver's processing would exceed the period). */
+#define UWB_SR_AUTO_MIN_PERIOD_MS 20u
 
 enum {
   UWB_SR_ERR_ARG = -40,        /* NULL pointer, bad configuration */
@@ -145,6 +154,8 @@ typedef struct {
   uint32_t last_heard_ms;
   uint32_t last_included; /* our frame count when we last carried its entry (0: never) */
   float drift_ppm;       /* its clock relative to ours, from the last range */
+  uint32_t last_fused_ms; /* uwb_sr_fuse: when its last range went into the estimator */
+  uint8_t fused_ever;
   uwb_replay_t replay;
 } uwb_sr_neighbour_t;
 
@@ -166,6 +177,8 @@ typedef struct {
   uwb_sr_neighbour_t nb[UWB_SR_MAX_NEIGHBOURS];
   uint16_t heard_with_entries, quoted; /* since our last frame: frames carrying entries, and quoting a frame of ours */
   uint16_t last_heard_with_entries, last_quoted; /* the same over the period before our last frame */
+  float fuse_tokens;     /* uwb_sr_fuse's bucket (<= 1) and its last refill */
+  uint32_t fuse_ms;
   uwb_sr_counts_t counts;
 } uwb_sr_t;
 
@@ -220,6 +233,32 @@ int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out);
  * largest gap between the predicted arrivals within the period centred on the
  * proposal (counted in counts.moves). Call right after uwb_sr_build. */
 uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks, uint32_t rnd);
+
+/* The fusion cap (the simulator's bcast_fuse_hz, deck B's uwbB.rateHz):
+ * whether the range just produced for peer_id goes into the estimator. At
+ * most rate_hz a second (a bucket of one), and round the neighbours: a peer
+ * whose range was fused within the last (n - 1) / rate_hz s (n neighbours in
+ * the table) waits for the others. Without the second rule the bucket locks
+ * onto one peer: every neighbour sends once a period, so the first range
+ * after each refill comes from the same neighbour period after period, and
+ * the filter ranges along one direction to one peer's estimate over and over
+ * (docs/ranging.md). rate_hz <= 0: every range. 1: fuse it; 0: do not. */
+int uwb_sr_fuse(uwb_sr_t *sr, uint16_t peer_id, uint32_t now_ms, float rate_hz);
+
+/* The period of n_agents drones that all hear each other (the channel-load
+ * rule, docs/ranging.md): the shortest that satisfies both
+ *  - ALOHA: a range needs three receptions (the peer's frame, ours at the
+ *    peer, its next one), each lost to an overlap with probability
+ *    1 - exp(-2 N airtime / T) under unslotted access, so a pair's rate
+ *    (1/T) exp(-6 N airtime / T) is largest at T = 6 N airtime; a shorter
+ *    period loses more ranges to collisions than it adds;
+ *  - packing: the back-off keeps every frame guard_us clear of the others
+ *    (the lead in which the drone does not receive, and two air times), so N
+ *    frames need N x guard_us of the period.
+ * Rounded up to a millisecond, within [UWB_SR_AUTO_MIN_PERIOD_MS, UWB_SR_MAX_PERIOD_MS].
+ * Full frames at 6.8 Mbps with 128 preamble symbols (314 us) and the drone's
+ * 1.93 ms guard: 20 / 31 / 62 / 124 ms at N = 8 / 16 / 32 / 64. */
+uint16_t uwb_sr_period_ms(unsigned n_agents, uint32_t airtime_us, uint32_t guard_us);
 
 /* Neighbours in the table. */
 unsigned uwb_sr_neighbours(const uwb_sr_t *sr);

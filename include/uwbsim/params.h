@@ -73,7 +73,7 @@ struct Params {
   double radio_budget_pps = 400.0;
   // --- broadcast swarm ranging and the air-time radio (issue 23, docs/ranging.md) --
   std::string ranging_protocol = "tdma";  // tdma|broadcast
-  int bcast_period_ms = 50;               // broadcast: one frame per agent per period
+  int bcast_period_ms = 0;                // broadcast: one frame per agent per period; 0: uwb_sr_period_ms of the swarm
   std::string bcast_backoff = "adaptive"; // broadcast: random (period + U[0, bcast_jitter_ms)) | adaptive (uwb_sr_next_tx)
   double bcast_jitter_ms = 5.0;           // broadcast: random back-off added to every period, uniform [0, this)
   double bcast_fuse_hz = 10.0;            // broadcast: ranges each filter fuses per second at most (0: every range)

@@ -62,6 +62,8 @@ struct Scenario {
   bool ranging = false;  // ranging_hz > 0 and n > 1
   bool broadcast = false;  // ranging with ranging_protocol = broadcast (issue 23): src/radio/airtime/
   double airtime_s = 0;    // air time of a full broadcast frame (src/radio/airtime/airtime.h)
+  int bcast_period_ms = 0; // the period: bcast_period_ms, or uwb_sr_period_ms of the swarm when that is 0
+  double bcast_guard_s = 0;  // the adaptive back-off's guard: two air times (deck B adds its TX lead)
 
   double dt_s = 0;
   int64_t total_ticks = 0;

@@ -23,6 +23,15 @@ PERIOD_MS_MIN, PERIOD_MS_MAX, PERIOD_MS_DEFAULT = 5, 1000, 50
 # Each broadcasting drone needs this much of a period clear of the others (uwb_peer_twr.h,
 # UWB_BCAST_GUARD_US: the 1.3 ms lead of its delayed frame + two 314 us air times).
 BCAST_GUARD_MS = 1.928
+BCAST_GUARD_US, BCAST_AIRTIME_US, AUTO_PERIOD_MS_MIN = 1928, 314, 20
+
+
+def derived_period_ms(n):
+    """uwb_sr_period_ms (uwb_swarm_ranging.h), the simulator's bcast_period_ms = 0: N x max(6 air times, the
+    guard), rounded up to a millisecond, within [20, 1000] (docs/ranging.md, the channel-load rule)."""
+    per_us = max(6 * BCAST_AIRTIME_US, BCAST_GUARD_US)
+    ms = (n * per_us + 999) // 1000
+    return min(PERIOD_MS_MAX, max(AUTO_PERIOD_MS_MIN, ms))
 # The persistent configuration of deck B (firmware/README.md, "Parameters").
 PERSISTENT = ('uwbB.enable', 'uwbB.scheme', 'uwbB.agentId', 'uwbB.nAgents', 'uwbB.rateHz', 'uwbB.sigmaTwr',
               'uwbB.antDelay', 'uwbB.protocol', 'uwbB.periodMs')

@@ -11,7 +11,7 @@ channel, write-only: deck B never sends it back, only its id, which must match
 forgets it at power-off: run this again after a reboot.
 
     swarm_config.py URI_OR_FILE... [--rate-hz 10] [--scheme cicu] [--sigma-twr 0.16]
-                    [--protocol tdma|broadcast] [--period-ms 50] [--n-agents N] [--ids 0,1,...]
+                    [--protocol tdma|broadcast] [--period-ms MS] [--n-agents N] [--ids 0,1,...]
                     [--ant-delay TICKS] [--key-file KEY | --new-key KEY]
                     [--no-persist] [--check-only]
 
@@ -35,8 +35,9 @@ def parse(argv):
     p.add_argument('--protocol', choices=sorted(cfswarm.PROTOCOLS), default='tdma',
                    help='uwbB.protocol: tdma (default) or broadcast swarm ranging')
     p.add_argument('--period-ms', default=None,
-                   help='broadcast: period of every drone\'s frame (uwbB.periodMs, %d .. %d, default %d)'
-                   % (cfswarm.PERIOD_MS_MIN, cfswarm.PERIOD_MS_MAX, cfswarm.PERIOD_MS_DEFAULT))
+                   help='broadcast: period of every drone\'s frame (uwbB.periodMs, %d .. %d; default: the channel-load '
+                   'rule of N, as the simulator\'s bcast_period_ms = 0: N x 1.93 ms, 20 ms at least, docs/ranging.md)'
+                   % (cfswarm.PERIOD_MS_MIN, cfswarm.PERIOD_MS_MAX))
     p.add_argument('--n-agents', default=None,
                    help='swarm size N (uwbB.nAgents, 2 .. %d); default: the number of URIs' % cfswarm.MAX_AGENTS)
     p.add_argument('--ids', default=None,
@@ -56,8 +57,8 @@ def parse(argv):
         raise ToolError('--period-ms %s: only with --protocol broadcast (TDMA has slots, set by --rate-hz)'
                         % a.period_ms)
     if a.protocol == 'broadcast':
-        a.period_ms = integer('--period-ms', cfswarm.PERIOD_MS_DEFAULT if a.period_ms is None else a.period_ms,
-                              cfswarm.PERIOD_MS_MIN, cfswarm.PERIOD_MS_MAX, 'ms')
+        if a.period_ms is not None:  # else derived from N in plan()
+            a.period_ms = integer('--period-ms', a.period_ms, cfswarm.PERIOD_MS_MIN, cfswarm.PERIOD_MS_MAX, 'ms')
         if a.scheme == 'pairwise':
             raise ToolError('--scheme pairwise with --protocol broadcast: pairwise is a joint update bound to one '
                             'unicast exchange, TDMA only (docs/ranging.md); on broadcast use cicu')
@@ -101,6 +102,8 @@ def plan(a, uris):
         raise ToolError('%d drones: --scheme pairwise takes at most %d drones (the firmware\'s UWB_PW_MAX_AGENTS; '
                         'rebuild with EXTRA_CFLAGS=-DUWB_PW_MAX_AGENTS=k and raise PAIRWISE_MAX_AGENTS)'
                         % (n, cfswarm.PAIRWISE_MAX_AGENTS))
+    if a.protocol == 'broadcast' and a.period_ms is None:
+        a.period_ms = cfswarm.derived_period_ms(n)
     if a.protocol == 'broadcast' and n * cfswarm.BCAST_GUARD_MS > a.period_ms:
         print('warning: %d drones x %.2f ms exceed --period-ms %d: the back-off cannot keep every frame clear of '
               'the others (use --period-ms %d or more)' % (n, cfswarm.BCAST_GUARD_MS, a.period_ms,

@@ -17,7 +17,8 @@ cost() {  # conf agents -> CPU seconds per agent-second
 import resource, subprocess, sys, json
 b, conf, n, d, out, *extra = sys.argv[1:]
 cmd = [b, "--conf", conf, "--engine", "serial", "--quiet", "--no-window", "--summary", out,
-       "--set", f"agents={n}", "--set", f"duration_s={d}", "--set", "ranging_protocol=broadcast"]
+       "--set", f"agents={n}", "--set", f"duration_s={d}", "--set", "ranging_protocol=broadcast",
+       "--set", "bcast_period_ms=50"]  # one period for all: the derived default would give the 8-agent baseline 20 ms
 for e in extra:
     cmd += ["--set", e]
 subprocess.run(cmd, check=True, capture_output=True)

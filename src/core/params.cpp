@@ -285,7 +285,9 @@ std::vector<Entry> make_table() {
   choice("ranging_protocol", &Params::ranging_protocol, "tdma|broadcast",
          "tdma: request/reply exchanges at ranging_hz (radio_budget_pps); broadcast: swarm ranging, one frame per agent per "
          "bcast_period_ms on the air-time radio, ranges from consecutive frames (firmware/src/ranging/, docs/ranging.md)");
-  integer("bcast_period_ms", &Params::bcast_period_ms, "ms", 5, 1000, "broadcast: period of each agent's frame");
+  integer("bcast_period_ms", &Params::bcast_period_ms, "ms", 0, 1000,
+          "broadcast: period of each agent's frame; 0 = the channel-load rule of the swarm size (uwb_sr_period_ms: "
+          "N x max(6 air times, the drone's guard), docs/ranging.md); else 5 .. 1000");
   choice("bcast_backoff", &Params::bcast_backoff, "adaptive|random",
          "broadcast: adaptive: strictly periodic, a frame moves into the largest free gap when a neighbour's predicted frame "
          "would overlap it or its frames go unquoted (uwb_sr_next_tx); random: every period plus a uniform back-off in "
@@ -293,8 +295,8 @@ std::vector<Entry> make_table() {
   real("bcast_jitter_ms", &Params::bcast_jitter_ms, "ms", 0, 1000,
        "broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms");
   real("bcast_fuse_hz", &Params::bcast_fuse_hz, "Hz", 0, 10000,
-       "broadcast: at most this many ranges per second into each agent's filter (a token bucket; the others are counted "
-       "in ranges_unfused); 0 = every range");
+       "broadcast: at most this many ranges per second into each agent's filter (a token bucket, round the neighbours: "
+       "uwb_sr_fuse; the others are counted in ranges_unfused); 0 = every range");
   integer("airtime_preamble_symbols", &Params::airtime_preamble_symbols, "symbols", 64, 4096,
           "air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096)");
   integer("airtime_data_kbps", &Params::airtime_data_kbps, "kbps", 110, 6800, "air-time radio: DW1000 data rate (110, 850 or 6800)");
@@ -558,7 +560,10 @@ void validate_params(const Params& p, const std::string& where) {
     if (kb != 110 && kb != 850 && kb != 6800)
       throw InputError(p.where_of("airtime_data_kbps", where), "airtime_data_kbps",
                        std::to_string(kb) + " is not a DW1000 data rate", "110, 850 or 6800");
-    if (p.bcast_jitter_ms >= p.bcast_period_ms)
+    if (p.bcast_period_ms != 0 && p.bcast_period_ms < 5)  // the protocol's UWB_SR_MIN_PERIOD_MS
+      throw InputError(p.where_of("bcast_period_ms", where), "bcast_period_ms", std::to_string(p.bcast_period_ms) + " ms",
+                       "0 (the channel-load rule) or 5 .. 1000");
+    if (p.bcast_period_ms != 0 && p.bcast_jitter_ms >= p.bcast_period_ms)  // with 0: checked on the derived period
       throw InputError(p.where_of("bcast_jitter_ms", where), "bcast_jitter_ms", "not below bcast_period_ms",
                        "0 <= bcast_jitter_ms < bcast_period_ms = " + std::to_string(p.bcast_period_ms));
   }

@@ -130,6 +130,20 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
       throw InputError(p.where_of("agents", where), "agents", "more than the broadcast frame's 16-bit ids",
                        "agents < " + std::to_string(UWB_SR_NO_ID) + " with ranging_protocol=broadcast");
     s->airtime_s = airtime::frame_airtime_s(q.airtime_preamble_symbols, q.airtime_data_kbps, airtime::kBroadcastFrameBytes);
+    // The back-off's guard is two air times: the simulated radio receives until its frame starts. The drone's
+    // radio does not during its TX lead, so deck B's guard (UWB_BCAST_GUARD_US) adds it, and the derived period
+    // is the drone's: a period the simulator uses is one deck B can fly (docs/ranging.md).
+    s->bcast_guard_s = 2.0 * s->airtime_s;
+    const double guard_us = UWB_SR_TX_LEAD_US + 2.0 * s->airtime_s * 1e6;
+    s->bcast_period_ms = q.bcast_period_ms != 0 ? q.bcast_period_ms
+                                                : uwb_sr_period_ms(static_cast<unsigned>(q.agents),
+                                                                   static_cast<uint32_t>(std::ceil(s->airtime_s * 1e6)),
+                                                                   static_cast<uint32_t>(std::ceil(guard_us)));
+    if (q.bcast_jitter_ms >= s->bcast_period_ms)
+      throw InputError(p.where_of("bcast_jitter_ms", where), "bcast_jitter_ms",
+                       "not below the derived period of " + std::to_string(s->bcast_period_ms) + " ms (bcast_period_ms = 0, " +
+                           std::to_string(q.agents) + " agents)",
+                       "0 <= bcast_jitter_ms < " + std::to_string(s->bcast_period_ms) + ", or a bcast_period_ms above it");
   }
   s->adversary = compile_adversary(q, where);
   {

@@ -168,9 +168,16 @@ class SwarmConfig(unittest.TestCase):
         self.assertEqual(dict(b.param_writes)['uwbB.agentId'], 31)
         self.assertNotIn('warning', err)
         rc, out, err = run(swarm_config.main, ['fake://bc_a', 'fake://bc_b', '--protocol', 'broadcast',
-                                               '--n-agents', '32', '--ids', '30,31'])
+                                               '--period-ms', '50', '--n-agents', '32', '--ids', '30,31'])
         self.assertEqual(rc, 0, err)
         self.assertIn('warning: 32 drones x 1.93 ms exceed --period-ms 50', err)
+        # no --period-ms: the simulator's derived period (uwb_sr_period_ms), 62 ms for 32, 20 for 8
+        for n, ms in ((32, 62), (16, 31), (8, 20), (2, 20)):
+            rc, out, err = run(swarm_config.main, ['fake://bc_a', 'fake://bc_b', '--protocol', 'broadcast',
+                                                   '--n-agents', str(n), '--ids', '0,1'])
+            self.assertEqual(rc, 0, err)
+            self.assertEqual(dict(a.param_writes)['uwbB.periodMs'], ms)
+            self.assertNotIn('warning', err)
 
     def test_bad_protocol_period_count_and_ids_exit_2_before_any_write(self):
         names = ['bad_a', 'bad_b', 'bad_c']

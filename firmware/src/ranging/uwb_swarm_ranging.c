@@ -109,7 +109,37 @@ int uwb_sr_init(uwb_sr_t *sr, uint16_t my_id, uint16_t period_ms, uint16_t age_m
   sr->auth_tx.limit = UINT32_MAX;
   uwb_plausible_default(&sr->plausible);
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) sr->nb[i].id = UWB_SR_NO_ID;
+  sr->fuse_tokens = 1.0f;
   return 0;
+}
+
+uint16_t uwb_sr_period_ms(unsigned n_agents, uint32_t airtime_us, uint32_t guard_us) {
+  const uint64_t aloha_us = 6u * (uint64_t)airtime_us;
+  const uint64_t per_us = aloha_us > guard_us ? aloha_us : guard_us;
+  const uint64_t ms = ((uint64_t)n_agents * per_us + 999u) / 1000u;
+  if (ms < UWB_SR_AUTO_MIN_PERIOD_MS) return (uint16_t)UWB_SR_AUTO_MIN_PERIOD_MS;
+  if (ms > UWB_SR_MAX_PERIOD_MS) return (uint16_t)UWB_SR_MAX_PERIOD_MS;
+  return (uint16_t)ms;
+}
+
+int uwb_sr_fuse(uwb_sr_t *sr, uint16_t peer_id, uint32_t now_ms, float rate_hz) {
+  if (sr == NULL) return 0;
+  if (!(rate_hz > 0.0f)) return 1;
+  uwb_sr_neighbour_t *p = NULL;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
+    if (sr->nb[i].id == peer_id) p = &sr->nb[i];
+  if (p == NULL) return 0; /* not in the table: no range of it can be current */
+  sr->fuse_tokens += rate_hz * (float)(uint32_t)(now_ms - sr->fuse_ms) * 1e-3f;
+  if (sr->fuse_tokens > 1.0f) sr->fuse_tokens = 1.0f;
+  sr->fuse_ms = now_ms;
+  if (sr->fuse_tokens < 1.0f) return 0;
+  const unsigned n = uwb_sr_neighbours(sr);
+  const float gap_ms = (float)(n > 1u ? n - 1u : 0u) * 1e3f / rate_hz;
+  if (p->fused_ever && (float)(uint32_t)(now_ms - p->last_fused_ms) < gap_ms) return 0;
+  sr->fuse_tokens -= 1.0f;
+  p->fused_ever = 1u;
+  p->last_fused_ms = now_ms;
+  return 1;
 }
 
 unsigned uwb_sr_neighbours(const uwb_sr_t *sr) {

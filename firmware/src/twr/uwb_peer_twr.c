@@ -142,7 +142,7 @@ static uint64_t own_slot_us(const uwb_peer_twr_t *t) {
 
 /* (Re)start ranging: listen one full round before the first Poll so an
  * existing slot phase can be adopted instead of colliding with it. */
-static void bcast_restart(uwb_peer_twr_t *t, uint64_t now_us);
+static void bcast_restart(uwb_peer_twr_t *t);
 
 static void restart(uwb_peer_twr_t *t, uint64_t now_us) {
   if (t->phase != UWB_TWR_DISABLED) dwIdle(t->dev); /* disabled: idled when it stopped, or never started */
@@ -153,7 +153,7 @@ static void restart(uwb_peer_twr_t *t, uint64_t now_us) {
   }
   for (unsigned i = 0; i < UWB_MAX_AGENTS; i++) t->peers[i].misses = 0;
   if (broadcast_on(t)) {
-    bcast_restart(t, now_us);
+    bcast_restart(t);
     return;
   }
   t->round = 0;
@@ -580,7 +580,7 @@ static void bc_schedule(uwb_peer_twr_t *t, uint64_t at, uint64_t now_ticks) {
 /* A new table (a new key, ids or period: the old windows and frames mean
  * nothing), listening at once, the first frame somewhere in the first period
  * (unsynchronised starts, as the simulator's). */
-static void bcast_restart(uwb_peer_twr_t *t, uint64_t now_us) {
+static void bcast_restart(uwb_peer_twr_t *t) {
   uwb_sr_t *sr = t->sr;
   const uint32_t age = (uint32_t)t->cfg.period_ms * UWB_BCAST_AGE_PERIODS;
   (void)uwb_sr_init(sr, t->cfg.agent_id, t->cfg.period_ms, (uint16_t)(age > 0xFFFFu ? 0xFFFFu : age), &t->auth.key);
@@ -589,8 +589,6 @@ static void bcast_restart(uwb_peer_twr_t *t, uint64_t now_us) {
   const uint64_t now_ticks = dw_now_ticks(t);
   if (t->bc_rnd == 0u) t->bc_rnd = (uint32_t)(now_ticks ^ (now_ticks >> 32)) ^ (0x9E3779B9u * (t->cfg.agent_id + 1u));
   if (t->bc_rnd == 0u) t->bc_rnd = 1u;
-  t->bc_tokens = 1.0f;
-  t->bc_token_us = now_us;
   const uint32_t offset_us = bc_rand(t) % ((uint32_t)t->cfg.period_ms * 1000u);
   bc_schedule(t, uwb_dw_ticks_add(now_ticks, us_to_ticks(UWB_BCAST_TX_LEAD_US + offset_us)), now_ticks);
   go_listen(t);
@@ -650,7 +648,7 @@ static void bcast_send(uwb_peer_twr_t *t) {
 }
 
 /* A neighbour's frame: its range (if any) through the scheme step, at most
- * rate_hz a second into the estimator. */
+ * rate_hz a second into the estimator, round the neighbours (uwb_sr_fuse). */
 static void bcast_rx(uwb_peer_twr_t *t, const uint8_t *buf, size_t len, uint64_t t_rx) {
   uwb_sr_range_t r;
   const int rc = uwb_sr_receive(t->sr, buf, len, t_rx, (uint32_t)(t->now_us / 1000u), &r);
@@ -673,16 +671,11 @@ static void bcast_rx(uwb_peer_twr_t *t, const uint8_t *buf, size_t len, uint64_t
     t->peers[r.peer_id].ranges++;
   }
   t->cnt.exchanges_ok++;
-  /* The bucket: rate_hz a second, one of burst (the simulator's bcast_fuse_hz). */
-  const float dt_s = (float)(t->now_us - t->bc_token_us) * 1e-6f;
-  t->bc_token_us = t->now_us;
-  t->bc_tokens += t->cfg.rate_hz * dt_s;
-  if (t->bc_tokens > 1.0f) t->bc_tokens = 1.0f;
-  if (t->bc_tokens < 1.0f) {
+  /* rate_hz a second, one of burst, round the neighbours (the simulator's bcast_fuse_hz). */
+  if (!uwb_sr_fuse(t->sr, r.peer_id, (uint32_t)(t->now_us / 1000u), t->cfg.rate_hz)) {
     t->cnt.unfused++;
     return;
   }
-  t->bc_tokens -= 1.0f;
   uwb_peer_msg_t m;
   memset(&m, 0, sizeof m);
   m.sender_id = (uint8_t)(r.peer_id < 0xFFu ? r.peer_id : 0xFEu);

@@ -35,14 +35,14 @@ void broadcast_init(const Scenario& s, int id, BroadcastNode& b) {
   b.jitter = Rng(p.seed, e, Purpose::kBcastJitter);
   b.noise = Rng(p.seed, e, Purpose::kBcastNoise);
   b.sr = std::make_unique<uwb_sr_t>();
-  const uint16_t period = static_cast<uint16_t>(p.bcast_period_ms);
+  const uint16_t period = static_cast<uint16_t>(s.bcast_period_ms);
   // A neighbour unheard for four periods is gone (its slot goes to a newcomer only then).
   if (uwb_sr_init(b.sr.get(), static_cast<uint16_t>(id), period, static_cast<uint16_t>(4 * period),
                   s.auth->on ? &s.auth->key : nullptr) != 0)
     throw std::logic_error("uwb_sr_init refused a validated configuration");
   // The plausibility area from the scenario's anchors would be the drone's; the default [-100, 100] m
   // area holds every shipped scenario (conf/large.xml spans +-44 m).
-  const double period_s = p.bcast_period_ms * 1e-3;
+  const double period_s = s.bcast_period_ms * 1e-3;
   b.next_tx_s = period_s * b.jitter.uniform();  // unsynchronised start, somewhere in the first period
 }
 
@@ -66,12 +66,12 @@ void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x
   const Params& p = s.prefs;
   if (p.bcast_backoff == "adaptive") {  // the firmware's choice of its next instant, in its own clock
     const uint64_t tx = b.ticks(f.start_s);
-    const uint64_t guard = static_cast<uint64_t>(2.0 * s.airtime_s * UWB_DW_TICKS_PER_S);
+    const uint64_t guard = static_cast<uint64_t>(s.bcast_guard_s * UWB_DW_TICKS_PER_S);
     const uint64_t next = uwb_sr_next_tx(b.sr.get(), tx, guard, static_cast<uint32_t>(b.jitter.uniform() * 4294967296.0));
     const double delta_local_s = static_cast<double>((next - tx) & UWB_DW_TICKS_MASK) / UWB_DW_TICKS_PER_S;
     b.next_tx_s += delta_local_s / (1.0 + b.drift);
   } else {
-    b.next_tx_s += p.bcast_period_ms * 1e-3 + (p.bcast_jitter_ms > 0 ? p.bcast_jitter_ms * 1e-3 * b.jitter.uniform() : 0.0);
+    b.next_tx_s += s.bcast_period_ms * 1e-3 + (p.bcast_jitter_ms > 0 ? p.bcast_jitter_ms * 1e-3 * b.jitter.uniform() : 0.0);
   }
 }
 
@@ -100,16 +100,10 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     ++c.ranges_obtained;
     // The radio gives more ranges than the schemes were built to fuse: every one re-uses the peer's
     // estimate, which the independence assumption counts again (docs/ranging.md). At most
-    // bcast_fuse_hz of them reach the filter (a bucket of one); the rest are counted.
-    const double fuse_hz = s.prefs.bcast_fuse_hz;
-    if (fuse_hz > 0) {
-      b.fuse_tokens = std::min(1.0, b.fuse_tokens + fuse_hz * static_cast<double>(t - b.fuse_tick) * s.dt_s);
-      b.fuse_tick = t;
-      if (b.fuse_tokens < 1.0) {
-        ++c.ranges_unfused;
-        continue;
-      }
-      b.fuse_tokens -= 1.0;
+    // bcast_fuse_hz of them reach the filter, round the neighbours (uwb_sr_fuse); the rest are counted.
+    if (!uwb_sr_fuse(b.sr.get(), r.peer_id, b.ms(static_cast<double>(t) * s.dt_s), static_cast<float>(s.prefs.bcast_fuse_hz))) {
+      ++c.ranges_unfused;
+      continue;
     }
     pending.push_back(d);
   }

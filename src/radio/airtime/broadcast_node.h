@@ -44,8 +44,6 @@ struct BroadcastNode {
   std::vector<BcastRx> inbox;             // decoded frames of the next epoch, (deliver_tick, sender) order
   size_t inbox_next = 0;
   int64_t refused = 0;                    // frames the protocol refused (by reason in sr->counts)
-  double fuse_tokens = 1.0;               // bcast_fuse_hz's bucket (one range of burst)
-  int64_t fuse_tick = 0;
 
   uint64_t ticks(double t_s) const;       // the DW1000 clock (40 bits) at true time t_s
   uint32_t ms(double t_s) const;          // its millisecond count

@@ -3,6 +3,7 @@
 // table's ageing and bound, malformed and attacked frames refused and counted.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -341,3 +342,61 @@ TEST(SwarmRanging, FullFrameFitsTheDw1000Payload) {
 }
 
 }  // namespace
+
+// The fusion cap goes round the neighbours. Eight drones at fixed phases (every neighbour's frame arrives at
+// the same offset of every period, as with the adaptive back-off), on a 1 ms tick: the simulator's former
+// bucket of 10 a second (refilled by ticks, as it was) takes the first range after each refill, i.e. the same
+// neighbour period after period; uwb_sr_fuse shares them.
+TEST(SwarmRanging, FusionCapGoesRoundTheNeighbours) {
+  std::vector<Node> n = swarm(8, nullptr);
+  std::vector<Got> got;
+  std::vector<int> fused(8, 0), bucket(8, 0);
+  double tokens = 1.0;
+  int64_t last_tick = 0;
+  const int periods = 200;  // 10 s
+  for (int k = 0; k < periods; ++k)
+    for (int s = 0; s < 8; ++s) {
+      const int64_t tick = 50 * k + 6 * s;  // ms
+      const double t = static_cast<double>(tick) * 1e-3;
+      got.clear();
+      broadcast(n, s, t, got);
+      for (const Got& g : got) {
+        if (g.rx != 0) continue;
+        if (uwb_sr_fuse(&n[0].sr, static_cast<uint16_t>(g.peer), n[0].ms(t), 10.0f)) ++fused[static_cast<size_t>(g.peer)];
+        tokens = std::min(1.0, tokens + 10.0 * static_cast<double>(tick - last_tick) * 1e-3);  // the bucket alone
+        last_tick = tick;
+        if (tokens >= 1.0) {
+          tokens -= 1.0;
+          ++bucket[static_cast<size_t>(g.peer)];
+        }
+      }
+    }
+  int total = 0, lo = 1 << 30, hi = 0, bucket_hi = 0;
+  for (int p = 1; p < 8; ++p) {
+    total += fused[static_cast<size_t>(p)];
+    lo = std::min(lo, fused[static_cast<size_t>(p)]);
+    hi = std::max(hi, fused[static_cast<size_t>(p)]);
+    bucket_hi = std::max(bucket_hi, bucket[static_cast<size_t>(p)]);
+  }
+  EXPECT_EQ(fused[0], 0);
+  EXPECT_LE(total, 101) << "at most 10 a second over 10 s, one of burst";
+  EXPECT_GE(total, 80);
+  EXPECT_LE(hi - lo, 2) << "every neighbour gets its share";
+  EXPECT_GT(bucket_hi, 90) << "the plain bucket locks onto one neighbour (the fault the rule mends)";
+  // rate 0: every range; a peer not in the table: none.
+  EXPECT_EQ(uwb_sr_fuse(&n[0].sr, 3, n[0].ms(10.0), 0.0f), 1);
+  EXPECT_EQ(uwb_sr_fuse(&n[0].sr, 77, n[0].ms(11.0), 10.0f), 0);
+}
+
+// The derived period (docs/ranging.md): N x max(6 air times, the guard), rounded up, 20 ms at least.
+TEST(SwarmRanging, DerivedPeriodIsTheChannelLoadRule) {
+  const uint32_t air = 314, guard = UWB_SR_TX_LEAD_US + 2 * 314;  // deck B's UWB_BCAST_GUARD_US
+  EXPECT_EQ(uwb_sr_period_ms(2, air, guard), 20u);
+  EXPECT_EQ(uwb_sr_period_ms(8, air, guard), 20u);   // 15.4 ms: the floor
+  EXPECT_EQ(uwb_sr_period_ms(16, air, guard), 31u);  // 30.85
+  EXPECT_EQ(uwb_sr_period_ms(32, air, guard), 62u);  // 61.7
+  EXPECT_EQ(uwb_sr_period_ms(64, air, guard), 124u);
+  EXPECT_EQ(uwb_sr_period_ms(1000, air, guard), UWB_SR_MAX_PERIOD_MS);
+  // A slow data rate: the ALOHA term (six air times) exceeds the guard.
+  EXPECT_EQ(uwb_sr_period_ms(16, 1200, UWB_SR_TX_LEAD_US + 2400), 116u);  // 16 x 7.2 ms = 115.2
+}

@@ -88,9 +88,9 @@ TEST(Airtime, BroadcastRangesEveryPairAndIsDeterministicInEveryEngine) {
   const RunResult serial = run("serial"), pool = run("pool"), threads = run("threads");
   EXPECT_EQ(serial.trace_hash, pool.trace_hash);
   EXPECT_EQ(serial.trace_hash, threads.trace_hash);
-  // 7 neighbours, 10 slots, 50 ms: 20 Hz per pair when nothing collides; the first periods give none.
-  EXPECT_GT(serial.pair_range_hz, 17.0);
-  EXPECT_LE(serial.pair_range_hz, 20.0);
+  // 7 neighbours, 10 slots, the derived 20 ms: 50 Hz per pair when nothing collides; the first periods give none.
+  EXPECT_GT(serial.pair_range_hz, 45.0);
+  EXPECT_LE(serial.pair_range_hz, 50.0);
   int64_t sent = 0, received = 0, twr = 0;
   for (const AgentResult& a : serial.per_agent) {
     sent += a.frames_sent;
@@ -98,7 +98,7 @@ TEST(Airtime, BroadcastRangesEveryPairAndIsDeterministicInEveryEngine) {
     twr += a.twr_applied + a.twr_rejected + a.twr_skipped;
     EXPECT_EQ(a.frames_refused, 0);
   }
-  EXPECT_NEAR(static_cast<double>(sent) / (8 * 4.0), 20.0, 0.6);
+  EXPECT_NEAR(static_cast<double>(sent) / (8 * 4.0), 50.0, 0.6);
   // Every frame but the last epochs' reaches a verdict at each of the 7 others.
   EXPECT_GT(received, 7 * sent - 7 * 8 * 2);
   EXPECT_GT(twr, 0);
@@ -126,17 +126,30 @@ TEST(Airtime, FusionCapLimitsWhatReachesTheFilterNotWhatTheRadioGives) {
   EXPECT_EQ(all.pair_range_hz, capped.pair_range_hz);  // the radio does not know what the filter takes
   for (const AgentResult& a : capped.per_agent) {
     const int64_t fused = a.twr_applied + a.twr_rejected + a.twr_skipped;
-    EXPECT_LE(fused, 5 * 4 + 1) << a.id;  // a bucket of one at 5 Hz over 4 s
-    EXPECT_GE(fused, 5 * 4 - 3) << a.id;
+    EXPECT_LE(fused, 5 * 4 + 1) << a.id;  // a bucket of one at 5 Hz over 4 s, round the neighbours (uwb_sr_fuse)
+    EXPECT_GE(fused, 5 * 4 - 4) << a.id;
     EXPECT_GE(a.ranges_obtained - (fused + a.ranges_unfused), 0) << a.id;  // a last one may wait for an EKF tick
     EXPECT_LE(a.ranges_obtained - (fused + a.ranges_unfused), 1) << a.id;
   }
   for (const AgentResult& a : all.per_agent) EXPECT_EQ(a.ranges_unfused, 0);
 }
 
+// bcast_period_ms = 0 (the default): uwb_sr_period_ms of the swarm with deck B's guard, so that a period the
+// simulator runs is one the drone can fly; an explicit period is kept.
+TEST(Airtime, PeriodIsDerivedFromTheSwarmSizeUnlessSet) {
+  EXPECT_EQ(test::scenario({"agents=8", "ranging_protocol=broadcast"})->bcast_period_ms, 20);
+  EXPECT_EQ(test::scenario({"agents=16", "ranging_protocol=broadcast"})->bcast_period_ms, 31);
+  EXPECT_EQ(test::scenario({"agents=32", "ranging_protocol=broadcast"})->bcast_period_ms, 62);
+  EXPECT_EQ(test::scenario({"agents=64", "ranging_protocol=broadcast"})->bcast_period_ms, 124);
+  EXPECT_EQ(test::scenario({"agents=32", "ranging_protocol=broadcast", "bcast_period_ms=50"})->bcast_period_ms, 50);
+  EXPECT_NEAR(test::scenario({"agents=8", "ranging_protocol=broadcast"})->bcast_guard_s, 2 * 314e-6, 2e-6);
+  EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "bcast_period_ms=4"}), InputError);
+}
+
 TEST(Airtime, RefusesWhatBroadcastCannotCarry) {
   EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "scheme=pairwise"}), InputError);
-  EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "bcast_jitter_ms=50"}), InputError);
+  EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "bcast_jitter_ms=50"}), InputError);  // 20 ms derived
+  EXPECT_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "bcast_period_ms=30", "bcast_jitter_ms=30"}), InputError);
   EXPECT_THROW(test::scenario({"agents=4", "airtime_data_kbps=1000"}), InputError);
   EXPECT_THROW(test::scenario({"agents=4", "airtime_preamble_symbols=100"}), InputError);
   EXPECT_NO_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "scheme=cu"}));
