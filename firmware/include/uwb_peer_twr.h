@@ -125,7 +125,7 @@ extern "C" {
  * follows ours as closely (measured on the fakes with the simulator's guard
  * alone: pairs of 16 drones whose instants were 0.3-1.3 ms apart never
  * ranged). N drones need N x 1.93 ms of a period free of it: 31 ms of 50 at
- * N = 16; at N = 32 a period of 75 ms (firmware/README.md). */
+ * N = 16; at N = 32 62 ms (uwb_sr_period_ms, the default swarm_config.py writes). */
 #define UWB_BCAST_GUARD_US (UWB_BCAST_TX_LEAD_US + 628u)
 /* A neighbour unheard for this many periods leaves the table (the simulator's 4). */
 #define UWB_BCAST_AGE_PERIODS 4u
