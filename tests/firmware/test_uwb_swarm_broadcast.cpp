@@ -164,10 +164,12 @@ TEST_F(SwarmBroadcast, EstimatesExchangedAndFusionCapped) {
   RunTaskMs(3000);
   // Deck B fused at most rateHz (10) a second, each with the sender's estimate as anchor.
   size_t fused = 0;
+  std::vector<int> per_peer(kEngines, 0);
   for (const auto &m : Platform::Get().measurements) {
     if (m.type != MeasurementTypeDistance) continue;
     const auto &d = m.data.distance;
     ASSERT_LT(d.anchorId, kEngines);
+    per_peer[d.anchorId]++;
     EXPECT_FLOAT_EQ(d.x, (*swarm)[d.anchorId].est.x_m);
     EXPECT_FLOAT_EQ(d.y, (*swarm)[d.anchorId].est.y_m);
     EXPECT_FLOAT_EQ(d.z, fakeKalman.z);
@@ -175,6 +177,14 @@ TEST_F(SwarmBroadcast, EstimatesExchangedAndFusionCapped) {
   }
   EXPECT_GE(fused, 25u);
   EXPECT_LE(fused, 31u) << "3 s at 10 fused a second, one of burst";
+  // Round the neighbours (uwb_sr_fuse): none fused within 14 / 20 s of its last, so at most 5 in 3 s each,
+  // and most of the 15 get some (a plain bucket would lock onto one).
+  int peers = 0;
+  for (int n : per_peer) {
+    EXPECT_LE(n, 5);
+    peers += n > 0;
+  }
+  EXPECT_GE(peers, 12);
   const uwb_peer_twr_t *b = uwbDeckBEngine();
   EXPECT_EQ(b->cnt.exchanges_ok, fused + b->cnt.unfused + b->cnt.scheme_skips);
   EXPECT_GT(Log("nUnfused"), 200);
