@@ -301,7 +301,11 @@
   <peer_check>off</peer_check>
   <!-- peer_check: ranges of one peer in the test window (1 .. 1000) -->
   <peer_check_window>5</peer_check_window>
-  <!-- peer_check: exclude a peer when the NIS sum of its window exceeds peer_check_window times this (0.1 .. 1e+06) -->
+  <!-- peer_check: fixed excludes a peer when its window's NIS sum exceeds peer_check_window times peer_check_nis; chi2 tests a window of k ranges against the chi-square(k) quantile of the false-alarm probability peer_check_false_per_h allows, on NIS divided by the agent's over-confidence (the mean NIS in its other peers' windows, at least 1): derived, but it excludes honest peers here (docs/security.md) (fixed | chi2) -->
+  <peer_check_rule>fixed</peer_check_rule>
+  <!-- peer_check_rule=chi2: expected false exclusions per agent and hour of flight; the false-alarm probability per test is this / (3600 s/h x 2 x ranging_hz), the tests an agent makes as requester and responder [1/h] (1e-09 .. 1000) -->
+  <peer_check_false_per_h>0.001</peer_check_false_per_h>
+  <!-- peer_check_rule=fixed: exclude a peer when the NIS sum of its window exceeds peer_check_window times this (0.1 .. 1e+06) -->
   <peer_check_nis>20</peer_check_nis>
   <!-- peer_check: an excluded peer keeps every this-th of its ranging turns (probes that can readmit it); the others go to the next peer (1 .. 1000000) -->
   <peer_check_probe>4</peer_check_probe>

@@ -168,7 +168,9 @@ struct Params {
   std::string peer_auth = "on";       // on|off: MAC (SipHash-2-4) and counter on every v1 peer frame, as on the drone
   std::string peer_check = "off";     // off|on: the per-peer windowed NIS test (src/adversary/peer_check.h)
   int peer_check_window = 5;          // ranges per peer in the window
-  double peer_check_nis = 20.0;       // block when the window's NIS sum exceeds window * this (docs/security.md)
+  std::string peer_check_rule = "fixed";  // fixed|chi2: the bound a window is tested against (src/adversary/peer_check.h)
+  double peer_check_false_per_h = 1e-3;  // chi2: false exclusions allowed per agent and hour; the bound is derived from it
+  double peer_check_nis = 20.0;       // fixed: block when the window's NIS sum exceeds window * this (docs/security.md)
   int peer_check_probe = 4;           // an excluded peer gets every this-th of its ranging turns
   std::string channel_placement_file;         // channel=fitted: placement laws (a bias per link and obstacle); "" = off
 

@@ -33,6 +33,9 @@ struct AgentResult {
   // counter (replayed), ranges of excluded peers not fused (peer_check), and each exclusion episode.
   int64_t frames_forged_dropped = 0, frames_replayed_dropped = 0, twr_excluded = 0;
   int64_t frames_injected = 0;  // frames a bystander sent to this agent (adversary = replay | forge)
+  // Ranges from agents of adversary_agents that this agent fused (applied by its filter): the damage a liar
+  // did before (or between) its exclusions, measured rather than inferred.
+  int64_t twr_fused_adversary = 0;
   // Ranging on the radio (issue 23, docs/ranging.md): ranges that reached the filter's queue (either protocol);
   // on the air-time radio (ranging_protocol = broadcast) its frames sent, and the frames sent to it that it
   // decoded, lost in a collision, missed while sending (half duplex), lost on the channel (SPEC 3.6), or that

@@ -21,6 +21,8 @@ The cost: the liar-free run of each scheme timed with the defence off and on, al
 
 Usage (repository root): scripts/experiments/security_sim.py [--seeds 30] [--jobs 2] [--reps 5]
                          [--swarmulator PATH] [--out results.json]
+                         [--ratio-only] (the acceptance ratio and its two floors, e.g. with --seeds 200)
+                         [--offset-sweep 0.3,1,3] (range_offset at each offset, every scheme)
 """
 import argparse
 import concurrent.futures as cf
@@ -39,10 +41,16 @@ from summary_run import sets_args, summary_run  # noqa: E402
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BASE = ["agents=8", "coverage=limited", "ranging_hz=10", "duration_s=65"]
 LIAR = 3
-ATTACKS = {  # name: (preferences, schemes it applies to, start_s)
+LIAR_SETS = ["adversary=liar", "adversary_agents=3", "adversary_offset_m=5", "adversary_var_m2=1e-6"]
+ATTACKS = {  # name: (preferences, schemes it applies to, start_s[, the defences it runs with])
     "none": ([], ["simple", "cu", "cicu", "pairwise", "central"], 0.0),
-    "liar": (["adversary=liar", "adversary_agents=3", "adversary_offset_m=5", "adversary_var_m2=1e-6"],
-             ["simple", "cu", "cicu", "pairwise"], 0.0),
+    "liar": (LIAR_SETS, ["simple", "cu", "cicu", "pairwise"], 0.0),
+    # The liar excluded and never given a probe turn again (every slot to the honest peers): with the liar's
+    # ranges never fused, what an exclusion defence keeps at best; beside "agent 3 silent", whose slots are lost.
+    "liar, no probes": (LIAR_SETS + ["peer_check_probe=1000000"], ["simple", "cu", "cicu", "pairwise"], 0.0, ["on"]),
+    # The derived chi-square bound (src/adversary/peer_check.h), instead of the fixed one.
+    "none, chi2 rule": (["peer_check_rule=chi2"], ["simple", "cu", "cicu", "pairwise"], 0.0, ["on"]),
+    "liar, chi2 rule": (LIAR_SETS + ["peer_check_rule=chi2"], ["simple", "cu", "cicu", "pairwise"], 0.0, ["on"]),
     "drifting liar": (["adversary=liar", "adversary_agents=3", "adversary_offset_m=0", "adversary_drift_mps=0.2",
                        "adversary_start_s=20"], ["simple", "cu", "cicu", "pairwise"], 20.0),
     "range_offset": (["adversary=range_offset", "adversary_agents=3", "adversary_offset_m=1"],
@@ -58,6 +66,8 @@ ATTACKS = {  # name: (preferences, schemes it applies to, start_s)
     "forge": (["adversary=forge", "adversary_agents=3", "adversary_offset_m=5", "adversary_rate_hz=10"],
               ["simple", "cu", "cicu"], 0.0),
 }
+# The runs --ratio-only makes: the acceptance's pair and the two floors.
+RATIO_RUNS = {("none", "off"), ("liar", "on"), ("liar, no probes", "on"), ("agent 3 silent", "off")}
 DEFENCE = {"off": ["peer_auth=off", "peer_check=off"], "on": ["peer_auth=on", "peer_check=on"]}
 
 
@@ -83,7 +93,8 @@ def reduce(j, start_s):
         false_excl += sum(1 for b in blocks if b["peer"] != LIAR)
     return {"rmse": rmse, "nees": nees, "detect_s": det, "false_excl": false_excl,
             "forged_dropped": j.get("frames_forged_dropped", 0), "replayed_dropped": j.get("frames_replayed_dropped", 0),
-            "injected": sum(a.get("frames_injected", 0) for a in j["per_agent"]), "wall_s": j["wall_s"]}
+            "injected": sum(a.get("frames_injected", 0) for a in j["per_agent"]), "wall_s": j["wall_s"],
+            "fused": sum(a.get("twr_fused_adversary", 0) for a in honest)}
 
 
 def boot(xs, stat, rng, n=2000):
@@ -116,6 +127,44 @@ def print_cost(cost, reps):
               f" {1e3 * b['cpu_off']:.1f} | {1e3 * b['cpu_on']:.1f} | {b['cpu_on'] / b['cpu_off']:.3f} |")
 
 
+def offset_sweep(a, offsets):
+    """range_offset on agent 3's links at each offset, every scheme, defence off and on: the honest RMSE, the
+    false exclusions and whether agent 3 is excluded within the run (docs/security.md, range_offset)."""
+    schemes = ATTACKS["range_offset"][1]
+    res = {}
+    with tempfile.TemporaryDirectory() as tmp, cf.ThreadPoolExecutor(a.jobs) as ex:
+        futs = {}
+        for off in offsets:
+            for sc in schemes:
+                for dname, dsets in DEFENCE.items():
+                    for seed in range(1, a.seeds + 1):
+                        cfg = BASE + [f"scheme={sc}", f"seed={seed}", "adversary=range_offset", "adversary_agents=3",
+                                      f"adversary_offset_m={off}"] + dsets
+                        futs[ex.submit(run, a.swarmulator, cfg, tmp)] = (off, sc, dname, seed)
+        for seed in range(1, a.seeds + 1):
+            for sc in schemes:
+                futs[ex.submit(run, a.swarmulator, BASE + [f"scheme={sc}", f"seed={seed}"], tmp)] = (0.0, sc, "off", seed)
+        for f in cf.as_completed(futs):
+            off, sc, dname, seed = futs[f]
+            res.setdefault((off, sc, dname), {})[seed] = reduce(f.result(), 0.0)
+    seeds = list(range(1, a.seeds + 1))
+    rng = random.Random(24)
+    print(f"# range_offset on agent 3's links, {a.seeds} seeds: honest median RMSE over the attack-free run's (paired CI)\n")
+    print("| offset m | scheme | defence off / attack-free | defence on / attack-free | agent 3 excluded (runs) |"
+          " median detection s | false exclusions (runs) |")
+    print("|---|---|---|---|---|---|---|")
+    for off in offsets:
+        for sc in schemes:
+            ref = [res[(0.0, sc, "off")][x]["rmse"] for x in seeds]
+            r_off = ratio_ci([res[(off, sc, "off")][x]["rmse"] for x in seeds], ref, rng)
+            r_on = ratio_ci([res[(off, sc, "on")][x]["rmse"] for x in seeds], ref, rng)
+            det = [res[(off, sc, "on")][x]["detect_s"] for x in seeds]
+            fe = [res[(off, sc, "on")][x]["false_excl"] for x in seeds]
+            caught = sum(1 for x in det if not math.isinf(x))
+            print(f"| {off:g} | {sc} | {r_off[0]:.2f} ({r_off[1]:.2f}-{r_off[2]:.2f}) | {r_on[0]:.2f} ({r_on[1]:.2f}-{r_on[2]:.2f}) |"
+                  f" {caught}/{len(det)} | {fmt_det(statistics.median(det))} | {sum(fe)} ({sum(1 for x in fe if x)}) |")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=30)
@@ -126,15 +175,22 @@ def main():
     ap.add_argument("--cost-only", action="store_true", help="only the cost table (the runs take long on a busy machine)")
     ap.add_argument("--ratio-only", action="store_true",
                     help="only the acceptance ratio: the liar with the defence over the liar-free run, e.g. with --seeds 200")
+    ap.add_argument("--offset-sweep", default="",
+                    help="only range_offset at these offsets (comma-separated metres, e.g. 0.3,1,3): what the defence sees of it")
     a = ap.parse_args()
+    if a.offset_sweep:
+        offset_sweep(a, [float(x) for x in a.offset_sweep.split(",")])
+        return
     rng = random.Random(24)
     res = {}
     with tempfile.TemporaryDirectory() as tmp, cf.ThreadPoolExecutor(a.jobs) as ex:
         futs = {}
-        for att, (sets, schemes, start) in ({} if a.cost_only else ATTACKS).items():
+        for att, (sets, schemes, start, *only) in ({} if a.cost_only else ATTACKS).items():
             for sc in schemes:
                 for dname, dsets in DEFENCE.items():
-                    if a.ratio_only and (att, dname) not in (("none", "off"), ("liar", "on")):
+                    if only and dname not in only[0]:
+                        continue
+                    if a.ratio_only and (att, dname) not in RATIO_RUNS:
                         continue
                     if a.ratio_only and sc not in ATTACKS["liar"][1]:
                         continue
@@ -168,21 +224,29 @@ def main():
         print_cost(cost, a.reps)
         return
     if a.ratio_only:
-        print(f"# One liar (5 m, 1e-6) with the defence over the liar-free run (defence off), {a.seeds} seeds paired\n")
-        print("| scheme | ratio of median honest RMSE (95 % CI) | liar excluded <= 2 s |")
-        print("|---|---|---|")
+        print(f"# One liar (5 m, 1e-6) with the defence over the liar-free run (defence off), {a.seeds} seeds paired;"
+              " the floors: the liar never probed once excluded, agent 3 silent\n")
+        print("| scheme | liar, defence on / liar-free (95 % CI) | liar, no probes / liar-free | agent 3 silent / liar-free |"
+              " liar on / liar, no probes | liar ranges fused | liar excluded <= 2 s |")
+        print("|---|---|---|---|---|---|---|")
         for sc in ATTACKS["liar"][1]:
-            r = ratio_ci(col("liar", sc, "on", "rmse"), col("none", sc, "off", "rmse"), rng)
+            ref = col("none", sc, "off", "rmse")
+            r = ratio_ci(col("liar", sc, "on", "rmse"), ref, rng)
+            nop = ratio_ci(col("liar, no probes", sc, "on", "rmse"), ref, rng)
+            sil = ratio_ci(col("agent 3 silent", sc, "off", "rmse"), ref, rng)
+            vs = ratio_ci(col("liar", sc, "on", "rmse"), col("liar, no probes", sc, "on", "rmse"), rng)
             det = col("liar", sc, "on", "detect_s")
-            print(f"| {sc} | {r[0]:.3f} ({r[1]:.3f}-{r[2]:.3f}) | {sum(1 for x in det if x <= 2.0)}/{len(det)} |")
+            print(f"| {sc} | {r[0]:.3f} ({r[1]:.3f}-{r[2]:.3f}) | {nop[0]:.3f} ({nop[1]:.3f}-{nop[2]:.3f}) |"
+                  f" {sil[0]:.3f} ({sil[1]:.3f}-{sil[2]:.3f}) | {vs[0]:.3f} ({vs[1]:.3f}-{vs[2]:.3f}) |"
+                  f" {sum(col('liar', sc, 'on', 'fused'))} | {sum(1 for x in det if x <= 2.0)}/{len(det)} |")
         return
     print(f"# Security in the simulator: 8 agents, limited, 10 Hz, 65 s, {a.seeds} seeds, attacker agent {LIAR}\n")
     print("| attack | scheme | defence | honest median RMSE [m] (95 % CI) | honest mean NEES | detection s (median / max) |"
-          " runs excluded <= 2 s | false exclusions (runs) | forged / replayed dropped of injected |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for att, (_, schemes, _) in ATTACKS.items():
+          " runs excluded <= 2 s | false exclusions (runs) | agent 3's ranges fused | forged / replayed dropped of injected |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for att, (_, schemes, _, *only) in ATTACKS.items():
         for sc in schemes:
-            for d in DEFENCE:
+            for d in (only[0] if only else DEFENCE):
                 r = col(att, sc, d, "rmse")
                 lo, hi = boot(r, statistics.median, rng)
                 nees = statistics.mean(col(att, sc, d, "nees"))
@@ -196,22 +260,24 @@ def main():
                     det_s = f"{fmt_det(statistics.median(det))} / {fmt_det(max(det))}"
                     within = f"{sum(1 for x in det if x <= 2.0)}/{len(det)}"
                 print(f"| {att} | {sc} | {d} | {statistics.median(r):.3f} ({lo:.3f}-{hi:.3f}) | {nees:.1f} | {det_s} | {within} |"
-                      f" {sum(fe)} ({sum(1 for x in fe if x)}) | {drop} / {inj} |")
+                      f" {sum(fe)} ({sum(1 for x in fe if x)}) | {sum(col(att, sc, d, 'fused'))} | {drop} / {inj} |")
     print("\n## Acceptance: one liar (5 m, 1e-6) vs the liar-free run (defence off), seeds paired\n")
     print("| scheme | liar, defence on / liar-free (95 % CI) | liar, defence off / liar-free | agent 3 silent / liar-free |"
-          " liar, defence on / agent 3 silent | liar excluded <= 2 s | max detection s |"
-          " honest peers excluded in liar-free runs (defence on) |")
-    print("|---|---|---|---|---|---|---|---|")
+          " liar, defence on / agent 3 silent | liar, no probes / liar-free | liar ranges fused | liar excluded <= 2 s |"
+          " max detection s | honest peers excluded in liar-free runs (defence on) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for sc in ATTACKS["liar"][1]:
         ref = col("none", sc, "off", "rmse")
         on = ratio_ci(col("liar", sc, "on", "rmse"), ref, rng)
         off = ratio_ci(col("liar", sc, "off", "rmse"), ref, rng)
         silent = ratio_ci(col("agent 3 silent", sc, "off", "rmse"), ref, rng)
         vs_silent = ratio_ci(col("liar", sc, "on", "rmse"), col("agent 3 silent", sc, "off", "rmse"), rng)
+        nop = ratio_ci(col("liar, no probes", sc, "on", "rmse"), ref, rng)
         det = col("liar", sc, "on", "detect_s")
         fe = col("none", sc, "on", "false_excl")
         print(f"| {sc} | {on[0]:.2f} ({on[1]:.2f}-{on[2]:.2f}) | {off[0]:.1f} ({off[1]:.1f}-{off[2]:.1f}) |"
               f" {silent[0]:.2f} ({silent[1]:.2f}-{silent[2]:.2f}) | {vs_silent[0]:.2f} ({vs_silent[1]:.2f}-{vs_silent[2]:.2f}) |"
+              f" {nop[0]:.2f} ({nop[1]:.2f}-{nop[2]:.2f}) | {sum(col('liar', sc, 'on', 'fused'))} |"
               f" {sum(1 for x in det if x <= 2.0)}/{len(det)} | {fmt_det(max(det))} | {sum(fe)} in {sum(1 for x in fe if x)} of {len(fe)} runs |")
     print_cost(cost, a.reps)
     if a.out:

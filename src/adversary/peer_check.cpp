@@ -5,6 +5,49 @@
 
 namespace uwbsim {
 
+// Closed forms for integer k (Abramowitz & Stegun 26.4.4-5): even k a Poisson sum, odd k erfc plus a sum.
+double chi2_upper_tail(int k, double x) {
+  if (!(x > 0)) return 1.0;
+  const double h = 0.5 * x;
+  double sum = 0, term = 0;
+  if (k % 2 == 0) {
+    term = 1;  // h^i / i!
+    for (int i = 0; i < k / 2; ++i) {
+      sum += term;
+      term *= h / (i + 1);
+    }
+    return std::exp(-h) * sum;
+  }
+  term = std::sqrt(h) / (0.5 * std::sqrt(3.14159265358979323846));  // h^(1/2) / Gamma(3/2)
+  for (int i = 1; i <= (k - 1) / 2; ++i) {
+    sum += term;
+    term *= h / (i + 0.5);
+  }
+  return std::erfc(std::sqrt(h)) + std::exp(-h) * sum;
+}
+
+double chi2_quantile_upper(int k, double alpha) {
+  double lo = 0, hi = 1;
+  while (chi2_upper_tail(k, hi) > alpha && hi < 1e6) hi *= 2;
+  for (int it = 0; it < 200 && hi - lo > 1e-12 * hi; ++it) {  // the tail falls monotonically in x
+    const double mid = 0.5 * (lo + hi);
+    (chi2_upper_tail(k, mid) > alpha ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+double peer_check_scale(const PeerCheckState& st, int peer) {
+  double sum = 0;
+  int n = 0;
+  for (const PeerCheckState::Window& w : st.peers)
+    if (w.peer != peer && !w.blocked) {
+      sum += w.sum;
+      n += w.count;
+    }
+  if (n <= 0) return 1.0;
+  return std::max(1.0, sum / n);
+}
+
 double peer_nis(double d_m, double sigma_twr_m, double self_x_m, double self_y_m, double self_pxx, double self_pxy,
                 double self_pyy, double peer_x_m, double peer_y_m, double peer_pxx, double peer_pxy, double peer_pyy) {
   const double dx = self_x_m - peer_x_m, dy = self_y_m - peer_y_m;
@@ -56,14 +99,15 @@ bool peer_check(const PeerCheckSettings& s, PeerCheckState& st, int peer, int64_
   double sum = 0;
   for (int k = 0; k < w.count; ++k) sum += w.nis[static_cast<size_t>(k)];
   w.sum = sum;
-  const double bound = s.window * s.nis_mean;
+  const bool fails = s.chi2 ? sum / peer_check_scale(st, peer) > s.bound[static_cast<size_t>(w.count - 1)]
+                            : sum > s.window * s.nis_mean;
   const double now_s = static_cast<double>(tick) / sim_hz;
-  if (!w.blocked && sum > bound) {
+  if (!w.blocked && fails) {
     w.blocked = true;
     w.turns = 0;
     w.block_index = static_cast<int>(st.blocks.size());
     st.blocks.push_back({peer, now_s, -1});
-  } else if (w.blocked && w.count == s.window && sum <= bound) {
+  } else if (w.blocked && w.count == s.window && !fails) {
     w.blocked = false;
     st.blocks[static_cast<size_t>(w.block_index)].until_s = now_s;
     w.block_index = -1;

@@ -13,12 +13,20 @@
 //   probes:   an excluded peer gets only every `probe_every`-th of its turns in the ranging
 //             round-robin (the others go to the next peer), so the slots it would waste serve the
 //             honest peers while it is still tested often enough to come back;
-//   readmit:  the window is full and its sum is back under window * nis_mean.
-// nis_mean = 20 (a window sum of 100 for 5 ranges; chi2(5) passes it with probability 5e-20) is far
-// above chi2's mean of 1 because the range innovations of the simple, CU and CI-CU schemes are not
-// chi2 (their filters are over-confident, SPEC 5; their largest honest NIS is 12-27 in 10 runs of
-// 8 agents): the default is the lowest of {10, 20} with no false exclusion in 30 honest runs of every
-// scheme (docs/security.md); a liar 5 m off with variance 1e-6 scores ~1000 per range.
+//   readmit:  the window is full and passes its bound again.
+// The bound (peer_check_rule):
+//   fixed (default): sum(NIS) > window * nis_mean for any k. nis_mean = 20 is the lowest of {10, 20} with no
+//             false exclusion in 30 honest runs of every scheme (8 agents, limited, 10 Hz, seeds 1-30), and again
+//             the lowest of {10, 15, 20, 25} on seeds 31-60, which the acceptance figures do not use
+//             (docs/security.md). An empirical bound: it holds for the scenarios measured.
+//   chi2:     a window of k values passes while sum(NIS) / c <= chi2_k^{-1}(1 - alpha), alpha derived from a
+//             stated false-exclusion budget (peer_check_false_per_h per agent and hour over the tests an agent
+//             makes in an hour) and c the agent's over-confidence: the mean NIS in the current windows of its
+//             *other* non-excluded peers, at least 1 (leaving the tested peer out keeps a liar from excusing
+//             itself). With k = 1 a peer's first range is tested at chi2_1's quantile before it is ever fused.
+//             Measured, it excludes honest peers: their innovations are consistent on average (c = 1.0-1.5)
+//             but come in episodes of one pair at a time with a window mean NIS of 10-16, which no Gaussian
+//             quantile allows (docs/security.md). Kept so that the finding can be reproduced.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -28,9 +36,17 @@ namespace uwbsim {
 struct PeerCheckSettings {
   bool on = false;
   int window = 5;
-  double nis_mean = 20;
+  double nis_mean = 20;  // fixed rule
   int probe_every = 4;
+  bool chi2 = false;           // the chi2 rule (else fixed)
+  double alpha = 0;            // chi2: false-alarm probability per test
+  std::vector<double> bound;   // chi2: bound[k - 1] = chi2_k^{-1}(1 - alpha), k = 1..window
 };
+
+/// Upper tail of chi-square with k degrees of freedom: P(X > x).
+double chi2_upper_tail(int k, double x);
+/// The x with P(X > x) = alpha for chi-square with k degrees of freedom (alpha in (0, 1)).
+double chi2_quantile_upper(int k, double alpha);
 
 /// One blocking episode: peer, when it was blocked and readmitted (simulated seconds; until < 0: never).
 struct PeerBlock {
@@ -51,8 +67,12 @@ struct PeerCheckState {
   std::vector<Window> peers;      // sorted by peer id, one per peer heard
   std::vector<PeerBlock> blocks;  // every episode, in time order
   int64_t tested = 0, excluded = 0;
-  double max_nis = 0;  // the largest NIS seen (what the default threshold is measured on)
+  double max_nis = 0;  // the largest NIS seen
 };
+
+/// The chi2 rule's scale for `peer`: the mean NIS in the current windows of the agent's other
+/// non-excluded peers (E[NIS] = 1 for a consistent pair), at least 1 (1 before any).
+double peer_check_scale(const PeerCheckState& st, int peer);
 
 /// The NIS of one range: measured d_m from the peer at (peer_x, peer_y) with covariance P_j,
 /// own estimate (self_x, self_y) with P_i. Returns -1 when the estimates coincide (no direction).

@@ -443,8 +443,16 @@ std::vector<Entry> make_table() {
   choice("peer_check", &Params::peer_check, "off|on",
          "on: per-peer windowed innovation test; a peer whose ranges fail is excluded (not fused, still tested) and readmitted when they pass");
   integer("peer_check_window", &Params::peer_check_window, "", 1, 1000, "peer_check: ranges of one peer in the test window");
+  choice("peer_check_rule", &Params::peer_check_rule, "fixed|chi2",
+         "peer_check: fixed excludes a peer when its window's NIS sum exceeds peer_check_window times peer_check_nis; chi2 tests "
+         "a window of k ranges against the chi-square(k) quantile of the false-alarm probability peer_check_false_per_h allows, "
+         "on NIS divided by the agent's over-confidence (the mean NIS in its other peers' windows, at least 1): derived, but it "
+         "excludes honest peers here (docs/security.md)");
+  real("peer_check_false_per_h", &Params::peer_check_false_per_h, "1/h", 1e-9, 1e3,
+       "peer_check_rule=chi2: expected false exclusions per agent and hour of flight; the false-alarm probability per test is "
+       "this / (3600 s/h x 2 x ranging_hz), the tests an agent makes as requester and responder");
   real("peer_check_nis", &Params::peer_check_nis, "", 0.1, 1e6,
-       "peer_check: exclude a peer when the NIS sum of its window exceeds peer_check_window times this");
+       "peer_check_rule=fixed: exclude a peer when the NIS sum of its window exceeds peer_check_window times this");
   integer("peer_check_probe", &Params::peer_check_probe, "", 1, 1000000,
           "peer_check: an excluded peer keeps every this-th of its ranging turns (probes that can readmit it); the others go to the next peer");
   path("channel_placement_file", &Params::channel_placement_file,

@@ -152,6 +152,14 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
     c->window = q.peer_check_window;
     c->nis_mean = q.peer_check_nis;
     c->probe_every = q.peer_check_probe;
+    c->chi2 = q.peer_check_rule == "chi2";
+    if (c->on && c->chi2) {
+      // Per test: the false exclusions allowed per hour over the tests an agent makes in an hour, as requester
+      // and responder (a union bound: the windows overlap, so the true rate is lower).
+      c->alpha = q.peer_check_false_per_h / (3600.0 * 2.0 * std::max(q.ranging_hz, 1e-9));
+      c->alpha = std::min(c->alpha, 0.5);
+      for (int k = 1; k <= c->window; ++k) c->bound.push_back(chi2_quantile_upper(k, c->alpha));
+    }
     s->peer_check = c;
   }
   {

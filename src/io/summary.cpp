@@ -129,7 +129,7 @@ std::string summary_json(const RunResult& r) {
     if (r.security) {
       o << ", \"frames_forged_dropped\": " << a.frames_forged_dropped << ", \"frames_replayed_dropped\": "
         << a.frames_replayed_dropped << ", \"frames_injected\": " << a.frames_injected << ", \"twr_excluded\": " << a.twr_excluded
-        << ", \"peer_nis_max\": " << num(a.peer_nis_max) << ", \"blocked_peers\": [";
+        << ", \"twr_fused_adversary\": " << a.twr_fused_adversary << ", \"peer_nis_max\": " << num(a.peer_nis_max) << ", \"blocked_peers\": [";
       for (size_t k = 0; k < a.blocked_peers.size(); ++k) {
         const AgentResult::BlockedPeer& b = a.blocked_peers[k];
         o << (k ? ", " : "") << "{\"peer\": " << b.peer << ", \"at_s\": " << num(b.at_s)

@@ -179,6 +179,56 @@ TEST(PeerCheck, BlocksOnTheWindowAndReadmitsWhenItPasses) {
   EXPECT_EQ(st.tested, 7);
 }
 
+TEST(PeerCheck, ChiSquareTailAndQuantileMatchTheTables) {
+  // k = 2 has the closed form exp(-x/2); the others against published quantiles (Abramowitz & Stegun 26.4).
+  EXPECT_NEAR(chi2_upper_tail(2, 3.0), std::exp(-1.5), 1e-15);
+  EXPECT_NEAR(chi2_quantile_upper(2, 1e-8), -2 * std::log(1e-8), 1e-9);
+  EXPECT_NEAR(chi2_quantile_upper(1, 0.05), 3.841459, 1e-6);
+  EXPECT_NEAR(chi2_quantile_upper(1, 0.001), 10.827566, 1e-6);
+  EXPECT_NEAR(chi2_quantile_upper(4, 0.01), 13.276704, 1e-6);
+  EXPECT_NEAR(chi2_quantile_upper(5, 0.001), 20.515006, 1e-6);
+  EXPECT_NEAR(chi2_quantile_upper(30, 0.05), 43.772972, 1e-6);
+  EXPECT_DOUBLE_EQ(chi2_upper_tail(3, 0), 1.0);
+}
+
+TEST(PeerCheck, Chi2RuleScalesByTheOtherPeersAndTestsTheFirstRange) {
+  PeerCheckSettings s;
+  s.on = true;
+  s.chi2 = true;
+  s.window = 3;
+  s.alpha = 1e-3;
+  for (int k = 1; k <= s.window; ++k) s.bound.push_back(chi2_quantile_upper(k, s.alpha));
+  PeerCheckState st;
+  EXPECT_DOUBLE_EQ(peer_check_scale(st, 1), 1.0);  // nothing heard yet
+  // A first range over chi2_1's quantile (10.83) is refused before it is ever fused.
+  EXPECT_FALSE(peer_check(s, st, 1, 100, 1000, 11.0));
+  EXPECT_TRUE(peer_blocked(st, 1));
+  // Other peers' windows set the scale (mean NIS, at least 1); the tested peer's own and excluded ones do not.
+  EXPECT_TRUE(peer_check(s, st, 2, 200, 1000, 4.0));
+  EXPECT_TRUE(peer_check(s, st, 3, 300, 1000, 2.0));
+  EXPECT_DOUBLE_EQ(peer_check_scale(st, 2), 2.0);  // peer 3's 2.0; peer 1 is excluded
+  EXPECT_DOUBLE_EQ(peer_check_scale(st, 3), 4.0);
+  EXPECT_DOUBLE_EQ(peer_check_scale(st, 4), 3.0);
+  // Peer 4: 30 / 3 = 10 <= 10.83 passes at k = 1 under that scale; 70 / 3 does not at k = 2 (13.82).
+  EXPECT_TRUE(peer_check(s, st, 4, 400, 1000, 30.0));
+  EXPECT_FALSE(peer_check(s, st, 4, 500, 1000, 40.0));
+  // An agent whose other pairs are consistent (mean < 1) is tested at chi2's own quantile.
+  PeerCheckState st2;
+  EXPECT_TRUE(peer_check(s, st2, 2, 100, 1000, 0.2));
+  EXPECT_DOUBLE_EQ(peer_check_scale(st2, 5), 1.0);
+}
+
+TEST(PeerCheck, TheDefaultRuleIsTheFixedOneAndTheChi2BoundIsDerived) {
+  Params p = test::params({"agents=8", "ranging_hz=10", "peer_check=on"});
+  EXPECT_FALSE(compile_scenario(p, "test")->peer_check->chi2);
+  apply_override(p, "peer_check_rule=chi2", "test");
+  const auto sc = compile_scenario(p, "test");
+  // 1e-3 false exclusions per agent-hour over 2 x 10 tests per second.
+  EXPECT_NEAR(sc->peer_check->alpha, 1e-3 / (3600.0 * 20.0), 1e-20);
+  ASSERT_EQ(sc->peer_check->bound.size(), 5u);
+  EXPECT_NEAR(chi2_upper_tail(5, sc->peer_check->bound[4]), sc->peer_check->alpha, 1e-3 * sc->peer_check->alpha);
+}
+
 TEST(PeerCheck, ALiarIsExcludedWithin2sAndTheHonestAgentsRecover) {
   for (const char* scheme : {"simple", "cu", "cicu", "pairwise"}) {
     SCOPED_TRACE(scheme);
@@ -198,6 +248,12 @@ TEST(PeerCheck, ALiarIsExcludedWithin2sAndTheHonestAgentsRecover) {
       for (const AgentResult::BlockedPeer& b : a.blocked_peers) EXPECT_EQ(b.peer, 3) << "agent " << a.id;
       EXPECT_GT(a.twr_excluded, 0);
     }
+    // The liar's ranges that honest agents fused, counted: many without the defence.
+    int64_t fused_hurt = 0, fused_defended = 0;
+    for (const AgentResult& a : hurt.per_agent) fused_hurt += a.id == 3 ? 0 : a.twr_fused_adversary;
+    for (const AgentResult& a : defended.per_agent) fused_defended += a.id == 3 ? 0 : a.twr_fused_adversary;
+    EXPECT_GT(fused_hurt, 50);
+    EXPECT_LT(fused_defended, fused_hurt / 10);
   }
 }
 
@@ -319,6 +375,7 @@ TEST(Adversary, SummaryReportsTheBlockedPeersAndTheDrops) {
   EXPECT_NE(j.find("\"frames_forged_dropped\": 0"), std::string::npos);
   EXPECT_NE(j.find("\"blocked_peers\": [{\"peer\": 3, \"at_s\": "), std::string::npos) << j;
   EXPECT_NE(j.find("\"until_s\": null"), std::string::npos);
+  EXPECT_NE(j.find("\"twr_fused_adversary\": "), std::string::npos);
   std::remove("/tmp/uwbsim_sec24_summary.json");
 }
 

@@ -129,6 +129,7 @@ TwrRefusal pairwise_respond(const Scenario& s, PairwiseLink& resp_link, Ekf& res
     // Ungated: the pair's factors already record this update (uwb_pairwise.h).
     if (resp_ekf.update(u.innovation, row_of(u.h), u.r, 0.0) == UpdateOutcome::kApplied) {
       ++resp_counts.twr_applied;
+      if (s.adversary->involves(r.from)) ++resp_counts.twr_fused_adversary;
     } else {
       ++resp_counts.twr_rejected;
     }
@@ -176,6 +177,7 @@ bool pairwise_finish(const Scenario& s, PairwiseLink& l, Ekf& ekf, const TwrDeli
     return false;
   }
   ++c.twr_applied;
+  if (s.adversary->involves(d.sender)) ++c.twr_fused_adversary;
   return true;
 }
 

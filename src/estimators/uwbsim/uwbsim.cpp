@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "../../adversary/adversary.h"
 #include "../../radio/channel/channel.h"
 #include "uwbsim/measurement.h"
 
@@ -145,6 +146,7 @@ void UwbsimEstimator::twr(const EstimatorInput& in, const TwrDelivery& d, Estima
   const bool ok = o == TwrOutcome::kApplied;
   if (ok) {
     ++c.twr_applied;
+    if (s_.adversary->involves(d.sender)) ++c.twr_fused_adversary;
     b.last_peer = d.sender;
   } else {
     ++c.twr_rejected;
