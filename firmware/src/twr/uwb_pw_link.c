@@ -316,7 +316,9 @@ static bool hand_off(uwb_pw_link_t *l, const uwb_peer_twr_ops_t *ops, void *ctx,
     }
     ho->meas.z_m = (uwb_real)error;
     ho->meas.r_m2 = (uwb_real)(std_dev * std_dev);
-    return queued_or_dropped(l, ho, ops->enqueue_state_scalar(ctx, h, error, std_dev));
+    /* the call on its own line: the stack check reads the pointer called at the call's location */
+    const bool queued = ops->enqueue_state_scalar(ctx, h, error, std_dev);
+    return queued_or_dropped(l, ho, queued);
   }
   ho->step = uwb_range_step_pairwise(&l->half, self, z_m, peer, &dist, &ho->meas);
   if (ho->step == UWB_STEP_SCHEME_OFF) { /* no own correction: applied by doing nothing */
