@@ -16,10 +16,10 @@
   <err_link_bias_sigma_m>0.15293</err_link_bias_sigma_m>
   <!-- TDoA3 flight: the variogram's length (TDoA2: 0.200 m) -->
   <err_link_bias_corr_m>0.65308</err_link_bias_corr_m>
-  <!-- static LOS: placement median = c0 + c1 sep (sep, chosen by LOPO) -->
-  <err_tdoa_sep_bias_m>0.15222</err_tdoa_sep_bias_m>
-  <!-- static LOS: c1 -->
-  <err_tdoa_sep_bias_per_m>-0.025347</err_tdoa_sep_bias_per_m>
+  <!-- static LOS gives c0 = +0.1522, c1 = -0.02535; 0 here: the TDoA3 flight rejects it (beta = -0.15 +- 0.22 over 56 pairs, 1 if it held) -->
+  <err_tdoa_sep_bias_m>0</err_tdoa_sep_bias_m>
+  <!-- see err_tdoa_sep_bias_m -->
+  <err_tdoa_sep_bias_per_m>0</err_tdoa_sep_bias_per_m>
   <!-- static LOS: the separations the fit saw -->
   <err_tdoa_sep_min_m>2.3878</err_tdoa_sep_min_m>
   <!-- static LOS: the separations the fit saw -->

@@ -30,7 +30,7 @@ import tempfile
 
 import numpy as np
 import pandas as pd
-from scipy import optimize, signal
+from scipy import optimize, signal, stats
 from scipy.spatial.transform import Rotation
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -104,6 +104,34 @@ def anchor_offsets(td):
     o, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
     res = y[:-1] - A[:-1] @ o
     return o, float(np.std(o, ddof=1)), float(np.std(res, ddof=1)), len(g)
+
+
+def sep_transfer(td, anchors, c0, c1, sep_min, sep_max):
+    """Does the static LOS separation term hold in a flight? The pair medians regressed on the per-anchor
+    offsets (nuisance) and beta times the term as the simulator applies it (+b(sep) for idA < idB, -b for
+    idA > idB; persistent_errors.h): beta = 1 if the static term transfers, 0 if the flight shows none.
+    Returns beta, its 95 % half-width and the number of pairs; None where offsets and term are not separable
+    (a TDoA2 ring has as many pairs as anchors)."""
+    g = td.groupby(["idA", "idB"]).r.agg(["count", "median"]).reset_index()
+    n = 8
+    X = np.zeros((len(g), n))
+    b = np.zeros(len(g))
+    for k, (a, bb, _, _) in enumerate(g.itertuples(index=False)):
+        X[k, int(bb)] += 1
+        X[k, int(a)] -= 1
+        d = anchors.loc[int(bb), ["x_m", "y_m"]].to_numpy() - anchors.loc[int(a), ["x_m", "y_m"]].to_numpy()
+        sep = min(max(float(np.hypot(*d)), sep_min), sep_max)
+        b[k] = (c0 + c1 * sep) * (1.0 if a < bb else -1.0)
+    X = np.column_stack([X[:, 1:], b])  # offsets relative to anchor 0: only differences are seen
+    w = np.sqrt(g["count"].to_numpy(float))
+    Xw, yw = X * w[:, None], g["median"].to_numpy() * w
+    coef, _, rank, _ = np.linalg.lstsq(Xw, yw, rcond=None)
+    dof = len(g) - X.shape[1]
+    if rank < X.shape[1] or dof < 3:
+        return None
+    res = yw - Xw @ coef
+    cov = (res @ res / dof) * np.linalg.inv(Xw.T @ Xw)
+    return float(coef[-1]), float(stats.t.ppf(0.975, dof) * np.sqrt(cov[-1, -1])), len(g)
 
 
 def variogram(td, edges=(0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)):
@@ -343,6 +371,7 @@ def main():
         gross = gross_clusters(os.path.join(tmp, "static-dataset"), df)
         fd = os.path.join(tmp, "util-flights")
         t3, t3_drop = flight_residuals(os.path.join(fd, "0426-traj15"))
+        an3 = pd.read_csv(os.path.join(fd, "0426-traj15", "anchors.csv")).set_index("id")
         t2, t2_drop = flight_residuals(os.path.join(fd, "const3-tdoa2-obs-log1"))
         t2_los = t2[~t2.idA.isin([5, 6])]  # pairs 5-6 and 6-7 cross the obstacles (util-flights.md)
         off3, off3_sd, off3_res, off3_pairs = anchor_offsets(t3)
@@ -374,6 +403,14 @@ def main():
     lopo.round(5).to_csv(os.path.join(out_docs, "lopo.csv"), index=False, lineterminator="\n")
 
     c = dict(zip(["c0"] + pm.LOS_FEATURES[best], los_model.coef))
+    # The static term in flight: the TDoA3 flight's 56 ordered pairs separate it from the anchor offsets (the TDoA2
+    # ring cannot). Kept in the presets unless that flight rejects it (beta = 1 outside its 95 % interval).
+    sep_lo, sep_hi = float(los_sep.min()), float(los_sep.max())
+    transfer = sep_transfer(t3, an3, c.get("c0", 0.0), c.get("sep", 0.0), sep_lo, sep_hi)
+    sep_kept = transfer is None or abs(transfer[0] - 1.0) <= transfer[1]
+    sep_why = ("static LOS: placement median = c0 + c1 sep ({}, chosen by LOPO)".format(best) if sep_kept else
+               "static LOS gives c0 = {:+.4f}, c1 = {:+.5f}; 0 here: the TDoA3 flight rejects it (beta = {:+.2f} +- {:.2f} "
+               "over {} pairs, 1 if it held)".format(c.get("c0", 0.0), c.get("sep", 0.0), *transfer))
     tdoa_told = told_tdoa_sigma(v3, off3_sd)
     link_sigma = v3["pair_bias_m"] / np.sqrt(2.0)  # a pair's field is the difference of two links' fields
     att_deg = np.degrees(imu2["slow_sd_mps2"] / G)
@@ -386,10 +423,11 @@ def main():
         ("err_link_bias_sigma_m", r5(link_sigma),
          f"TDoA3 flight: the variogram's sill {v3['pair_bias_m']:.3f} m per pair / sqrt 2 (TDoA2 LOS pairs: {v2['pair_bias_m']:.3f})"),
         ("err_link_bias_corr_m", r5(v3["corr_m"]), f"TDoA3 flight: the variogram's length (TDoA2: {v2['corr_m']:.3f} m)"),
-        ("err_tdoa_sep_bias_m", r5(c.get("c0", 0.0)), f"static LOS: placement median = c0 + c1 sep ({best}, chosen by LOPO)"),
-        ("err_tdoa_sep_bias_per_m", r5(c.get("sep", 0.0)), "static LOS: c1"),
-        ("err_tdoa_sep_min_m", r5(float(los_sep.min())), "static LOS: the separations the fit saw"),
-        ("err_tdoa_sep_max_m", r5(float(los_sep.max())), "static LOS: the separations the fit saw"),
+        ("err_tdoa_sep_bias_m", r5(c.get("c0", 0.0)) if sep_kept else "0", sep_why),
+        ("err_tdoa_sep_bias_per_m", r5(c.get("sep", 0.0)) if sep_kept else "0", "static LOS: c1" if sep_kept else
+         "see err_tdoa_sep_bias_m"),
+        ("err_tdoa_sep_min_m", r5(sep_lo), "static LOS: the separations the fit saw"),
+        ("err_tdoa_sep_max_m", r5(sep_hi), "static LOS: the separations the fit saw"),
         ("err_anchor_survey_sigma_m", "0.01",
          "not in the data: a tape/laser survey of the anchors, 1 cm per axis (assumption, docs/errors.md)"),
         ("err_twr_calibrated", "true", "the antenna delays calibrated, as in the MILUV ranges (range_m)"),
@@ -477,6 +515,11 @@ def main():
           ", ".join(f"{k} {v:.4f}" for k, v in los_choice.items()) + f"; chosen: **{best}**, "
           "coefficients " + ", ".join(f"{k} = {v:+.5f}" for k, v in c.items()) +
           f" (sep in m; residual s = {los_model.s:.4f} m).", "",
+          "In flight (`sep_transfer`): the TDoA3 flight's pair medians regressed on the anchor offsets and beta times "
+          "this term as the simulator applies it: " +
+          ("not separable." if transfer is None else f"beta = {transfer[0]:+.2f} +- {transfer[1]:.2f} (95 %, {transfer[2]} pairs; "
+           "1 if the static term held, 0 if the flight shows none).") +
+          (" The presets keep it." if sep_kept else " The presets carry it at 0."), "",
           "Placements that miss (LOPO):", "",
           "| placement | median | MAD | predicted interval | predicted noise |", "|---|---|---|---|---|"]
     for _, r in lopo[~lopo.both].iterrows():

@@ -64,10 +64,6 @@ class Predict(unittest.TestCase):
             self.assertGreater(out["bias_q50_m"], 0.1)  # metal lengthens the blocked link: positive excess
 
 
-if __name__ == "__main__":
-    unittest.main()
-
-
 FLIGHTS = os.path.join(REPO, "..", "shared", "data", "util-flights.tar.xz")
 
 
@@ -83,3 +79,42 @@ class Presets(unittest.TestCase):
                 with open(os.path.join(tmp, "conf", "errors", name), "rb") as a, \
                         open(os.path.join(REPO, "conf", "errors", name), "rb") as b:
                     self.assertEqual(a.read(), b.read(), f"conf/errors/{name} differs from what the fit writes")
+
+
+class SepTransfer(unittest.TestCase):
+    """sep_transfer (fit_persistent.py) separates the static separation term from the anchor offsets on a
+    flight with every ordered pair: it gives beta = 1 where the term is there and 0 where it is not."""
+
+    def flight(self, beta):
+        import numpy as np
+        import pandas as pd
+        rng = np.random.default_rng(7)
+        anchors = pd.DataFrame({"id": range(8), "x_m": rng.uniform(-4, 4, 8), "y_m": rng.uniform(-4, 4, 8)}).set_index("id")
+        off = rng.normal(0, 0.07, 8)
+        rows = []
+        for a in range(8):
+            for b in range(8):
+                if a == b:
+                    continue
+                sep = min(max(float(np.hypot(*(anchors.loc[b] - anchors.loc[a]))), 2.4), 8.7)
+                m = off[b] - off[a] + beta * (0.15 - 0.025 * sep) * (1 if a < b else -1)
+                for r in m + rng.normal(0, 0.1, 41):
+                    rows.append((a, b, r))
+        return pd.DataFrame(rows, columns=["idA", "idB", "r"]), anchors
+
+    def test_recovers_beta(self):
+        sys.path.insert(0, os.path.join(REPO, "scripts", "channel"))
+        import fit_persistent as fp
+        for beta in (1.0, 0.0):
+            td, an = self.flight(beta)
+            b, half, n = fp.sep_transfer(td, an, 0.15, -0.025, 2.4, 8.7)
+            self.assertEqual(n, 56)
+            self.assertLess(abs(b - beta), max(half, 0.05), (beta, b, half))
+            self.assertLess(half, 0.3)
+
+    def test_a_ring_is_not_separable(self):
+        sys.path.insert(0, os.path.join(REPO, "scripts", "channel"))
+        import fit_persistent as fp
+        td, an = self.flight(1.0)
+        ring = td[((td.idB - td.idA) % 8) == 1]  # a TDoA2 ring: as many pairs as anchors
+        self.assertIsNone(fp.sep_transfer(ring, an, 0.15, -0.025, 2.4, 8.7))
