@@ -11,7 +11,9 @@ pair's pooled residuals, and the twin's RMSE over seeds against the real replay'
 
 Per flight and anchor pair: median, MAD-sigma, 95th percentile of |r| of the TDOA residual against the truth
 (real) and of the simulated error (twin, pooled over seeds), and the two-sample KS statistic between them,
-computed from each summary's 1..99 % quantiles (exact to the 1 % grid). Estimator: RMSE, 95th percentile
+computed from each summary's 1..99 % quantiles (exact to the 1 % grid). The KS's null: each twin seed in the real
+flight's place (its KS against the other seeds pooled), the median over pairs per seed, so the real value
+reads against what a flight drawn from the twin's own model would score. Estimator: RMSE, 95th percentile
 of |e|, NEES for the real replay and the twin (median and 95 % interval over seeds).
 Data: UTIL (Zhao, Goudar, Qiao, Schoellig, IJRR 2024). Bad input exits 2.
 """
@@ -45,6 +47,16 @@ def ks(q_real, q_sims):
     f1 = cdf_from_quantiles(q_real, grid)
     f2 = np.mean([cdf_from_quantiles(q, grid) for q in q_sims], axis=0)
     return float(np.max(np.abs(f1 - f2)))
+
+
+def self_ks(q_sims):
+    """Each seed's KS against the pooled other seeds (leave one out): what the statistic reads when the
+    'real' flight is itself a draw of the twin's model. One value per seed."""
+    grid = np.unique(np.concatenate(list(q_sims)))
+    f = np.array([cdf_from_quantiles(q, grid) for q in q_sims])
+    total = f.sum(axis=0)
+    n = len(q_sims)
+    return [float(np.max(np.abs(f[i] - (total - f[i]) / (n - 1)))) for i in range(n)]
 
 
 def pooled_quantiles(q_sims, probs=(0.5,)):
@@ -81,6 +93,7 @@ def main():
         with ThreadPoolExecutor(a.jobs) as ex:
             twins = list(ex.map(lambda s: run(a.binary, base + ["--twin", d, "--seed", str(s)]), range(1, a.seeds + 1)))
         pairs = {}
+        null = []  # per pair, each seed's leave-one-out KS (self_ks)
         for k, v in real["residual_per_pair"].items():
             qs = [t["residual_per_pair"][k]["quantiles_m"] for t in twins if k in t["residual_per_pair"]]
             if v["n"] < 20 or not qs:
@@ -91,6 +104,12 @@ def main():
                         "twin_mad_sigma_m": float(np.median([t["residual_per_pair"][k]["mad_sigma_m"] for t in twins])),
                         "twin_p95_abs_m": float(np.median([t["residual_per_pair"][k]["p95_abs_m"] for t in twins])),
                         "ks": ks(v["quantiles_m"], qs), "real_q": v["quantiles_m"], "twin_q_seed1": qs[0]}
+            if len(qs) == len(twins) and len(qs) > 1:
+                null.append(self_ks(qs))
+        # The same statistic with one twin seed in the real flight's place: the median over pairs per seed,
+        # its median and 95 % range over seeds, and where the real flight's value falls among them.
+        null_med = np.median(np.array(null), axis=0) if null else np.array([])
+        real_ks = float(np.median([p["ks"] for p in pairs.values()])) if pairs else None
         rm = np.array([t["rmse_m"] for t in twins])
         ne = np.array([t["nees"] for t in twins])
         p95 = np.array([t["p95_err_m"] for t in twins])
@@ -105,19 +124,26 @@ def main():
             "twin_rmse_median_m": float(np.median(rm)), "twin_rmse_2p5_97p5": [float(lo), float(hi)],
             "twin_nees_mean": float(ne.mean()), "twin_p95_err_median_m": float(np.median(p95)),
             "twin_over_real_rmse": float(rm.mean() / real["rmse_m"]),
-            "median_pair_ks": float(np.median([p["ks"] for p in pairs.values()])) if pairs else None,
+            "median_pair_ks": real_ks,
+            "self_median_pair_ks": float(np.median(null_med)) if null_med.size else None,
+            "self_median_pair_ks_2p5_97p5": [float(x) for x in np.percentile(null_med, [2.5, 97.5])] if null_med.size else None,
+            "self_ks_fraction_above_real": float(np.mean(null_med >= real_ks)) if null_med.size and real_ks is not None else None,
             "pairs": pairs, "twin_rmse_all": rm.tolist(),
         }
     with open(os.path.join(a.out, f"gap_{a.label}.json"), "w") as f:
         json.dump(result, f, indent=1)
     lines = [f"Reality gap, preferences `{a.conf}` {' '.join('--set ' + s for s in a.set)}, twin over {a.seeds} seeds.", ""]
-    lines.append("| flight | real RMSE [m] | twin RMSE mean [95 % CI] | twin/real | real p95 ‖e‖ | twin p95 ‖e‖ (median) | real NEES | twin NEES | median pair KS |")
-    lines.append("|---|---|---|---|---|---|---|---|---|")
+    lines.append("| flight | real RMSE [m] | twin RMSE mean [95 % CI] | twin/real | real p95 ‖e‖ | twin p95 ‖e‖ (median) | real NEES | twin NEES | median pair KS "
+                 "| one twin seed in the real one's place: median pair KS, median [95 % range] over seeds | seeds at or above the real |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for name, r in result["flights"].items():
         ci = r["twin_rmse_mean_ci95"]
         lines.append(f"| {name} | {r['real']['rmse_m']:.3f} | {r['twin_rmse_mean_m']:.3f} [{ci[0]:.3f}, {ci[1]:.3f}] | "
                      f"{r['twin_over_real_rmse']:.2f} | {r['real']['p95_err_m']:.3f} | {r['twin_p95_err_median_m']:.3f} | "
-                     f"{r['real']['nees']:.1f} | {r['twin_nees_mean']:.2f} | {r['median_pair_ks']:.2f} |")
+                     f"{r['real']['nees']:.1f} | {r['twin_nees_mean']:.2f} | {r['median_pair_ks']:.2f} | " +
+                     (f"{r['self_median_pair_ks']:.2f} [{r['self_median_pair_ks_2p5_97p5'][0]:.2f}, "
+                      f"{r['self_median_pair_ks_2p5_97p5'][1]:.2f}] | {r['self_ks_fraction_above_real']:.0%} |"
+                      if r["self_median_pair_ks"] is not None else "- | - |"))
     for name, r in result["flights"].items():
         lines += ["", f"{name}: TDOA residual per anchor pair, real vs twin (m)", "",
                   "| pair | n real | median real / twin | MAD-σ real / twin | p95 abs real / twin | KS |", "|---|---|---|---|---|---|"]
