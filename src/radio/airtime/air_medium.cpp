@@ -1,7 +1,6 @@
 #include "air_medium.h"
 
 #include <algorithm>
-#include <iterator>
 #include <utility>
 
 #include "../channel/channel.h"
@@ -20,8 +19,7 @@ AirMedium::AirMedium(const Scenario& s) : S(s) {
   }
 }
 
-void AirMedium::hear(const AirFrame& f, uint32_t index, std::vector<AirPort>& ports, std::vector<Heard>& out) {
-  out.push_back({f.sender, f.sender, f.start_s, f.end_s, f.start_s, f.x_m, f.y_m, index, true, false});  // half duplex: its own TX
+void AirMedium::hear(const AirFrame& f, std::vector<AirPort>& ports, std::vector<Rx>& out) {
   const double range = S.prefs.twr_range_m;
   auto consider = [&](int r) {
     if (r == f.sender) return;
@@ -29,7 +27,7 @@ void AirMedium::hear(const AirFrame& f, uint32_t index, std::vector<AirPort>& po
     ports[static_cast<size_t>(r)].position(f.tick, x, y);
     const double d = distance_m(x - f.x_m, y - f.y_m);
     if (range > 0 && d > range) return;
-    out.push_back({r, f.sender, f.start_s, f.end_s, f.start_s + d / kC, x, y, index, false, false});
+    out.push_back({r, 0, f.start_s + d / kC, x, y});
   };
   const std::vector<int>* nb = ports[static_cast<size_t>(f.sender)].neighbours;
   if (nb) {
@@ -39,101 +37,128 @@ void AirMedium::hear(const AirFrame& f, uint32_t index, std::vector<AirPort>& po
   }
 }
 
-void AirMedium::group(const std::vector<Heard>& in, size_t n_receivers, ByReceiver& out) {
-  out.off.assign(n_receivers + 1, 0);
-  for (const Heard& h : in) ++out.off[static_cast<size_t>(h.receiver) + 1];
-  for (size_t r = 0; r < n_receivers; ++r) out.off[r + 1] += out.off[r];
-  out.h.resize(in.size());
-  std::vector<uint32_t> at(out.off.begin(), out.off.end() - 1);
-  for (const Heard& h : in) out.h[at[static_cast<size_t>(h.receiver)]++] = h;  // stable: keeps (start, sender)
+// Frame g (of epoch e, index i) starts: at each receiver in range, and at its sender (half duplex), it
+// overlaps exactly the frames still on air there (every frame swept before g precedes it in (start,
+// sender) order, so a frame over by g's start is over for every later one too and leaves the list).
+// Only receptions of the decided epoch are marked.
+void AirMedium::sweep(const AirFrame& g, Epoch& e, uint32_t i, bool decided, Epoch& dec) {
+  auto start = [&](std::vector<OnAir>& o, uint8_t as) {  // drops what is over; marks the rest; what g overlaps
+    uint8_t mark = 0;
+    size_t w = 0;
+    for (size_t q = 0; q < o.size(); ++q) {
+      const OnAir a = o[q];
+      if (a.end_s <= g.start_s) continue;
+      o[w++] = a;
+      mark |= a.own ? kOwnOverlap : kOtherOverlap;
+      if (a.decided && !a.own) dec.rx[a.rx].overlap |= as;
+    }
+    o.resize(w);
+    return mark;
+  };
+  for (uint32_t j = e.first[i]; j < e.first[i + 1]; ++j) {
+    std::vector<OnAir>& o = on_air_[static_cast<size_t>(e.rx[j].receiver)];
+    const uint8_t mark = start(o, kOtherOverlap);
+    if (decided) e.rx[j].overlap |= mark;
+    o.push_back({g.end_s, j, decided, false});
+  }
+  std::vector<OnAir>& o = on_air_[static_cast<size_t>(g.sender)];
+  start(o, kOwnOverlap);
+  o.push_back({g.end_s, 0, false, true});
 }
 
 void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
-  // Frames of epoch k, in (start, sender) order.
-  cur_.clear();
-  heard_.clear();
+  const size_t n = ports.size();
+  Epoch& cur = ep_[static_cast<size_t>(k % 3)];
+  Epoch& dec = ep_[static_cast<size_t>((k + 2) % 3)];  // k - 1: decided now
+  Epoch& old = ep_[static_cast<size_t>((k + 1) % 3)];  // k - 2: a frame of it may reach into k - 1
+  // Frames of epoch k, in (start, sender) order, and who hears each (positions at its tick, in epoch k).
+  cur.frames.clear();
+  cur.first.clear();
+  cur.rx.clear();
   for (AirPort& p : ports) {
-    for (const AirFrame& f : p.node->outbox) cur_.push_back(f);
+    for (const AirFrame& f : p.node->outbox) cur.frames.push_back(f);
     p.counts->frames_sent += static_cast<int64_t>(p.node->outbox.size());
     p.node->outbox.clear();
   }
-  std::sort(cur_.begin(), cur_.end(), [](const AirFrame& a, const AirFrame& b) {
+  const auto before = [](const AirFrame& a, const AirFrame& b) {
     return a.start_s != b.start_s ? a.start_s < b.start_s : a.sender < b.sender;
-  });
-  for (uint32_t i = 0; i < cur_.size(); ++i) hear(cur_[i], i, ports, heard_);
-  const size_t n = ports.size();
-  group(heard_, n, cur_heard_);
-  if (prev_heard_.off.size() != n + 1) prev_heard_.off.assign(n + 1, 0);
-  if (old_.off.size() != n + 1) old_.off.assign(n + 1, 0);
+  };
+  std::sort(cur.frames.begin(), cur.frames.end(), before);
+  for (const AirFrame& f : cur.frames) {
+    cur.first.push_back(static_cast<uint32_t>(cur.rx.size()));
+    hear(f, ports, cur.rx);
+  }
+  cur.first.push_back(static_cast<uint32_t>(cur.rx.size()));
   for (AirPort& p : ports) {
     p.node->inbox.clear();
     p.node->inbox_next = 0;
   }
-  // Decide epoch k - 1's frames at every receiver against all it heard in epochs k - 2 (a frame may
-  // reach into k - 1), k - 1 and k, in (start, sender) order: the three epochs' runs merged, no
-  // sort of the whole medium (a strict order: a sender has one frame per start time).
-  const auto before = [](const Heard& a, const Heard& b) {
-    return a.start_s != b.start_s ? a.start_s < b.start_s : a.sender < b.sender;
+  if (dec.frames.empty()) return;
+  // Decide epoch k - 1's frames against all frames of epochs k - 2, k - 1 and k, swept in (start, sender)
+  // order (ties: the older epoch first). A frame of k - 2 or k that is over before the first of k - 1
+  // starts, or starts after the last of k - 1 ends, overlaps none of them and is left out (when every
+  // frame lasts longer than nothing; else all are swept).
+  double lo = 1e300, hi = -1e300;
+  bool proper = true;
+  for (const AirFrame& f : dec.frames) {
+    lo = std::min(lo, f.start_s);
+    hi = std::max(hi, f.end_s);
+  }
+  for (const Epoch* e : {&old, &dec, &cur})
+    for (const AirFrame& f : e->frames) proper = proper && f.end_s > f.start_s;
+  order_.clear();
+  auto add = [&](uint8_t slot, const Epoch& e, bool all) {
+    for (uint32_t i = 0; i < e.frames.size(); ++i)
+      if (all || !proper || (e.frames[i].end_s > lo && e.frames[i].start_s < hi)) order_.push_back({slot, i});
   };
-  const auto run = [](const ByReceiver& e, size_t r) {
-    return std::make_pair(e.h.begin() + e.off[r], e.h.begin() + e.off[r + 1]);
+  const uint8_t s_old = static_cast<uint8_t>((k + 1) % 3), s_dec = static_cast<uint8_t>((k + 2) % 3),
+                s_cur = static_cast<uint8_t>(k % 3);
+  add(s_old, old, false);
+  const auto mid = static_cast<std::ptrdiff_t>(order_.size());
+  add(s_dec, dec, true);
+  const auto mid2 = static_cast<std::ptrdiff_t>(order_.size());
+  add(s_cur, cur, false);
+  const auto key_less = [this](const std::pair<uint8_t, uint32_t>& a, const std::pair<uint8_t, uint32_t>& b) {
+    const AirFrame& x = ep_[a.first].frames[a.second];
+    const AirFrame& y = ep_[b.first].frames[b.second];
+    return x.start_s != y.start_s ? x.start_s < y.start_s : x.sender < y.sender;
   };
+  std::inplace_merge(order_.begin(), order_.begin() + mid, order_.begin() + mid2, key_less);
+  std::inplace_merge(order_.begin(), order_.begin() + mid2, order_.end(), key_less);
+  on_air_.resize(n);
+  for (std::vector<OnAir>& o : on_air_) o.clear();
+  for (Rx& x : dec.rx) x.overlap = 0;
+  for (const auto& [slot, i] : order_) {
+    Epoch& e = ep_[slot];
+    sweep(e.frames[i], e, i, slot == s_dec, dec);
+  }
+  // The outcome at each receiver, in (start, sender) order there (its loss stream is drawn in that order).
   const int64_t epoch_ticks = S.epoch_ticks, next_epoch = (k + 1) * epoch_ticks;
-  for (size_t r = 0; r < n; ++r) {
-    const auto [o0, o1] = run(old_, r);
-    const auto [p0, p1] = run(prev_heard_, r);
-    if (p0 == p1) continue;  // nothing of epoch k - 1 to decide here
-    const auto [c0, c1] = run(cur_heard_, r);
-    scratch_.clear();
-    std::merge(o0, o1, p0, p1, std::back_inserter(scratch_), before);
-    merged_.clear();
-    std::merge(scratch_.begin(), scratch_.end(), c0, c1, std::back_inserter(merged_), before);
-    AgentResult& c = *ports[r].counts;
-    const size_t e = merged_.size();
-    double end_other = -1e300, end_own = -1e300;  // latest end of the frames before, by kind
-    for (size_t i = 0; i < e; ++i) {
-      const Heard& h = merged_[i];
-      if (h.older && !h.own) {
-        bool own_overlap = end_own > h.start_s, other_overlap = end_other > h.start_s;
-        for (size_t j = i + 1; j < e && merged_[j].start_s < h.end_s; ++j) (merged_[j].own ? own_overlap : other_overlap) = true;
-        if (own_overlap) {
-          ++c.frames_half_duplex;
-        } else if (other_overlap) {
-          ++c.frames_collided;
-        } else {
-          const AirFrame& f = prev_[h.frame];
-          // SPEC 3.6: lost with distance and obstruction, per frame and receiver.
-          const bool lost = S.channel && S.channel->lost({f.x_m, f.y_m}, {h.rx_x_m, h.rx_y_m}, loss_[r]);
-          if (lost) {
-            ++c.frames_lost;
-          } else {
-            ++c.frames_received;
-            BcastRx rx;
-            rx.deliver_tick = std::max(f.tick + 2 * epoch_ticks, next_epoch);
-            rx.sender = f.sender;
-            rx.rx_s = h.rx_s;
-            rx.sender_x_m = f.x_m;
-            rx.sender_y_m = f.y_m;
-            rx.bytes = f.bytes;
-            rx.len = f.len;
-            ports[r].node->inbox.push_back(rx);
-          }
-        }
+  for (uint32_t i = 0; i < dec.frames.size(); ++i) {
+    const AirFrame& f = dec.frames[i];
+    for (uint32_t j = dec.first[i]; j < dec.first[i + 1]; ++j) {
+      const Rx& x = dec.rx[j];
+      const size_t r = static_cast<size_t>(x.receiver);
+      AgentResult& c = *ports[r].counts;
+      if (x.overlap & kOwnOverlap) {
+        ++c.frames_half_duplex;
+      } else if (x.overlap & kOtherOverlap) {
+        ++c.frames_collided;
+      } else if (S.channel && S.channel->lost({f.x_m, f.y_m}, {x.rx_x_m, x.rx_y_m}, loss_[r])) {
+        ++c.frames_lost;  // SPEC 3.6: lost with distance and obstruction, per frame and receiver
+      } else {
+        ++c.frames_received;
+        ports[r].node->inbox.push_back({std::max(f.tick + 2 * epoch_ticks, next_epoch), f.sender, x.rx_s, &f});
       }
-      (h.own ? end_own : end_other) = std::max(h.own ? end_own : end_other, h.end_s);
     }
   }
+  const auto by_tick = [](const BcastRx& a, const BcastRx& b) {
+    return a.deliver_tick != b.deliver_tick ? a.deliver_tick < b.deliver_tick : a.sender < b.sender;
+  };
   for (AirPort& p : ports) {
     auto& in = p.node->inbox;
-    std::stable_sort(in.begin(), in.end(), [](const BcastRx& a, const BcastRx& b) {
-      return a.deliver_tick != b.deliver_tick ? a.deliver_tick < b.deliver_tick : a.sender < b.sender;
-    });
+    if (!std::is_sorted(in.begin(), in.end(), by_tick)) std::stable_sort(in.begin(), in.end(), by_tick);
   }
-  prev_.swap(cur_);
-  std::swap(old_, prev_heard_);  // epoch k - 1 becomes the context, k the one decided next
-  for (Heard& h : old_.h) h.older = false;
-  std::swap(prev_heard_, cur_heard_);
-  for (Heard& h : prev_heard_.h) h.older = true;
 }
 
 }  // namespace uwbsim::airtime

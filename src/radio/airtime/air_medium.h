@@ -4,8 +4,11 @@
 // one thread in (start time, sender) order, so nothing depends on scheduling.
 // Who can hear whom: every agent (no range limit) or the sender's neighbour
 // list (twr_range_m, refreshed by the world every 100 ms) checked against the
-// exact distance at the frame's tick.
+// exact distance at the frame's tick, once per frame when it is sent.
+// Collisions by one sweep over the frames in (start, sender) order with the
+// frames still on air at each receiver: O(receptions), no per-receiver merge.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -33,28 +36,35 @@ class AirMedium {
   void epoch(int64_t k, std::vector<AirPort>& ports);
 
  private:
-  struct Heard {  // one frame at one receiver (or at its sender: own = true)
+  enum : uint8_t { kOwnOverlap = 1, kOtherOverlap = 2 };
+  struct Rx {  // one frame at one receiver in range
     int receiver;
-    int sender;
-    double start_s, end_s, rx_s;
+    uint8_t overlap;  // kOwnOverlap | kOtherOverlap: what it overlaps at that receiver (frames decided now)
+    double rx_s;
     double rx_x_m, rx_y_m;  // the receiver's true position at the frame's tick
-    uint32_t frame;   // index into prev_ / cur_ by `older`
-    bool own, older;  // older: a frame of epoch k - 1 (decided now)
   };
-  /// One epoch's receptions grouped by receiver: receiver r's are h[off[r] .. off[r + 1]), in
-  /// (start, sender) order (a counting sort of the list hear() makes, which is in that order).
-  struct ByReceiver {
-    std::vector<Heard> h;
-    std::vector<uint32_t> off;
+  /// One epoch's frames in (start, sender) order; frame i reaches rx[first[i] .. first[i + 1]).
+  struct Epoch {
+    std::vector<AirFrame> frames;
+    std::vector<uint32_t> first;
+    std::vector<Rx> rx;
   };
-  void hear(const AirFrame& f, uint32_t index, std::vector<AirPort>& ports, std::vector<Heard>& out);
-  static void group(const std::vector<Heard>& in, size_t n_receivers, ByReceiver& out);
+  /// A frame still on air at a receiver during the sweep: its end, and the reception to mark (decided
+  /// frames only) or its own transmission.
+  struct OnAir {
+    double end_s;
+    uint32_t rx;
+    bool decided, own;
+  };
+  void hear(const AirFrame& f, std::vector<AirPort>& ports, std::vector<Rx>& out);
+  void sweep(const AirFrame& g, Epoch& e, uint32_t i, bool decided, Epoch& dec);
 
   const Scenario& S;
-  std::vector<AirFrame> prev_, cur_;
-  std::vector<Heard> heard_;                // epoch k as heard, in (start, sender) order
-  ByReceiver old_, prev_heard_, cur_heard_;  // epochs k - 2 (context), k - 1 (decided now), k
-  std::vector<Heard> merged_, scratch_;      // one receiver's three epochs, in (start, sender) order
+  // Epochs k - 2, k - 1, k by k % 3. Epoch k - 1's frames stay put until the call after next: the
+  // inboxes point into them (BcastRx::frame) while the agents run epoch k + 1.
+  std::array<Epoch, 3> ep_;
+  std::vector<std::vector<OnAir>> on_air_;  // per receiver, during one sweep
+  std::vector<std::pair<uint8_t, uint32_t>> order_;  // the sweep's frames (epoch slot, index) in (start, sender) order
   std::vector<Rng> loss_;  // per receiver (channel on)
 };
 

@@ -80,7 +80,7 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
   while (b.inbox_next < b.inbox.size() && b.inbox[b.inbox_next].deliver_tick == t) {
     const BcastRx& f = b.inbox[b.inbox_next++];
     uwb_sr_range_t r{};
-    const int rc = uwb_sr_receive(b.sr.get(), f.bytes.data(), f.len, b.ticks(f.rx_s), b.ms(static_cast<double>(t) * s.dt_s), &r);
+    const int rc = uwb_sr_receive(b.sr.get(), f.frame->bytes.data(), f.frame->len, b.ticks(f.rx_s), b.ms(static_cast<double>(t) * s.dt_s), &r);
     if (rc < 0) {
       ++b.refused;
       continue;
@@ -89,7 +89,7 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     TwrDelivery d{};
     d.deliver_tick = t;
     d.sender = f.sender;
-    const Point2 me{true_x_m, true_y_m}, peer{f.sender_x_m, f.sender_y_m};
+    const Point2 me{true_x_m, true_y_m}, peer{f.frame->x_m, f.frame->y_m};
     d.range_m = r.range_m + (s.channel ? s.channel->twr_error_m(me, peer, b.noise) : b.noise.normal(s.prefs.sigma_twr_m));
     if (s.errors) d.range_m += s.errors->twr_bias_m(f.sender, id);
     d.peer_x_m = r.peer.x_m;

@@ -30,9 +30,7 @@ struct BcastRx {
   int64_t deliver_tick = 0;
   int sender = 0;
   double rx_s = 0;
-  double sender_x_m = 0, sender_y_m = 0;
-  std::array<uint8_t, UWB_SR_MAX_FRAME_BYTES> bytes{};
-  uint8_t len = 0;
+  const airtime::AirFrame* frame = nullptr;  // the medium's copy: valid until the epoch after delivery
 };
 
 struct BroadcastNode {
