@@ -38,6 +38,23 @@ void agent_init(const Scenario& s, int i, AgentSim& a, bool joint) {
   if (s.ranging) a.twr = TwrScheduler(s, i);
 }
 
+namespace {
+void prefetch_bytes(const void* p, size_t bytes) {
+  const char* c = static_cast<const char*>(p);
+  for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(c + o);
+}
+}  // namespace
+
+void agent_prefetch(const AgentSim& a, bool deep) {
+  if (!deep) return prefetch_bytes(&a, sizeof a);
+  if (a.bcast.sr) prefetch_bytes(a.bcast.sr.get(), sizeof *a.bcast.sr);
+  if (a.vehicle) prefetch_bytes(a.vehicle.get(), 512);
+  if (a.est) prefetch_bytes(a.est.get(), 1024);
+  if (a.controller) prefetch_bytes(a.controller.get(), 128);
+  prefetch_bytes(a.bcast.inbox.data(), a.bcast.inbox.size() * sizeof(BcastRx));
+  prefetch_bytes(a.pubs.data(), a.pubs.capacity() * sizeof(AgentPub));
+}
+
 void agent_epoch_begin(AgentSim& a) {
   a.pubs.clear();
   a.requests.clear();

@@ -89,6 +89,11 @@ struct EpochInput {
 /// `joint` (the swarm's joint filter steers it), sensors).
 void agent_init(const Scenario& s, int id, AgentSim& a, bool joint);
 
+/// A hint that changes no result: asks the cache for the agent's own struct (deep = false), or for what
+/// it points to that its next epoch reads (deep = true: its radio's table, vehicle, estimator, buffers).
+/// For the serial engine, whose agents' state outgrows the cache in a large swarm.
+void agent_prefetch(const AgentSim& a, bool deep);
+
 /// Start of epoch k: clears the epoch's buffers and cursors.
 void agent_epoch_begin(AgentSim& a);
 

@@ -30,7 +30,12 @@ void run_parallel(World& w, int helpers, bool own_task, int per_task, const Betw
 void run_serial(World& w, const BetweenEpochs& between) {
   const int n = w.S.n_agents(), per_task = agents_per_task(w, 1);
   for (int64_t k = 0; k < w.epochs(); ++k) {
-    for (int i = 0; i < n; i += per_task) step_epoch(w, k, i, std::min(n, i + per_task));
+    for (int i = 0; i < n; i += per_task) {
+      // The next agents' state, two steps ahead for their structs and one for what they point to.
+      if (per_task == 1 && i + 2 < n) agent_prefetch(w.agents[static_cast<size_t>(i + 2)], false);
+      if (per_task == 1 && i + 1 < n) agent_prefetch(w.agents[static_cast<size_t>(i + 1)], true);
+      step_epoch(w, k, i, std::min(n, i + per_task));
+    }
     between_epochs(w, k);
     between(k);
   }
