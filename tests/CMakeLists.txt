@@ -34,6 +34,19 @@ add_dependencies(uwbsim_tests swarmulator)
 # Tests run from the repository root, where conf/ and trajectories/ are.
 gtest_discover_tests(uwbsim_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 
+# A script's unittest module, run by Debian's python3 (numpy, scipy, pandas, matplotlib from apt) in the
+# folder that calls this, with UWBSIM_REPO set. Script logic: nothing for the sanitizers to see.
+if(EXISTS /usr/bin/python3)
+  set(UWBSIM_TEST_PYTHON /usr/bin/python3)
+else()
+  find_program(UWBSIM_TEST_PYTHON python3 REQUIRED)
+endif()
+function(uwbsim_python_test name module timeout_s)
+  add_test(NAME ${name} COMMAND ${UWBSIM_TEST_PYTHON} -m unittest -v ${module} WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "UWBSIM_REPO=${CMAKE_SOURCE_DIR}" TIMEOUT ${timeout_s}
+                       LABELS "no_sanitize")
+endfunction()
+
 # Each other test folder with a CMakeLists.txt is its own part (batch/, viz/, telemetry/ ...).
 file(GLOB test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(d ${test_dirs})
