@@ -46,13 +46,18 @@ void prefetch_bytes(const void* p, size_t bytes) {
 }  // namespace
 
 void agent_prefetch(const AgentSim& a, bool deep) {
-  if (!deep) return prefetch_bytes(&a, sizeof a);
-  if (a.bcast.sr) prefetch_bytes(a.bcast.sr.get(), sizeof *a.bcast.sr);
+  if (!deep) {  // its pointers, and from its sensors on (the view before them serves scheme central only)
+    prefetch_bytes(&a, 128);
+    const char* from = reinterpret_cast<const char*>(&a.accel);
+    return prefetch_bytes(from, static_cast<size_t>(reinterpret_cast<const char*>(&a + 1) - from));
+  }
   if (a.vehicle) prefetch_bytes(a.vehicle.get(), 512);
-  if (a.est) prefetch_bytes(a.est.get(), 1024);
-  if (a.controller) prefetch_bytes(a.controller.get(), 128);
-  prefetch_bytes(a.bcast.inbox.data(), a.bcast.inbox.size() * sizeof(BcastRx));
+  if (a.est) prefetch_bytes(a.est.get(), 512);
   prefetch_bytes(a.pubs.data(), a.pubs.capacity() * sizeof(AgentPub));
+  if (a.bcast.sr && !a.bcast.inbox.empty()) {  // frames to take: the protocol's table
+    prefetch_bytes(a.bcast.sr.get(), sizeof *a.bcast.sr);
+    prefetch_bytes(a.bcast.inbox.data(), a.bcast.inbox.size() * sizeof(BcastRx));
+  }
 }
 
 void agent_epoch_begin(AgentSim& a) {
