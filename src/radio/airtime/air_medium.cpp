@@ -75,10 +75,12 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   cur.frames.clear();
   cur.first.clear();
   cur.rx.clear();
-  for (AirPort& p : ports) {
+  for (AirPort& p : ports) {  // one pass over the agents' radios: their frames out, last epoch's inboxes emptied
     for (const AirFrame& f : p.node->outbox) cur.frames.push_back(f);
     p.counts->frames_sent += static_cast<int64_t>(p.node->outbox.size());
     p.node->outbox.clear();
+    p.node->inbox.clear();
+    p.node->inbox_next = 0;
   }
   const auto before = [](const AirFrame& a, const AirFrame& b) {
     return a.start_s != b.start_s ? a.start_s < b.start_s : a.sender < b.sender;
@@ -89,10 +91,6 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
     hear(f, ports, cur.rx);
   }
   cur.first.push_back(static_cast<uint32_t>(cur.rx.size()));
-  for (AirPort& p : ports) {
-    p.node->inbox.clear();
-    p.node->inbox_next = 0;
-  }
   if (dec.frames.empty()) return;
   // Decide epoch k - 1's frames against all frames of epochs k - 2, k - 1 and k, swept in (start, sender)
   // order (ties: the older epoch first). A frame of k - 2 or k that is over before the first of k - 1
@@ -134,6 +132,7 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   }
   // The outcome at each receiver, in (start, sender) order there (its loss stream is drawn in that order).
   const int64_t epoch_ticks = S.epoch_ticks, next_epoch = (k + 1) * epoch_ticks;
+  touched_.clear();
   for (uint32_t i = 0; i < dec.frames.size(); ++i) {
     const AirFrame& f = dec.frames[i];
     for (uint32_t j = dec.first[i]; j < dec.first[i + 1]; ++j) {
@@ -148,6 +147,7 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
         ++c.frames_lost;  // SPEC 3.6: lost with distance and obstruction, per frame and receiver
       } else {
         ++c.frames_received;
+        if (ports[r].node->inbox.empty()) touched_.push_back(x.receiver);
         ports[r].node->inbox.push_back({std::max(f.tick + 2 * epoch_ticks, next_epoch), f.sender, x.rx_s, &f});
       }
     }
@@ -155,8 +155,8 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   const auto by_tick = [](const BcastRx& a, const BcastRx& b) {
     return a.deliver_tick != b.deliver_tick ? a.deliver_tick < b.deliver_tick : a.sender < b.sender;
   };
-  for (AirPort& p : ports) {
-    auto& in = p.node->inbox;
+  for (int r : touched_) {
+    auto& in = ports[static_cast<size_t>(r)].node->inbox;
     if (!std::is_sorted(in.begin(), in.end(), by_tick)) std::stable_sort(in.begin(), in.end(), by_tick);
   }
 }

@@ -64,6 +64,7 @@ class AirMedium {
   // inboxes point into them (BcastRx::frame) while the agents run epoch k + 1.
   std::array<Epoch, 3> ep_;
   std::vector<std::vector<OnAir>> on_air_;  // per receiver, during one sweep
+  std::vector<int> touched_;  // receivers with something in their inbox
   std::vector<std::pair<uint8_t, uint32_t>> order_;  // the sweep's frames (epoch slot, index) in (start, sender) order
   std::vector<Rng> loss_;  // per receiver (channel on)
 };
