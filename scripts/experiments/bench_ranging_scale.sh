@@ -6,41 +6,64 @@
 # sys of the child) over agents x simulated seconds; prints both and the ratio. Every run gets the
 # same agent-seconds (1,024 x DURATION_S: 8 agents fly 128 x as long, 256 agents 4 x), so start-up
 # and parsing weigh the same on both sides (8 agents for 5 s cost 0.02 s of CPU, mostly start-up).
-#   scripts/experiments/bench_ranging_scale.sh [BINARY] [DURATION_S] [EXTRA --set ...]
+#   scripts/experiments/bench_ranging_scale.sh [BINARY[,BINARY...]] [DURATION_S] [EXTRA --set ...]
+# Several binaries (comma-separated, e.g. a baseline build and this one): each configuration runs every
+# binary in turn, so a change of the machine's load falls on all of them alike; the ratios are within
+# one binary's rows. REPEAT=N runs each N times and keeps the least CPU time (the run least disturbed
+# by other work on the machine; default 1).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-bin=${1:-./swarmulator}
+bins=${1:-./swarmulator}
 dur=${2:-2}
 shift $(( $# > 2 ? 2 : $# )) || true
-cost() {  # conf agents -> CPU seconds per agent-second, over 1,024 x dur agent-seconds
-  local conf=$1 n=$2; shift 2
-  local out; out=$(mktemp)
-  local d; d=$(/usr/bin/python3 -c "import sys; print(1024 * float(sys.argv[1]) / int(sys.argv[2]))" "$dur" "$n")
-  /usr/bin/python3 - "$bin" "$conf" "$n" "$d" "$out" "$@" <<'PY'
-import resource, subprocess, sys, json
-b, conf, n, d, out, *extra = sys.argv[1:]
-cmd = [b, "--conf", conf, "--engine", "serial", "--quiet", "--no-window", "--summary", out,
-       "--set", f"agents={n}", "--set", f"duration_s={d}", "--set", "ranging_protocol=broadcast",
-       "--set", "bcast_period_ms=50"]  # one period for all: the derived default would give the 8-agent baseline 20 ms
-for e in extra:
-    cmd += ["--set", e]
-subprocess.run(cmd, check=True, capture_output=True)
-r = resource.getrusage(resource.RUSAGE_CHILDREN)
-j = json.load(open(out))
-cpu = r.ru_utime + r.ru_stime
-print(f"{conf} {n} {cpu:.3f} {cpu / (int(n) * float(d)):.6f} {j['pair_range_hz']:.3f} {j['frames_collided']} {j['frames_sent']} {j['frames_refused']}")
+exec /usr/bin/python3 - "$bins" "$dur" "${REPEAT:-1}" "$@" <<'PY'
+import json, os, resource, subprocess, sys, tempfile
+bins, dur, repeat, extra = sys.argv[1].split(","), float(sys.argv[2]), int(sys.argv[3]), sys.argv[4:]
+if repeat < 1:
+    sys.exit("bench_ranging_scale.sh: REPEAT must be >= 1")
+
+def cost(b, conf, n, more):
+    """Least CPU seconds over `repeat` runs of 1,024 x dur agent-seconds, and the last run's summary."""
+    d = 1024 * dur / n
+    cmd = [b, "--conf", conf, "--engine", "serial", "--quiet", "--no-window", "--set", f"agents={n}",
+           "--set", f"duration_s={d}", "--set", "ranging_protocol=broadcast",
+           "--set", "bcast_period_ms=50"]  # one period for all: the derived default would give the 8-agent baseline 20 ms
+    for e in more + extra:
+        cmd += ["--set", e]
+    best = None
+    for _ in range(repeat):
+        fd, out = tempfile.mkstemp(suffix=".json")
+        os.close(fd)
+        try:
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run(cmd + ["--summary", out], check=True, capture_output=True)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            with open(out) as f:
+                j = json.load(f)
+        finally:
+            os.remove(out)
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        best = cpu if best is None else min(best, cpu)
+    return best, best / (n * d), j
+
+runs = [("conf/large.xml", 8, [], "a"), ("conf/parameters.xml", 8, ["coverage=full"], "c"),
+        ("conf/large.xml", 1024, [], "b"),
+        # The shipped file at 1,024 agents is 4 x as dense as at 256 (one 240 m loop): about 100 peers
+        # within 12 m. The same neighbourhood as 256 agents at 12 m: 1,024 at 3 m.
+        ("conf/large.xml", 256, [], "d"), ("conf/large.xml", 1024, ["twr_range_m=3"], "e")]
+per = {b: {} for b in bins}
+print("binary conf agents cpu_s cpu_s_per_agent_s pair_range_hz frames_collided frames_sent frames_refused")
+for conf, n, more, key in runs:
+    for b in bins:
+        cpu, pas, j = cost(b, conf, n, more)
+        per[b][key] = pas
+        label = f"{conf} {n}" + (f" ({' '.join(more)})" if more else "")
+        print(f"{b} {label} {cpu:.3f} {pas:.6f} {j['pair_range_hz']:.3f} {j['frames_collided']} {j['frames_sent']} "
+              f"{j['frames_refused']}", flush=True)
+for b in bins:
+    p = per[b]
+    print(f"{b}: ratio 1024 (large.xml) / 8 (large.xml, nobody in range) per agent-second: {p['b'] / p['a']:.2f}")
+    print(f"{b}: ratio 1024 (large.xml) / 8 (parameters.xml, all in range) per agent-second: {p['b'] / p['c']:.2f}")
+    print(f"{b}: ratio 1024 at 3 m / 8 (parameters.xml, all in range): {p['e'] / p['c']:.2f}   "
+          f"1024 at 3 m / 256 at 12 m: {p['e'] / p['d']:.2f}")
 PY
-  rm -f "$out"
-}
-echo "conf agents cpu_s cpu_s_per_agent_s pair_range_hz frames_collided frames_sent frames_refused"
-a=$(cost conf/large.xml 8 "$@"); echo "$a"
-c=$(cost conf/parameters.xml 8 coverage=full "$@"); echo "$c"
-b=$(cost conf/large.xml 1024 "$@"); echo "$b"
-# The shipped file at 1,024 agents is 4 x as dense as at 256 (one 240 m loop): about 100 peers within
-# 12 m. The same neighbourhood as 256 agents at 12 m: 1,024 at 3 m.
-d=$(cost conf/large.xml 256 "$@"); echo "$d"
-e=$(cost conf/large.xml 1024 twr_range_m=3 "$@"); echo "$e"
-r() { /usr/bin/python3 -c "import sys;print(f'{float(sys.argv[2])/float(sys.argv[1]):.2f}')" "$(echo "$1" | cut -d' ' -f4)" "$(echo "$2" | cut -d' ' -f4)"; }
-echo "ratio 1024 (large.xml) / 8 (large.xml, nobody in range) per agent-second: $(r "$a" "$b")"
-echo "ratio 1024 (large.xml) / 8 (parameters.xml, all in range) per agent-second: $(r "$c" "$b")"
-echo "ratio 1024 at 3 m / 8 (parameters.xml, all in range): $(r "$c" "$e")   1024 at 3 m / 256 at 12 m: $(r "$d" "$e")"
