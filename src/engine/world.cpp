@@ -258,17 +258,8 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
   if (s.ranging && !w->input.ranging_all_peers) refresh_neighbours(*w);
   if (s.broadcast) {
     w->air = std::make_unique<airtime::AirMedium>(s);
-    for (AgentSim& a : w->agents) {
-      AgentSim* ap = &a;
-      const int64_t E = s.epoch_ticks;
-      w->ports.push_back({&a.bcast,
-                          [ap, E](int64_t tick, double& x, double& y) {
-                            const AgentPub& p = ap->pubs[static_cast<size_t>(tick - tick / E * E)];
-                            x = p.true_x_m;
-                            y = p.true_y_m;
-                          },
-                          w->input.ranging_all_peers ? nullptr : &a.neighbours, &a.totals.counts});
-    }
+    for (AgentSim& a : w->agents)
+      w->ports.push_back({&a.bcast, &a.pubs, w->input.ranging_all_peers ? nullptr : &a.neighbours, &a.totals.counts});
   }
   w->tdma.assign(static_cast<size_t>(s.n_anchors()), TdmaState{});
   static_packets(*w, 0);

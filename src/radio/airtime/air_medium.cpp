@@ -21,10 +21,11 @@ AirMedium::AirMedium(const Scenario& s) : S(s) {
 
 void AirMedium::hear(const AirFrame& f, std::vector<AirPort>& ports, std::vector<Rx>& out) {
   const double range = S.prefs.twr_range_m;
+  const size_t at = static_cast<size_t>(f.tick - f.tick / S.epoch_ticks * S.epoch_ticks);
   auto consider = [&](int r) {
     if (r == f.sender) return;
-    double x = 0, y = 0;
-    ports[static_cast<size_t>(r)].position(f.tick, x, y);
+    const AgentPub& p = (*ports[static_cast<size_t>(r)].pubs)[at];
+    const double x = p.true_x_m, y = p.true_y_m;
     const double d = distance_m(x - f.x_m, y - f.y_m);
     if (range > 0 && d > range) return;
     out.push_back({r, 0, f.start_s + d / kC, x, y});

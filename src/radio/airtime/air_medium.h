@@ -10,7 +10,6 @@
 #pragma once
 #include <array>
 #include <cstdint>
-#include <functional>
 #include <vector>
 
 #include "airtime.h"
@@ -20,11 +19,11 @@
 
 namespace uwbsim::airtime {
 
-/// What the medium needs of each agent: its radio, its true position at a tick of the current epoch,
+/// What the medium needs of each agent: its radio, its true position at every tick of the current epoch,
 /// the agents within range (null: everyone), and its counters.
 struct AirPort {
   BroadcastNode* node;
-  std::function<void(int64_t tick, double& x_m, double& y_m)> position;  // tick within the current epoch
+  const std::vector<AgentPub>* pubs;  // one per tick of the current epoch: tick mod epoch_ticks
   const std::vector<int>* neighbours;
   AgentResult* counts;
 };

@@ -24,12 +24,13 @@ struct Bench {
   std::shared_ptr<const Scenario> s = test::scenario({"agents=3", "ranging_protocol=broadcast", "peer_auth=off"});
   std::vector<BroadcastNode> nodes = std::vector<BroadcastNode>(3);
   std::vector<AgentResult> counts = std::vector<AgentResult>(3);
+  std::vector<std::vector<AgentPub>> pubs = std::vector<std::vector<AgentPub>>(3);  // at rest, 3 m apart
   std::vector<airtime::AirPort> ports;
   Bench() {
     for (int i = 0; i < 3; ++i) {
       broadcast_init(*s, i, nodes[static_cast<size_t>(i)]);
-      ports.push_back({&nodes[static_cast<size_t>(i)], [i](int64_t, double& x, double& y) { x = 3.0 * i; y = 0; }, nullptr,
-                       &counts[static_cast<size_t>(i)]});
+      pubs[static_cast<size_t>(i)].assign(static_cast<size_t>(s->epoch_ticks), AgentPub{3.0 * i, 0, 3.0 * i, 0, 0, 0, 0});
+      ports.push_back({&nodes[static_cast<size_t>(i)], &pubs[static_cast<size_t>(i)], nullptr, &counts[static_cast<size_t>(i)]});
     }
   }
   void send(int who, double start_s) {
