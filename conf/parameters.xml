@@ -182,6 +182,8 @@
   <ekf_link_bias_corr_m>1</ekf_link_bias_corr_m>
   <!-- the agent's EKF is told each anchor carries a constant TDOA offset of this spread (a consider state per anchor); 0 = not told [m] (0 .. 100) -->
   <ekf_anchor_offset_sigma_m>0</ekf_anchor_offset_sigma_m>
+  <!-- a TDOA innovation beyond this many sigmas of its predicted S is taken as the agent's EKF being lost: its position covariance widens until the innovation sits there, then the update is made (docs/errors.md); robust=off only; 0 = never [sigma] (0 .. 1000) -->
+  <ekf_tdoa_recover_sigma>0</ekf_tdoa_recover_sigma>
   <!-- reject an update whose innovation exceeds this many sigmas; 0 = no gating [sigma] (0 .. 1000) -->
   <gate_sigma>0</gate_sigma>
   <!-- on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering (off | on) -->

@@ -77,6 +77,12 @@ class Ekf {
   double pyy() const { return P_(1, 1); }
   const Vec& x() const { return x_; }
   const Mat& P() const { return P_; }
+  /// P_xx and P_yy grow by beta (m^2): independent position uncertainty added, as a process noise would (the
+  /// consider cross-covariance is unchanged). The TDOA recovery rule's widening (mm_tdoa_update).
+  void widen_position(double beta_m2) {
+    P_(0, 0) += beta_m2;
+    P_(1, 1) += beta_m2;
+  }
   /// Sets state and covariance: the view of an agent's block of the centralised filter (scheme central).
   void set(const Vec& x, const Mat& P) {
     x_ = x;

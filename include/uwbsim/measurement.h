@@ -33,9 +33,20 @@ std::optional<ScalarMeasurement> mm_twr(const Ekf::Vec& x, double peer_x_m, doub
 /// iterate and the update applied once from the prior with the last H; the gate tests the first innovation.
 /// iterations = 1 is the plain update bit for bit. With the filter's consider states on (Ekf::set_consider) and
 /// the pair's anchor indices given, the pair's persistent errors enter S and the gain (Ekf::update_consider).
+/// recover_sigma > 0 (ekf_tdoa_recover_sigma, docs/errors.md "The n = 2 lock-out, recovered"): an innovation the
+/// filter's S puts beyond recover_sigma sigmas (after the gate, which must be wider) is taken as the filter being
+/// lost, not the TDOA being wrong: the position covariance widens by beta I so that the innovation sits at
+/// recover_sigma (tdoa_widen_to), then the update is made; *recovered (if given) tells whether it did.
+/// recover_sigma = 0: every bit as without it.
 UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m, double d_m,
                              double sigma_m, double gate_sigma, double dz_i_m = 0.0, double dz_j_m = 0.0,
-                             int iterations = 1, int anchor_i = -1, int anchor_j = -1);
+                             int iterations = 1, int anchor_i = -1, int anchor_j = -1, double recover_sigma = 0.0,
+                             bool* recovered = nullptr);
+
+/// The widening of the recovery rule above: beta >= 0 such that nu^2 = recover_sigma^2 (s + beta |H_p|^2), s the
+/// update's predicted variance (H P H^T + R, with the consider terms when told) and H_p = H over (px, py);
+/// 0 when nu already sits within recover_sigma, recover_sigma <= 0 or H_p = 0.
+double tdoa_widen_to(double innovation, double s, const Ekf::Row& H, double recover_sigma);
 
 /// Forms and applies a TWR update.
 UpdateOutcome mm_twr_update(Ekf& ekf, double peer_x_m, double peer_y_m, double z_m, double r_m2, double gate_sigma);

@@ -338,6 +338,8 @@ std::vector<Entry> make_table() {
        "the told link bias decorrelates exponentially over this distance travelled (the estimated speed)");
   real("ekf_anchor_offset_sigma_m", &Params::ekf_anchor_offset_sigma_m, "m", 0, 100,
        "the agent's EKF is told each anchor carries a constant TDOA offset of this spread (a consider state per anchor); 0 = not told");
+  real("ekf_tdoa_recover_sigma", &Params::ekf_tdoa_recover_sigma, "sigma", 0, 1e3,
+       "a TDOA innovation beyond this many sigmas of its predicted S is taken as the agent's EKF being lost: its position covariance widens until the innovation sits there, then the update is made (docs/errors.md); robust=off only; 0 = never");
   real("gate_sigma", &Params::gate_sigma, "sigma", 0, 1e3, "reject an update whose innovation exceeds this many sigmas; 0 = no gating");
   choice("oracle", &Params::oracle, "off|on",
          "on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering");
@@ -558,6 +560,17 @@ void validate_params(const Params& p, const std::string& where) {
                      "told TDOA biases (consider states) with robust=" + p.robust + ": the robust updates do not use them",
                      "robust=off with the consider states, or 0 here");
   }
+  // The recovery rule widens the plain TDOA update's P (mm_tdoa_update); the robust modes have their own
+  // gate and recovery (robust_gate_sigma, robust_recovery_after), and a gate inside it would reject first.
+  if (p.ekf_tdoa_recover_sigma > 0 && p.robust != "off")
+    throw InputError(p.where_of("ekf_tdoa_recover_sigma", where), "ekf_tdoa_recover_sigma",
+                     "set with robust=" + p.robust + ": the robust updates have their own recovery (robust_recovery_after)",
+                     "robust=off with it, or 0 here");
+  if (p.ekf_tdoa_recover_sigma > 0 && p.gate_sigma > 0 && p.gate_sigma <= p.ekf_tdoa_recover_sigma)
+    throw InputError(p.where_of("ekf_tdoa_recover_sigma", where), "ekf_tdoa_recover_sigma",
+                     fmt_real(p.ekf_tdoa_recover_sigma) + " with gate_sigma=" + fmt_real(p.gate_sigma) +
+                         ": the gate would reject every TDOA the rule is for",
+                     "less than gate_sigma, or gate_sigma=0");
   divides("smoother_nees_hz", p.smoother_nees_hz, p.ekf_hz, "ekf_hz");
   if (p.joint_second_order == "on" && p.joint_iterations > 1)
     throw InputError(p.where_of("joint_second_order", where), "joint_second_order",

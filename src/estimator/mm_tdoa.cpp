@@ -23,9 +23,17 @@ std::optional<ScalarMeasurement> mm_tdoa(const Ekf::Vec& x, double ai_x_m, doubl
   return m;
 }
 
+double tdoa_widen_to(double innovation, double s, const Ekf::Row& H, double recover_sigma) {
+  if (!(recover_sigma > 0.0)) return 0.0;
+  const double hp2 = H(0) * H(0) + H(1) * H(1);
+  const double need = innovation * innovation / (recover_sigma * recover_sigma) - s;  // S' - S that puts nu on it
+  return hp2 > 0.0 && need > 0.0 ? need / hp2 : 0.0;
+}
+
 UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m, double d_m,
                              double sigma_m, double gate_sigma, double dz_i_m, double dz_j_m, int iterations,
-                             int anchor_i, int anchor_j) {
+                             int anchor_i, int anchor_j, double recover_sigma, bool* recovered) {
+  if (recovered) *recovered = false;
   auto m = mm_tdoa(ekf.x(), ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, sigma_m, dz_i_m, dz_j_m);
   if (!m) return UpdateOutcome::kRejected;
   // The pair's persistent errors when told (consider states): u = C h_b^T joins P H^T, q = h_b B h_b^T joins S.
@@ -33,6 +41,23 @@ UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x
   Ekf::Vec u = Ekf::Vec::Zero();
   double q = 0.0;
   if (consider) ekf.consider_terms(anchor_i, anchor_j, u, q);
+  if (recover_sigma > 0.0) {
+    // Why: a blind stretch with peer ranging leaves P centimetres wide around an estimate metres off; the TDOA
+    // then returns at tens of sigmas and, with no gate, each update nudges the state by a P-sized step into
+    // whatever basin is near (n = 2 swarms of the limited grid: the TDOA set's mirror, b -> 100 sigma, a closed
+    // loop that flies off). Innovations beyond recover_sigma are beyond what the told errors make (5 sigma:
+    // 6e-7 a TDOA), so P is what is wrong: it widens until the TDOA is believable, and the update pulls back.
+    double s0 = (m->H * ekf.P() * m->H.transpose())(0, 0);
+    if (consider) s0 = s0 + 2.0 * (m->H * u)(0, 0) + q;
+    s0 += m->r;
+    if (!(s0 > 0.0) || !std::isfinite(m->innovation)) return UpdateOutcome::kRejected;
+    if (gate_sigma > 0.0 && m->innovation * m->innovation > gate_sigma * gate_sigma * s0) return UpdateOutcome::kRejected;
+    const double beta = tdoa_widen_to(m->innovation, s0, m->H, recover_sigma);
+    if (beta > 0.0) {
+      ekf.widen_position(beta);
+      if (recovered) *recovered = true;
+    }
+  }
   auto apply = [&](double gate) {
     return consider ? ekf.update_consider(m->innovation, m->H, m->r, anchor_i, anchor_j, gate)
                     : ekf.update(m->innovation, m->H, m->r, gate);

@@ -154,8 +154,10 @@ FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
       const double dza = st.tag_z_m - a.z, dzb = st.tag_z_m - b.z;
       bool ok;
       if (robust.mode == RobustMode::kOff) {
+        bool recovered = false;
         ok = mm_tdoa_update(ekf, ax, ay, bx, by, d.d_m, sigma, p.gate_sigma, dza, dzb, p.ekf_tdoa_iterations, d.a,
-                            d.b) == UpdateOutcome::kApplied;
+                            d.b, p.ekf_tdoa_recover_sigma, &recovered) == UpdateOutcome::kApplied;
+        if (recovered) ++rc.recovered;
       } else {
         const auto m = mm_tdoa(ekf.x(), ax, ay, bx, by, d.d_m, sigma, dza, dzb);
         NlosPrior map;

@@ -90,6 +90,7 @@ TEST(Ekf, TdoaJacobianMatchesFiniteDifferences) {
   EXPECT_NEAR(ekf.py() - py, hy * 1e-3 / s, 1e-9);
 }
 
+
 }  // namespace
 }  // namespace uwbsim
 
@@ -350,6 +351,91 @@ TEST(EkfConsider, ConstantOffsetsToldAsConsiderStatesKeepTheNeesHonest) {
   EXPECT_GT(nees_plain, 5.0) << "the white-noise filter must be over-confident here, or the test proves nothing";
   EXPECT_GT(nees_consider, 1.5);
   EXPECT_LT(nees_consider, 2.6);
+}
+
+// --- The TDOA recovery rule (ekf_tdoa_recover_sigma; issue 20, docs/errors.md "The n = 2 lock-out") ---
+
+// The widening puts the innovation exactly on recover_sigma; within it nothing changes (the plain update's bits).
+TEST(EkfTdoaRecover, WideningPutsTheInnovationOnTheBoundAndLeavesBelievableOnesAlone) {
+  Ekf e;
+  e.init(2.0, 2.5, 0.1, 0.0, 0.07, 0.05, 0.07);
+  e.set_consider(consider8());
+  const double ai_x = -12, ai_y = -3, aj_x = -12, aj_y = 3;
+  const auto m = mm_tdoa(e.x(), ai_x, ai_y, aj_x, aj_y, 0.0, 0.12);
+  ASSERT_TRUE(m);
+  Ekf::Vec u;
+  double q;
+  e.consider_terms(2, 6, u, q);
+  auto s_of = [&](const Ekf& f) { return (m->H * f.P() * m->H.transpose())(0, 0) + 2.0 * (m->H * u)(0, 0) + q + m->r; };
+  const double h0 = std::hypot(2.0 - aj_x, 2.5 - aj_y) - std::hypot(2.0 - ai_x, 2.5 - ai_y);
+  const double nu = 20.0 * std::sqrt(s_of(e)), d_far = h0 + nu;  // a TDOA 20 sigma off
+  const double beta = tdoa_widen_to(nu, s_of(e), m->H, 5.0);
+  ASSERT_GT(beta, 0.0);
+  Ekf w = e;
+  w.widen_position(beta);
+  EXPECT_NEAR(nu * nu / s_of(w), 25.0, 1e-9);
+  EXPECT_EQ(tdoa_widen_to(nu, s_of(e), m->H, 0.0), 0.0);  // off
+  EXPECT_EQ(tdoa_widen_to(4.0 * std::sqrt(s_of(e)), s_of(e), m->H, 5.0), 0.0);  // within: none
+  // The update itself: the far TDOA widens (recovered), a believable one is the plain update bit for bit.
+  Ekf a = e, b = e;
+  bool rec = false;
+  ASSERT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 0.0, 0.0, 0.0, 5, 2, 6, 5.0, &rec), UpdateOutcome::kApplied);
+  EXPECT_TRUE(rec);
+  EXPECT_GT(a.pxx(), e.pxx() + 0.5 * beta);  // widened: x, which this pair (both anchors at x = -12) hardly sees, stays wide
+  Ekf plain = e;
+  mm_tdoa_update(plain, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 0.0, 0.0, 0.0, 5, 2, 6);
+  EXPECT_GT(std::fabs(a.py() - e.py()), 3.0 * std::fabs(plain.py() - e.py()));  // not the tight prior's P-sized step
+  const double d_near = h0 + 2.0 * std::sqrt(s_of(e));
+  a = e;
+  ASSERT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_near, 0.12, 0.0, 0.0, 0.0, 5, 2, 6, 5.0, &rec), UpdateOutcome::kApplied);
+  EXPECT_FALSE(rec);
+  ASSERT_EQ(mm_tdoa_update(b, ai_x, ai_y, aj_x, aj_y, d_near, 0.12, 0.0, 0.0, 0.0, 5, 2, 6), UpdateOutcome::kApplied);
+  EXPECT_EQ(a.x(), b.x());
+  EXPECT_EQ(a.P(), b.P());
+  EXPECT_EQ(a.consider_cov(), b.consider_cov());
+  // the gate (wider than the bound) still rejects first
+  a = e;
+  EXPECT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 10.0, 0.0, 0.0, 5, 2, 6, 5.0, &rec), UpdateOutcome::kRejected);
+  EXPECT_FALSE(rec);
+  EXPECT_EQ(a.P(), e.P());
+}
+
+// The lock-out in small: a static tag at (2, -3) under the default anchors (two lines x = +-12), its filter
+// 6 m off at the mirror y = +3 with the centimetre-wide P that peer ranging leaves after a blind stretch, the
+// preset's told values (consider states, iterated update). Without the rule the TDOAs, tens of sigmas off, move
+// it by P-sized steps: still > 4 m off after 1 s; with it, back within 1 m.
+TEST(EkfTdoaRecover, AnOverConfidentFilterFarOffComesBackWithTheRuleAndNotWithout) {
+  Params p = test::params();
+  const auto& a = p.anchors;
+  ASSERT_EQ(static_cast<int>(a.size()), kNa);
+  EkfNoise q;
+  q.accel_var_per_step_mps2_2 = 0.011 * 0.011 / 4 + 0.58 * 0.58;
+  q.bias_walk_var_per_s = 0.0033 * 0.0033;
+  const double tx = 2.0, ty = -3.0;
+  auto fly = [&](double recover_sigma, int& recovered) {
+    Ekf e;
+    e.init(tx + 0.3, -ty, 0, 0, std::sqrt(0.005), 0.05, 0.0687);
+    e.set_consider(consider8());
+    Rng rng(3, 0, Purpose::kTdoaNoise);
+    recovered = 0;
+    for (int k = 0; k < 250; ++k) {  // 1 s at 250 Hz, a TDOA pair every 5th step (50 Hz)
+      e.predict(0.0, 0.0, 0.004, q);
+      if (k % 5) continue;
+      const int i = static_cast<int>(rng.uniform() * kNa), j = (i + 1 + static_cast<int>(rng.uniform() * (kNa - 1))) % kNa;
+      const double d = std::hypot(tx - a[j].x_m, ty - a[j].y_m) - std::hypot(tx - a[i].x_m, ty - a[i].y_m) + rng.normal(0.12);
+      bool rec = false;
+      mm_tdoa_update(e, a[i].x_m, a[i].y_m, a[j].x_m, a[j].y_m, d, 0.12, 0.0, 0.0, 0.0, 5, i, j, recover_sigma, &rec);
+      recovered += rec ? 1 : 0;
+      expect_spd(e.P());
+    }
+    return std::hypot(e.px() - tx, e.py() - ty);
+  };
+  int n_off = 0, n_on = 0;
+  const double err_off = fly(0.0, n_off), err_on = fly(5.0, n_on);
+  EXPECT_EQ(n_off, 0);
+  EXPECT_GT(err_off, 4.0) << "without the rule the filter must stay locked out here, or the test proves nothing";
+  EXPECT_GE(n_on, 1);
+  EXPECT_LT(err_on, 1.0);
 }
 
 }  // namespace

@@ -20,9 +20,14 @@ bool filter_tdoa(const Scenario& s, Ekf& ekf, int anchor_i, int anchor_j, double
   const Params& p = s.prefs;
   const Point2& ai = p.anchors[static_cast<size_t>(anchor_i)];
   const Point2& aj = p.anchors[static_cast<size_t>(anchor_j)];
-  if (s.robust->mode == RobustMode::kOff)
-    return mm_tdoa_update(ekf, ai.x_m, ai.y_m, aj.x_m, aj.y_m, d_m, p.ekf_sigma_tdoa_m, p.gate_sigma, 0.0, 0.0,
-                          p.ekf_tdoa_iterations, anchor_i, anchor_j) == UpdateOutcome::kApplied;
+  if (s.robust->mode == RobustMode::kOff) {
+    bool recovered = false;  // ekf_tdoa_recover_sigma widened P: counted with the robust modes' recoveries
+    const bool ok = mm_tdoa_update(ekf, ai.x_m, ai.y_m, aj.x_m, aj.y_m, d_m, p.ekf_sigma_tdoa_m, p.gate_sigma, 0.0, 0.0,
+                                   p.ekf_tdoa_iterations, anchor_i, anchor_j, p.ekf_tdoa_recover_sigma,
+                                   &recovered) == UpdateOutcome::kApplied;
+    if (recovered) ++c.recovered;
+    return ok;
+  }
   const auto m = mm_tdoa(ekf.x(), ai.x_m, ai.y_m, aj.x_m, aj.y_m, d_m, p.ekf_sigma_tdoa_m);
   const NlosPrior map = map_aware(s) ? map_prior(s.channel->tdoa_error_prior({ekf.px(), ekf.py()}, ai, aj)) : NlosPrior{};
   return m && robust_update(ekf, *m, 0.0, *s.robust, st, c, robust_nlos_prior(*s.robust, map)) == UpdateOutcome::kApplied;
