@@ -182,8 +182,10 @@
   <ekf_link_bias_corr_m>1</ekf_link_bias_corr_m>
   <!-- the agent's EKF is told each anchor carries a constant TDOA offset of this spread (a consider state per anchor); 0 = not told [m] (0 .. 100) -->
   <ekf_anchor_offset_sigma_m>0</ekf_anchor_offset_sigma_m>
-  <!-- a TDOA innovation beyond this many sigmas of its predicted S is taken as the agent's EKF being lost: its position covariance widens until the innovation sits there, then the update is made (docs/errors.md); robust=off only; 0 = never [sigma] (0 .. 1000) -->
+  <!-- a TDOA innovation beyond this many sigmas of its predicted S is rejected, and after ekf_tdoa_recover_after such in a row the agent's EKF is taken to be lost: its position covariance widens until the innovation sits there, then the update is made (docs/errors.md); robust=off only; 0 = never [sigma] (0 .. 1000) -->
   <ekf_tdoa_recover_sigma>0</ekf_tdoa_recover_sigma>
+  <!-- TDOAs beyond ekf_tdoa_recover_sigma rejected in a row before the widening (an accepted TDOA shortens the run by one); 0 = widen at once (0 .. 1000000) -->
+  <ekf_tdoa_recover_after>5</ekf_tdoa_recover_after>
   <!-- reject an update whose innovation exceeds this many sigmas; 0 = no gating [sigma] (0 .. 1000) -->
   <gate_sigma>0</gate_sigma>
   <!-- on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering (off | on) -->

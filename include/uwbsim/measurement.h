@@ -5,6 +5,7 @@
 // one shared scalar update (Ekf::update) applies it; the centralised filter
 // places the same row in an agent's block of the joint state.
 #pragma once
+#include <cstdint>
 #include <optional>
 
 #include "uwbsim/ekf.h"
@@ -28,24 +29,33 @@ std::optional<ScalarMeasurement> mm_tdoa(const Ekf::Vec& x, double ai_x_m, doubl
 /// Empty when the estimate coincides with the peer's (H undefined).
 std::optional<ScalarMeasurement> mm_twr(const Ekf::Vec& x, double peer_x_m, double peer_y_m, double z_m, double r_m2);
 
+/// The TDOA recovery rule of one agent's TDOA stream (ekf_tdoa_recover_sigma, ekf_tdoa_recover_after): a TDOA
+/// whose innovation the filter's S puts beyond `sigma` sigmas is rejected while fewer than `after` such have
+/// come in a row (an accepted one shortens the run by one: a lost filter still passes the odd pair with a small
+/// H); the next is taken as the filter being lost, not the TDOA being wrong: the position covariance widens by
+/// beta I so that the innovation sits at `sigma` (tdoa_widen_to), and the update is made. A gate (gate_sigma),
+/// which must be wider, still rejects first. sigma = 0: off, every bit as without it.
+struct TdoaRecovery {
+  double sigma = 0;      // the bound [sigma of S]; 0 = off
+  int after = 0;         // TDOAs beyond it rejected in a row before the filter is widened
+  int run = 0;           // the current run of rejections (mutable)
+  int64_t rejected = 0;  // TDOAs rejected by the rule
+  int64_t widened = 0;   // updates made after a widening
+};
+
 /// Forms and applies a TDOA update (rejected when the model is undefined or gated out). iterations > 1: the
 /// iterated EKF (Bell & Cathey 1993, Gauss-Newton on the update's MAP): h is relinearised about the last
 /// iterate and the update applied once from the prior with the last H; the gate tests the first innovation.
 /// iterations = 1 is the plain update bit for bit. With the filter's consider states on (Ekf::set_consider) and
 /// the pair's anchor indices given, the pair's persistent errors enter S and the gain (Ekf::update_consider).
-/// recover_sigma > 0 (ekf_tdoa_recover_sigma, docs/errors.md "The n = 2 lock-out, recovered"): an innovation the
-/// filter's S puts beyond recover_sigma sigmas (after the gate, which must be wider) is taken as the filter being
-/// lost, not the TDOA being wrong: the position covariance widens by beta I so that the innovation sits at
-/// recover_sigma (tdoa_widen_to), then the update is made; *recovered (if given) tells whether it did.
-/// recover_sigma = 0: every bit as without it.
+/// With `recovery` given and on (docs/errors.md, "The n = 2 lock-out, recovered"): see TdoaRecovery.
 UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m, double d_m,
                              double sigma_m, double gate_sigma, double dz_i_m = 0.0, double dz_j_m = 0.0,
-                             int iterations = 1, int anchor_i = -1, int anchor_j = -1, double recover_sigma = 0.0,
-                             bool* recovered = nullptr);
+                             int iterations = 1, int anchor_i = -1, int anchor_j = -1, TdoaRecovery* recovery = nullptr);
 
-/// The widening of the recovery rule above: beta >= 0 such that nu^2 = recover_sigma^2 (s + beta |H_p|^2), s the
-/// update's predicted variance (H P H^T + R, with the consider terms when told) and H_p = H over (px, py);
-/// 0 when nu already sits within recover_sigma, recover_sigma <= 0 or H_p = 0.
+/// The widening of the recovery rule: beta >= 0 such that nu^2 = sigma^2 (s + beta |H_p|^2), s the update's
+/// predicted variance (H P H^T + R, with the consider terms when told) and H_p = H over (px, py);
+/// 0 when nu already sits within sigma, sigma <= 0 or H_p = 0.
 double tdoa_widen_to(double innovation, double s, const Ekf::Row& H, double recover_sigma);
 
 /// Forms and applies a TWR update.

@@ -110,7 +110,8 @@ struct Params {
   double ekf_link_bias_sigma_m = 0.0;
   double ekf_link_bias_corr_m = 1.0;
   double ekf_anchor_offset_sigma_m = 0.0;
-  double ekf_tdoa_recover_sigma = 0.0;  // TDOA beyond this many sigmas of S: P_pos widens to it, then the update; 0 = never
+  double ekf_tdoa_recover_sigma = 0.0;  // a run of TDOAs beyond this many sigmas of S: P_pos widens to it; 0 = never
+  int ekf_tdoa_recover_after = 5;       // TDOAs beyond it rejected in a row before the widening
   std::string oracle = "off";  // on: the centralised EKF and the PCRB beside the run (SPEC 5.1)
   int joint_iterations = 1;       // linearisations per TDOA/TWR update of the joint filter (central, oracle); 1 = EKF
   std::string joint_second_order = "off";  // on: Gaussian second-order TDOA/TWR updates in the joint filter

@@ -339,7 +339,9 @@ std::vector<Entry> make_table() {
   real("ekf_anchor_offset_sigma_m", &Params::ekf_anchor_offset_sigma_m, "m", 0, 100,
        "the agent's EKF is told each anchor carries a constant TDOA offset of this spread (a consider state per anchor); 0 = not told");
   real("ekf_tdoa_recover_sigma", &Params::ekf_tdoa_recover_sigma, "sigma", 0, 1e3,
-       "a TDOA innovation beyond this many sigmas of its predicted S is taken as the agent's EKF being lost: its position covariance widens until the innovation sits there, then the update is made (docs/errors.md); robust=off only; 0 = never");
+       "a TDOA innovation beyond this many sigmas of its predicted S is rejected, and after ekf_tdoa_recover_after such in a row the agent's EKF is taken to be lost: its position covariance widens until the innovation sits there, then the update is made (docs/errors.md); robust=off only; 0 = never");
+  integer("ekf_tdoa_recover_after", &Params::ekf_tdoa_recover_after, "", 0, 1000000,
+          "TDOAs beyond ekf_tdoa_recover_sigma rejected in a row before the widening (an accepted TDOA shortens the run by one); 0 = widen at once");
   real("gate_sigma", &Params::gate_sigma, "sigma", 0, 1e3, "reject an update whose innovation exceeds this many sigmas; 0 = no gating");
   choice("oracle", &Params::oracle, "off|on",
          "on: the centralised EKF (oracle) and the PCRB run beside the scheme on the same measurements, never steering");

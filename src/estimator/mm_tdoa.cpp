@@ -1,6 +1,7 @@
 // TDOA measurement model (SPEC 4, 3.7): h = |p - a_j| - |p - a_i| in 3-D ("2.5-D"): the tag flies at a
 // known height, dz = z_tag - z_anchor per anchor, and H is taken with respect to (x, y) only. With every
 // anchor at the tag's height (dz = 0) the sums below are today's 2-D ones bit for bit (+ 0.0 changes no sum).
+#include <algorithm>
 #include <cmath>
 
 #include "uwbsim/measurement.h"
@@ -32,8 +33,7 @@ double tdoa_widen_to(double innovation, double s, const Ekf::Row& H, double reco
 
 UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x_m, double aj_y_m, double d_m,
                              double sigma_m, double gate_sigma, double dz_i_m, double dz_j_m, int iterations,
-                             int anchor_i, int anchor_j, double recover_sigma, bool* recovered) {
-  if (recovered) *recovered = false;
+                             int anchor_i, int anchor_j, TdoaRecovery* recovery) {
   auto m = mm_tdoa(ekf.x(), ai_x_m, ai_y_m, aj_x_m, aj_y_m, d_m, sigma_m, dz_i_m, dz_j_m);
   if (!m) return UpdateOutcome::kRejected;
   // The pair's persistent errors when told (consider states): u = C h_b^T joins P H^T, q = h_b B h_b^T joins S.
@@ -41,21 +41,34 @@ UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x
   Ekf::Vec u = Ekf::Vec::Zero();
   double q = 0.0;
   if (consider) ekf.consider_terms(anchor_i, anchor_j, u, q);
-  if (recover_sigma > 0.0) {
+  if (recovery && recovery->sigma > 0.0) {
     // Why: a blind stretch with peer ranging leaves P centimetres wide around an estimate metres off; the TDOA
     // then returns at tens of sigmas and, with no gate, each update nudges the state by a P-sized step into
-    // whatever basin is near (n = 2 swarms of the limited grid: the TDOA set's mirror, b -> 100 sigma, a closed
-    // loop that flies off). Innovations beyond recover_sigma are beyond what the told errors make (5 sigma:
-    // 6e-7 a TDOA), so P is what is wrong: it widens until the TDOA is believable, and the update pulls back.
+    // whatever basin is near (n = 2 swarms of the limited grid: the TDOA set's mirror, a closed loop that flies
+    // off). A run of TDOAs beyond what the told errors make (5 sigma: 6e-7 a TDOA) says P is what is wrong; an
+    // isolated one is a gross error (the recorded flights have them) and is rejected.
+    TdoaRecovery& rc = *recovery;
     double s0 = (m->H * ekf.P() * m->H.transpose())(0, 0);
     if (consider) s0 = s0 + 2.0 * (m->H * u)(0, 0) + q;
     s0 += m->r;
     if (!(s0 > 0.0) || !std::isfinite(m->innovation)) return UpdateOutcome::kRejected;
     if (gate_sigma > 0.0 && m->innovation * m->innovation > gate_sigma * gate_sigma * s0) return UpdateOutcome::kRejected;
-    const double beta = tdoa_widen_to(m->innovation, s0, m->H, recover_sigma);
+    const double beta = tdoa_widen_to(m->innovation, s0, m->H, rc.sigma);
     if (beta > 0.0) {
+      if (rc.run < rc.after) {
+        ++rc.run;
+        ++rc.rejected;
+        return UpdateOutcome::kRejected;
+      }
+      rc.run = 0;
+      ++rc.widened;
       ekf.widen_position(beta);
-      if (recovered) *recovered = true;
+    } else if (m->innovation * m->innovation > rc.sigma * rc.sigma * s0) {
+      // beyond the bound but not widenable (H_p = 0): rejected, and not counted as a run
+      ++rc.rejected;
+      return UpdateOutcome::kRejected;
+    } else {
+      rc.run = std::max(0, rc.run - 1);
     }
   }
   auto apply = [&](double gate) {

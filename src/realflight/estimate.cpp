@@ -139,6 +139,9 @@ FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
   ekf.set_consider(ConsiderModel::from(p, static_cast<int>(in.anchors.size())));  // none unless told (docs/errors.md)
   RobustState rst, rst_flow;
   RobustCounts rc;
+  TdoaRecovery recovery;  // ekf_tdoa_recover_sigma (robust=off only; off unless set)
+  recovery.sigma = p.ekf_tdoa_recover_sigma;
+  recovery.after = p.ekf_tdoa_recover_after;
   const RobustSettings& robust = *s.robust;
   const bool map_aware = robust.mode == RobustMode::kNlosMap && s.channel;
   const double sigma = p.ekf_sigma_tdoa_m;
@@ -154,10 +157,8 @@ FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
       const double dza = st.tag_z_m - a.z, dzb = st.tag_z_m - b.z;
       bool ok;
       if (robust.mode == RobustMode::kOff) {
-        bool recovered = false;
         ok = mm_tdoa_update(ekf, ax, ay, bx, by, d.d_m, sigma, p.gate_sigma, dza, dzb, p.ekf_tdoa_iterations, d.a,
-                            d.b, p.ekf_tdoa_recover_sigma, &recovered) == UpdateOutcome::kApplied;
-        if (recovered) ++rc.recovered;
+                            d.b, &recovery) == UpdateOutcome::kApplied;
       } else {
         const auto m = mm_tdoa(ekf.x(), ax, ay, bx, by, d.d_m, sigma, dza, dzb);
         NlosPrior map;
@@ -188,7 +189,7 @@ FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
   }
   score.finish();
   r.tdoa_downweighted = static_cast<int64_t>(rc.downweighted);
-  r.tdoa_recovered = static_cast<int64_t>(rc.recovered);
+  r.tdoa_recovered = static_cast<int64_t>(rc.recovered) + recovery.widened;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;
 }

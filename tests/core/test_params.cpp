@@ -113,6 +113,12 @@ TEST(Params, BadXmlNamesFileLineKeyAndExpectation) {
   // Told TDOA biases with a robust update would be silently unused (the consider states are in the plain update).
   e = error_of("<parameters><robust>huber</robust><ekf_link_bias_sigma_m>0.1</ekf_link_bias_sigma_m></parameters>");
   EXPECT_NE(e.find("'ekf_link_bias_sigma_m': told TDOA biases (consider states) with robust=huber"), std::string::npos) << e;
+
+  // The TDOA recovery rule widens the plain update only, and a gate inside its bound would reject first.
+  e = error_of("<parameters><robust>gate</robust><ekf_tdoa_recover_sigma>5</ekf_tdoa_recover_sigma></parameters>");
+  EXPECT_NE(e.find("'ekf_tdoa_recover_sigma': set with robust=gate"), std::string::npos) << e;
+  e = error_of("<parameters><gate_sigma>4</gate_sigma><ekf_tdoa_recover_sigma>5</ekf_tdoa_recover_sigma></parameters>");
+  EXPECT_NE(e.find("'ekf_tdoa_recover_sigma': 5 with gate_sigma=4: the gate would reject"), std::string::npos) << e;
 }
 
 TEST(Params, OverridesAreValidatedLikeTheFile) {

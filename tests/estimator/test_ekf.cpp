@@ -376,34 +376,47 @@ TEST(EkfTdoaRecover, WideningPutsTheInnovationOnTheBoundAndLeavesBelievableOnesA
   EXPECT_NEAR(nu * nu / s_of(w), 25.0, 1e-9);
   EXPECT_EQ(tdoa_widen_to(nu, s_of(e), m->H, 0.0), 0.0);  // off
   EXPECT_EQ(tdoa_widen_to(4.0 * std::sqrt(s_of(e)), s_of(e), m->H, 5.0), 0.0);  // within: none
-  // The update itself: the far TDOA widens (recovered), a believable one is the plain update bit for bit.
+  // The update itself: a run of far TDOAs widens, a believable one is the plain update bit for bit.
+  // after = 1: the first far TDOA is rejected (a gross error, untouched state), the second widens and updates
   Ekf a = e, b = e;
-  bool rec = false;
-  ASSERT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 0.0, 0.0, 0.0, 5, 2, 6, 5.0, &rec), UpdateOutcome::kApplied);
-  EXPECT_TRUE(rec);
+  TdoaRecovery rec;
+  rec.sigma = 5.0;
+  rec.after = 1;
+  ASSERT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 0.0, 0.0, 0.0, 5, 2, 6, &rec), UpdateOutcome::kRejected);
+  EXPECT_EQ(a.x(), e.x());
+  EXPECT_EQ(a.P(), e.P());
+  EXPECT_EQ(rec.run, 1);
+  ASSERT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 0.0, 0.0, 0.0, 5, 2, 6, &rec), UpdateOutcome::kApplied);
+  EXPECT_EQ(rec.rejected, 1);
+  EXPECT_EQ(rec.widened, 1);
+  EXPECT_EQ(rec.run, 0);
   EXPECT_GT(a.pxx(), e.pxx() + 0.5 * beta);  // widened: x, which this pair (both anchors at x = -12) hardly sees, stays wide
   Ekf plain = e;
   mm_tdoa_update(plain, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 0.0, 0.0, 0.0, 5, 2, 6);
   EXPECT_GT(std::fabs(a.py() - e.py()), 3.0 * std::fabs(plain.py() - e.py()));  // not the tight prior's P-sized step
   const double d_near = h0 + 2.0 * std::sqrt(s_of(e));
   a = e;
-  ASSERT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_near, 0.12, 0.0, 0.0, 0.0, 5, 2, 6, 5.0, &rec), UpdateOutcome::kApplied);
-  EXPECT_FALSE(rec);
+  rec.run = 1;
+  ASSERT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_near, 0.12, 0.0, 0.0, 0.0, 5, 2, 6, &rec), UpdateOutcome::kApplied);
+  EXPECT_EQ(rec.widened, 1);
+  EXPECT_EQ(rec.run, 0);  // an accepted TDOA shortens the run by one
   ASSERT_EQ(mm_tdoa_update(b, ai_x, ai_y, aj_x, aj_y, d_near, 0.12, 0.0, 0.0, 0.0, 5, 2, 6), UpdateOutcome::kApplied);
   EXPECT_EQ(a.x(), b.x());
   EXPECT_EQ(a.P(), b.P());
   EXPECT_EQ(a.consider_cov(), b.consider_cov());
   // the gate (wider than the bound) still rejects first
   a = e;
-  EXPECT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 10.0, 0.0, 0.0, 5, 2, 6, 5.0, &rec), UpdateOutcome::kRejected);
-  EXPECT_FALSE(rec);
+  rec = TdoaRecovery{};
+  rec.sigma = 5.0;
+  EXPECT_EQ(mm_tdoa_update(a, ai_x, ai_y, aj_x, aj_y, d_far, 0.12, 10.0, 0.0, 0.0, 5, 2, 6, &rec), UpdateOutcome::kRejected);
+  EXPECT_EQ(rec.widened, 0);
   EXPECT_EQ(a.P(), e.P());
 }
 
 // The lock-out in small: a static tag at (2, -3) under the default anchors (two lines x = +-12), its filter
 // 6 m off at the mirror y = +3 with the centimetre-wide P that peer ranging leaves after a blind stretch, the
 // preset's told values (consider states, iterated update). Without the rule the TDOAs, tens of sigmas off, move
-// it by P-sized steps: still > 4 m off after 1 s; with it, back within 1 m.
+// it by P-sized steps: still > 4 m off after 1 s; with the widening, back within 1 m.
 TEST(EkfTdoaRecover, AnOverConfidentFilterFarOffComesBackWithTheRuleAndNotWithout) {
   Params p = test::params();
   const auto& a = p.anchors;
@@ -412,25 +425,26 @@ TEST(EkfTdoaRecover, AnOverConfidentFilterFarOffComesBackWithTheRuleAndNotWithou
   q.accel_var_per_step_mps2_2 = 0.011 * 0.011 / 4 + 0.58 * 0.58;
   q.bias_walk_var_per_s = 0.0033 * 0.0033;
   const double tx = 2.0, ty = -3.0;
-  auto fly = [&](double recover_sigma, int& recovered) {
+  auto fly = [&](double recover_sigma, int64_t& recovered) {
     Ekf e;
     e.init(tx + 0.3, -ty, 0, 0, std::sqrt(0.005), 0.05, 0.0687);
     e.set_consider(consider8());
     Rng rng(3, 0, Purpose::kTdoaNoise);
-    recovered = 0;
+    TdoaRecovery rec;
+    rec.sigma = recover_sigma;
+    rec.after = 0;  // widen at the first (the run before it: the test above)
     for (int k = 0; k < 250; ++k) {  // 1 s at 250 Hz, a TDOA pair every 5th step (50 Hz)
       e.predict(0.0, 0.0, 0.004, q);
       if (k % 5) continue;
       const int i = static_cast<int>(rng.uniform() * kNa), j = (i + 1 + static_cast<int>(rng.uniform() * (kNa - 1))) % kNa;
       const double d = std::hypot(tx - a[j].x_m, ty - a[j].y_m) - std::hypot(tx - a[i].x_m, ty - a[i].y_m) + rng.normal(0.12);
-      bool rec = false;
-      mm_tdoa_update(e, a[i].x_m, a[i].y_m, a[j].x_m, a[j].y_m, d, 0.12, 0.0, 0.0, 0.0, 5, i, j, recover_sigma, &rec);
-      recovered += rec ? 1 : 0;
+      mm_tdoa_update(e, a[i].x_m, a[i].y_m, a[j].x_m, a[j].y_m, d, 0.12, 0.0, 0.0, 0.0, 5, i, j, &rec);
       expect_spd(e.P());
     }
+    recovered = rec.widened;
     return std::hypot(e.px() - tx, e.py() - ty);
   };
-  int n_off = 0, n_on = 0;
+  int64_t n_off = 0, n_on = 0;
   const double err_off = fly(0.0, n_off), err_on = fly(5.0, n_on);
   EXPECT_EQ(n_off, 0);
   EXPECT_GT(err_off, 4.0) << "without the rule the filter must stay locked out here, or the test proves nothing";

@@ -16,18 +16,14 @@ NlosPrior map_prior(const channel::Channel::ErrorPrior& e) { return {e.mean_m, e
 bool map_aware(const Scenario& s) { return s.robust->mode == RobustMode::kNlosMap && s.channel; }
 
 // A TDOA pair into `ekf` (SPEC 4) by the plain or the robust update; true if applied.
-bool filter_tdoa(const Scenario& s, Ekf& ekf, int anchor_i, int anchor_j, double d_m, RobustState& st, RobustCounts& c) {
+bool filter_tdoa(const Scenario& s, Ekf& ekf, int anchor_i, int anchor_j, double d_m, RobustState& st, RobustCounts& c,
+                 TdoaRecovery& rec) {
   const Params& p = s.prefs;
   const Point2& ai = p.anchors[static_cast<size_t>(anchor_i)];
   const Point2& aj = p.anchors[static_cast<size_t>(anchor_j)];
-  if (s.robust->mode == RobustMode::kOff) {
-    bool recovered = false;  // ekf_tdoa_recover_sigma widened P: counted with the robust modes' recoveries
-    const bool ok = mm_tdoa_update(ekf, ai.x_m, ai.y_m, aj.x_m, aj.y_m, d_m, p.ekf_sigma_tdoa_m, p.gate_sigma, 0.0, 0.0,
-                                   p.ekf_tdoa_iterations, anchor_i, anchor_j, p.ekf_tdoa_recover_sigma,
-                                   &recovered) == UpdateOutcome::kApplied;
-    if (recovered) ++c.recovered;
-    return ok;
-  }
+  if (s.robust->mode == RobustMode::kOff)
+    return mm_tdoa_update(ekf, ai.x_m, ai.y_m, aj.x_m, aj.y_m, d_m, p.ekf_sigma_tdoa_m, p.gate_sigma, 0.0, 0.0,
+                          p.ekf_tdoa_iterations, anchor_i, anchor_j, &rec) == UpdateOutcome::kApplied;
   const auto m = mm_tdoa(ekf.x(), ai.x_m, ai.y_m, aj.x_m, aj.y_m, d_m, p.ekf_sigma_tdoa_m);
   const NlosPrior map = map_aware(s) ? map_prior(s.channel->tdoa_error_prior({ekf.px(), ekf.py()}, ai, aj)) : NlosPrior{};
   return m && robust_update(ekf, *m, 0.0, *s.robust, st, c, robust_nlos_prior(*s.robust, map)) == UpdateOutcome::kApplied;
@@ -80,6 +76,8 @@ Ekf uwbsim_ekf(const Scenario& s, const EstimatorStart& st) {
 
 UwbsimEstimator::UwbsimEstimator(const Scenario& s, int agent, const EstimatorStart& st)
     : s_(s), id_(agent), ekf_(uwbsim_ekf(s, st)), q_(EkfNoise::from(s.prefs)) {
+  tdoa_recovery_.sigma = s.prefs.ekf_tdoa_recover_sigma;
+  tdoa_recovery_.after = s.prefs.ekf_tdoa_recover_after;
   if (s.ranging && s.scheme->cross_covariance) pairwise_init(s, agent, pw_);
 }
 
@@ -91,9 +89,10 @@ void UwbsimEstimator::step(const EstimatorInput& in, EstimatorBooks& b) {
   if (in.tdoa) tdoa(in, b);
   if (s_.flow) flow(in, b);
   for (const TwrDelivery& d : in.twr) twr(in, d, b);
-  b.counts.robust_rejected = static_cast<int64_t>(robust_counts_.rejected);
+  // ekf_tdoa_recover_sigma (robust=off only) counts with the robust modes' rejections and recoveries
+  b.counts.robust_rejected = static_cast<int64_t>(robust_counts_.rejected) + tdoa_recovery_.rejected;
   b.counts.robust_downweighted = static_cast<int64_t>(robust_counts_.downweighted);
-  b.counts.robust_recovered = static_cast<int64_t>(robust_counts_.recovered);
+  b.counts.robust_recovered = static_cast<int64_t>(robust_counts_.recovered) + tdoa_recovery_.widened;
 }
 
 // The freshest TDOA pair into the filter at its update slot (SPEC 3.5, 4).
@@ -105,7 +104,7 @@ void UwbsimEstimator::tdoa(const EstimatorInput& in, EstimatorBooks& b) {
   const PairwisePrior pw_prior =
       pw_.on ? pairwise_prior(pw_, ekf_, mm_tdoa(ekf_.x(), ai.x_m, ai.y_m, aj.x_m, aj.y_m, pr.d_m, p.ekf_sigma_tdoa_m))
              : PairwisePrior{};
-  const bool ok = filter_tdoa(s_, ekf_, pr.anchor_i, pr.anchor_j, pr.d_m, robust_tdoa_, robust_counts_);
+  const bool ok = filter_tdoa(s_, ekf_, pr.anchor_i, pr.anchor_j, pr.d_m, robust_tdoa_, robust_counts_, tdoa_recovery_);
   if (ok) pairwise_applied(pw_, pw_prior);  // sigma <- (I - K H) sigma
   ++(ok ? b.counts.tdoa_applied : b.counts.tdoa_rejected);
   if (b.events)

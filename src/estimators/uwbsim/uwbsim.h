@@ -34,6 +34,7 @@ class UwbsimEstimator final : public AgentEstimator {
   EkfNoise q_;
   RobustState robust_tdoa_, robust_twr_;  // the recovery rule's run of rejections, per stream
   RobustCounts robust_counts_;
+  TdoaRecovery tdoa_recovery_;  // ekf_tdoa_recover_sigma's run and counts (off unless set)
   PairwiseLink pw_;  // cross-covariance factors, when the scheme tracks them (SPEC 5.2)
 };
 
