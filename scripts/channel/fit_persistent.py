@@ -88,19 +88,22 @@ def flight_residuals(d):
     return out, int((~ok).sum())
 
 
-def anchor_offsets(td):
+def pair_medians(td, n=8):
+    """Per ordered pair (idA, idB): its median residual, the row of o_B - o_A over the n anchor offsets, and the
+    weight sqrt(count)."""
     g = td.groupby(["idA", "idB"]).r.agg(["count", "median"]).reset_index()
-    n = 8
-    A = np.zeros((len(g) + 1, n))
-    y = np.zeros(len(g) + 1)
-    w = np.ones(len(g) + 1)
-    for k, (a, b, c, m) in enumerate(g.itertuples(index=False)):
+    A = np.zeros((len(g), n))
+    for k, (a, b) in enumerate(zip(g.idA, g.idB)):
         A[k, int(b)] += 1
         A[k, int(a)] -= 1
-        y[k] = m
-        w[k] = np.sqrt(c)
-    A[-1, :] = 1  # offsets sum to zero (only differences are seen)
-    w[-1] = 100
+    return g, A, g["median"].to_numpy(float), np.sqrt(g["count"].to_numpy(float))
+
+
+def anchor_offsets(td):
+    g, rows, med, wt = pair_medians(td)
+    A = np.vstack([rows, np.ones((1, rows.shape[1]))])  # last row: offsets sum to zero (only differences are seen)
+    y = np.append(med, 0.0)
+    w = np.append(wt, 100.0)
     o, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
     res = y[:-1] - A[:-1] @ o
     return o, float(np.std(o, ddof=1)), float(np.std(res, ddof=1)), len(g)
@@ -112,19 +115,14 @@ def sep_transfer(td, anchors, c0, c1, sep_min, sep_max):
     idA > idB; persistent_errors.h): beta = 1 if the static term transfers, 0 if the flight shows none.
     Returns beta, its 95 % half-width and the number of pairs; None where offsets and term are not separable
     (a TDoA2 ring has as many pairs as anchors)."""
-    g = td.groupby(["idA", "idB"]).r.agg(["count", "median"]).reset_index()
-    n = 8
-    X = np.zeros((len(g), n))
+    g, X, med, w = pair_medians(td)
     b = np.zeros(len(g))
-    for k, (a, bb, _, _) in enumerate(g.itertuples(index=False)):
-        X[k, int(bb)] += 1
-        X[k, int(a)] -= 1
+    for k, (a, bb) in enumerate(zip(g.idA, g.idB)):
         d = anchors.loc[int(bb), ["x_m", "y_m"]].to_numpy() - anchors.loc[int(a), ["x_m", "y_m"]].to_numpy()
         sep = min(max(float(np.hypot(*d)), sep_min), sep_max)
         b[k] = (c0 + c1 * sep) * (1.0 if a < bb else -1.0)
     X = np.column_stack([X[:, 1:], b])  # offsets relative to anchor 0: only differences are seen
-    w = np.sqrt(g["count"].to_numpy(float))
-    Xw, yw = X * w[:, None], g["median"].to_numpy() * w
+    Xw, yw = X * w[:, None], med * w
     coef, _, rank, _ = np.linalg.lstsq(Xw, yw, rcond=None)
     dof = len(g) - X.shape[1]
     if rank < X.shape[1] or dof < 3:

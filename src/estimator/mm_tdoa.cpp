@@ -41,6 +41,12 @@ UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x
   Ekf::Vec u = Ekf::Vec::Zero();
   double q = 0.0;
   if (consider) ekf.consider_terms(anchor_i, anchor_j, u, q);
+  // The prior's predicted variance of the innovation (with the consider terms when told).
+  const auto predicted_s = [&] {
+    double s = (m->H * ekf.P() * m->H.transpose())(0, 0);
+    if (consider) s = s + 2.0 * (m->H * u)(0, 0) + q;
+    return s + m->r;
+  };
   if (recovery && recovery->sigma > 0.0) {
     // Why: a blind stretch with peer ranging leaves P centimetres wide around an estimate metres off; the TDOA
     // then returns at tens of sigmas and, with no gate, each update nudges the state by a P-sized step into
@@ -48,9 +54,7 @@ UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x
     // off). A run of TDOAs beyond what the told errors make (5 sigma: 6e-7 a TDOA) says P is what is wrong; an
     // isolated one is a gross error (the recorded flights have them) and is rejected.
     TdoaRecovery& rc = *recovery;
-    double s0 = (m->H * ekf.P() * m->H.transpose())(0, 0);
-    if (consider) s0 = s0 + 2.0 * (m->H * u)(0, 0) + q;
-    s0 += m->r;
+    const double s0 = predicted_s();
     if (!(s0 > 0.0) || !std::isfinite(m->innovation)) return UpdateOutcome::kRejected;
     if (gate_sigma > 0.0 && m->innovation * m->innovation > gate_sigma * gate_sigma * s0) return UpdateOutcome::kRejected;
     const double beta = tdoa_widen_to(m->innovation, s0, m->H, rc.sigma);
@@ -80,9 +84,7 @@ UpdateOutcome mm_tdoa_update(Ekf& ekf, double ai_x_m, double ai_y_m, double aj_x
     // overshoots (the estimate leaves the room); relinearising about the iterate finds the update's MAP.
     const Ekf::Vec& x0 = ekf.x();
     const Ekf::Mat& P0 = ekf.P();
-    double s0 = (m->H * P0 * m->H.transpose())(0, 0);
-    if (consider) s0 = s0 + 2.0 * (m->H * u)(0, 0) + q;
-    s0 += m->r;
+    const double s0 = predicted_s();
     if (!(s0 > 0.0) || (gate_sigma > 0.0 && m->innovation * m->innovation > gate_sigma * gate_sigma * s0))
       return UpdateOutcome::kRejected;
     Ekf::Vec xi = x0;
