@@ -39,7 +39,7 @@ help:
 	@echo "make firmware-image  build the real cf2.bin against the crazyflie-firmware fixture, check its size"
 	@echo "make firmware-stack  worst-case stack of our tasks and interrupt handlers in that image (margin >= 25 %)"
 	@echo "make bench      engine speed benchmark (scripts/bench.sh)"
-	@echo "make channel-fit     refit the UWB channel and the persistent errors to the shared data (conf/channel/util.xml, conf/errors/measured.xml, docs/channel/)"
+	@echo "make channel-fit     refit the UWB channel and the persistent errors to the shared data (conf/channel/util.xml, conf/errors/measured.xml, conf/errors/calibration/, docs/channel/)"
 
 # Configured without the tests (a quicker configure; `make test` turns them on) and with the
 # core in unity batches (CMakeLists.txt, UWBSIM_UNITY): what a fresh clone's `make run` builds.

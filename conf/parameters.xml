@@ -238,6 +238,8 @@
   <err_anchor_survey_sigma_m>0</err_anchor_survey_sigma_m>
   <!-- each anchor's TDOA clock/synchronisation offset, drawn once per run: d_ij carries o_j - o_i [m] (0 .. 100) -->
   <err_tdoa_anchor_offset_sigma_m>0</err_tdoa_anchor_offset_sigma_m>
+  <!-- a constellation's TDOA calibration (kind,a,b,offset_m rows written by scripts/channel/fit_persistent.py): each anchor's offset as measured instead of drawn from err_tdoa_anchor_offset_sigma_m, and optional per ordered pair constants added to d_ab; a, b index the anchors preference (a flight: anchors.csv's rows); empty = off; relative: to the preferences file's folder (--set: to the working directory) -->
+  <err_tdoa_calibration_file></err_tdoa_calibration_file>
   <!-- per agent-anchor link a bias field of the tag position (stationary, drawn once per run) with this spread [m] (0 .. 100) -->
   <err_link_bias_sigma_m>0</err_link_bias_sigma_m>
   <!-- correlation length L of the link bias field: correlation exp(-(h/L)^2) at distance h [m] (0.001 .. 1e+06) -->

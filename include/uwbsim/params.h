@@ -137,6 +137,7 @@ struct Params {
   std::string errors = "off";                 // off|measured: the preset conf/errors/<name>.xml, applied when set
   double err_anchor_survey_sigma_m = 0;       // each anchor's survey error per axis, once per run
   double err_tdoa_anchor_offset_sigma_m = 0;  // each anchor's TDOA clock/sync offset (metres), once per run
+  std::string err_tdoa_calibration_file;      // a constellation's measured offsets (and pair constants) instead; "" = drawn
   double err_link_bias_sigma_m = 0;           // per agent-anchor link: a smooth bias field of the tag position
   double err_link_bias_corr_m = 0.5;          // its correlation length
   double err_tdoa_sep_bias_m = 0;             // geometry: the pair's LOS TDOA bias c0 + c1 sep (sep = |a_i - a_j|,

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Fits the errors that persist (issue 20, SPEC 3.7) to the shared data and writes the preset.
 
-  fit_persistent.py [--static TAR] [--flights TAR] [--out-dir DIR]
+  fit_persistent.py [--static TAR] [--flights TAR] [--out-dir DIR] [--calibration-only]
 
 Data (../shared/data, README there; cite them where the results are used):
   * UTIL static dataset (W. Zhao, A. Goudar, X. Qiao, A. P. Schoellig, "UTIL: An
@@ -19,6 +19,11 @@ Data (../shared/data, README there; cite them where the results are used):
 
 Writes (into DIR, default the tree):
   conf/errors/measured.xml        the preset (fitted values + what the filter is told)
+  conf/errors/calibration/<flight>.csv, <flight>_pairs.csv
+                                  each flight's constellation calibration for its twin (err_tdoa_calibration_file):
+                                  the per-anchor offsets fitted to that flight's pair medians, and with _pairs also
+                                  each ordered pair's residual median (in-sample: docs/real_flights.md);
+                                  --calibration-only writes these alone (needs only the flights tarball)
   docs/channel/persistent_report.md, docs/channel/lopo.csv, docs/channel/placements.csv
 Deterministic: no random draws except a fixed-seed subsample for the variogram; rounded output.
 """
@@ -130,6 +135,44 @@ def sep_transfer(td, anchors, c0, c1, sep_min, sep_max):
     res = yw - Xw @ coef
     cov = (res @ res / dof) * np.linalg.inv(Xw.T @ Xw)
     return float(coef[-1]), float(stats.t.ppf(0.975, dof) * np.sqrt(cov[-1, -1])), len(g)
+
+
+CALIBRATION_FLIGHTS = ("const3-tdoa2-obs-log1", "0426-traj15")
+
+
+def write_calibration(out_dir, fd, flight):
+    """The constellation's TDOA calibration from one flight, for its twin (err_tdoa_calibration_file,
+    src/errors/persistent_errors.h): the per-anchor offsets of anchor_offsets() over all the flight's pairs, and
+    (<flight>_pairs.csv) each ordered pair's median residual left after them. Both are fitted on the very flight
+    the twin is compared with: an in-sample calibration. Anchors by their row in anchors.csv. Returns a summary."""
+    d = os.path.join(fd, flight)
+    ids = pd.read_csv(os.path.join(d, "anchors.csv")).id.astype(int).tolist()
+    if ids != list(range(len(ids))):  # pair_medians() indexes offsets by id
+        raise SystemExit(f"fit_persistent: {d}/anchors.csv: ids {ids} are not 0..n-1 in row order")
+    td, _ = flight_residuals(d)
+    g, rows, med, _ = pair_medians(td, len(ids))
+    o, o_sd, res_sd, n_pairs = anchor_offsets(td)
+    rank = int(np.linalg.matrix_rank(rows))
+    res = med - rows @ o
+    ring = n_pairs == len(ids)  # TDoA2: consecutive pairs only, one closure left (sum of medians around the ring)
+    why = (f"{n_pairs} ordered pairs on a ring of {len(ids)} anchors: offsets and pair biases are not separable; the offsets "
+           f"({rank} free differences) reproduce every pair median except the ring's closure" if ring else
+           f"{n_pairs} ordered pairs over {len(ids)} anchors: {rank} free offset differences, {n_pairs - rank} residual dof")
+    head = [f"# TDOA calibration of the constellation of {flight} (UTIL, Zhao et al., IJRR 2024), written by",
+            "# scripts/channel/fit_persistent.py: per-anchor offsets (m, d_ab carries o_b - o_a, sum 0) fitted by weighted least",
+            f"# squares to the flight's pair medians against Vicon (airborne, possible values). {why}.",
+            "# Fitted on the very flight its twin is compared with (in-sample, docs/real_flights.md). Anchors: anchors.csv rows."]
+    body = ["kind,a,b,offset_m"] + [f"anchor,{j},,{v:.5f}" for j, v in enumerate(o)]
+    pairs = [f"pair,{int(a)},{int(b)},{r:.5f}" for a, b, r in zip(g.idA, g.idB, res)]
+    out = os.path.join(out_dir, "conf", "errors", "calibration")
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, f"{flight}.csv"), "w") as f:
+        f.write("\n".join(head + [f"# numbers fitted on the flight: {rank} (the offsets' free differences)"] + body) + "\n")
+    with open(os.path.join(out, f"{flight}_pairs.csv"), "w") as f:
+        f.write("\n".join(head + [f"# with each ordered pair's residual median after the offsets: numbers fitted on the flight: "
+                                   f"{n_pairs} (every pair median)"] + body + pairs) + "\n")
+    return {"flight": flight, "pairs": n_pairs, "rank": rank, "offsets": o, "offset_sd": o_sd, "residual_sd": res_sd,
+            "ring_closure_m": float(np.sum(med)) if ring else None}
 
 
 def variogram(td, edges=(0, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)):
@@ -357,7 +400,20 @@ def main():
     ap.add_argument("--static", default=os.path.join(DATA, "util-static-dataset.tar.xz"))
     ap.add_argument("--flights", default=os.path.join(DATA, "util-flights.tar.xz"))
     ap.add_argument("--out-dir", default=REPO)
+    ap.add_argument("--calibration-only", action="store_true",
+                    help="write only conf/errors/calibration/ (the flights' constellation calibrations)")
     a = ap.parse_args()
+    if a.calibration_only:
+        if not os.path.isfile(a.flights):
+            print(f"fit_persistent: {a.flights}: no such file (expected the shared data tarball)", file=sys.stderr)
+            return 2
+        with tempfile.TemporaryDirectory(prefix="uwbsim-calib-") as tmp:
+            unpack(a.flights, tmp)
+            for fl in CALIBRATION_FLIGHTS:
+                c = write_calibration(a.out_dir, os.path.join(tmp, "util-flights"), fl)
+                print(f"{fl}: {c['pairs']} pairs, {c['rank']} free offsets, offsets sd {c['offset_sd']:.4f} m, residual sd "
+                      f"{c['residual_sd']:.4f} m" + ("" if c["ring_closure_m"] is None else f", ring closure {c['ring_closure_m']:+.4f} m"))
+        return 0
     for f in (a.static, a.flights):
         if not os.path.isfile(f):
             print(f"fit_persistent: {f}: no such file (expected the shared data tarball)", file=sys.stderr)
@@ -379,6 +435,8 @@ def main():
         imu3 = imu_errors(os.path.join(fd, "0426-traj15"))
         flow = flow_errors(os.path.join(fd, "const3-tdoa2-obs-log1"))
         twr = miluv_delays(os.path.join(fd, "miluv-rangedev-20240203"))
+        for fl in CALIBRATION_FLIGHTS:  # the twins' constellation calibrations (a separate output)
+            write_calibration(a.out_dir, fd, fl)
 
     # LOS geometry: the feature set with the smallest leave-one-placement-out error.
     los_choice = {}

@@ -3,7 +3,7 @@
 digital twin simulated (--twin) over many seeds, the same estimator and preferences on both sides.
 
   reality_gap.py --data DIR/util-flights --out OUTDIR [--seeds 100] [--jobs 2] [--conf conf/real_flights.xml]
-                 [--set key=value ...] [--label NAME]
+                 [--set key=value ...] [--label NAME] [--calibration PATTERN]
 
 Writes OUTDIR/gap_<label>.json (every figure of the tables), OUTDIR/gap_<label>.md (the tables) and the
 figure OUTDIR/gap_<label>.png: per flight the residual CDF of the real flight vs the twin for each anchor
@@ -15,6 +15,10 @@ computed from each summary's 1..99 % quantiles (exact to the 1 % grid). The KS's
 flight's place (its KS against the other seeds pooled), the median over pairs per seed, so the real value
 reads against what a flight drawn from the twin's own model would score. Estimator: RMSE, 95th percentile
 of |e|, NEES for the real replay and the twin (median and 95 % interval over seeds).
+--calibration PATTERN: per flight --set err_tdoa_calibration_file=PATTERN with {flight} replaced by the flight's
+folder name (e.g. conf/errors/calibration/{flight}.csv, written by scripts/channel/fit_persistent.py), on both sides
+(the replay ignores it; the twin takes the constellation's fitted anchor offsets instead of drawing them). Those
+offsets are fitted on the very flight: an in-sample comparison (docs/real_flights.md).
 Data: UTIL (Zhao, Goudar, Qiao, Schoellig, IJRR 2024). Bad input exits 2.
 """
 import argparse
@@ -75,20 +79,28 @@ def main():
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--label", default="off")
     ap.add_argument("--binary", default="./swarmulator")
+    ap.add_argument("--calibration", default="", help="per-flight err_tdoa_calibration_file, {flight} = the folder name")
     a = ap.parse_args()
     if a.seeds < 1:
         print("reality_gap: --seeds must be >= 1", file=sys.stderr)
+        sys.exit(2)
+    if a.calibration and "{flight}" not in a.calibration:
+        print(f"reality_gap: --calibration {a.calibration}: no {{flight}} in the pattern (one file per constellation)", file=sys.stderr)
         sys.exit(2)
     for f in FLIGHTS:
         if not os.path.isdir(os.path.join(a.data, f)):
             print(f"reality_gap: {a.data}/{f}: not a flight folder (unpack util-flights.tar.xz)", file=sys.stderr)
             sys.exit(2)
+        if a.calibration and not os.path.isfile(a.calibration.replace("{flight}", f)):
+            print(f"reality_gap: --calibration: {a.calibration.replace('{flight}', f)}: no such file", file=sys.stderr)
+            sys.exit(2)
     os.makedirs(a.out, exist_ok=True)
     sets = [x for s in a.set for x in ("--set", s)]
-    result = {"label": a.label, "sets": a.set, "conf": a.conf, "seeds": a.seeds, "flights": {}}
+    result = {"label": a.label, "sets": a.set, "conf": a.conf, "seeds": a.seeds, "calibration": a.calibration, "flights": {}}
     for name, extra in FLIGHTS.items():
         d = os.path.join(a.data, name)
-        base = ["--conf", a.conf] + extra + sets
+        cal = ["--set", "err_tdoa_calibration_file=" + a.calibration.replace("{flight}", name)] if a.calibration else []
+        base = ["--conf", a.conf] + extra + sets + cal
         real = run(a.binary, base + ["--real-flight", d])
         with ThreadPoolExecutor(a.jobs) as ex:
             twins = list(ex.map(lambda s: run(a.binary, base + ["--twin", d, "--seed", str(s)]), range(1, a.seeds + 1)))
@@ -132,7 +144,8 @@ def main():
         }
     with open(os.path.join(a.out, f"gap_{a.label}.json"), "w") as f:
         json.dump(result, f, indent=1)
-    lines = [f"Reality gap, preferences `{a.conf}` {' '.join('--set ' + s for s in a.set)}, twin over {a.seeds} seeds.", ""]
+    lines = [f"Reality gap, preferences `{a.conf}` {' '.join('--set ' + s for s in a.set)}, twin over {a.seeds} seeds" +
+             (f", calibration `{a.calibration}` (fitted on the flight: in-sample)." if a.calibration else "."), ""]
     lines.append("| flight | real RMSE [m] | twin RMSE mean [95 % CI] | twin/real | real p95 ‖e‖ | twin p95 ‖e‖ (median) | real NEES | twin NEES | median pair KS "
                  "| one twin seed in the real one's place: median pair KS, median [95 % range] over seeds | seeds at or above the real |")
     lines.append("|---|---|---|---|---|---|---|---|---|---|---|")

@@ -390,6 +390,8 @@ std::vector<Entry> make_table() {
        "each anchor's survey error per axis, drawn once per run: the radios are there, the filter knows the preferences' position");
   real("err_tdoa_anchor_offset_sigma_m", &Params::err_tdoa_anchor_offset_sigma_m, "m", 0, 100,
        "each anchor's TDOA clock/synchronisation offset, drawn once per run: d_ij carries o_j - o_i");
+  path("err_tdoa_calibration_file", &Params::err_tdoa_calibration_file,
+       "a constellation's TDOA calibration (kind,a,b,offset_m rows written by scripts/channel/fit_persistent.py): each anchor's offset as measured instead of drawn from err_tdoa_anchor_offset_sigma_m, and optional per ordered pair constants added to d_ab; a, b index the anchors preference (a flight: anchors.csv's rows); empty = off; relative: to the preferences file's folder (--set: to the working directory)");
   real("err_link_bias_sigma_m", &Params::err_link_bias_sigma_m, "m", 0, 100,
        "per agent-anchor link a bias field of the tag position (stationary, drawn once per run) with this spread");
   real("err_link_bias_corr_m", &Params::err_link_bias_corr_m, "m", 0.001, 1e6,

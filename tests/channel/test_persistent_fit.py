@@ -79,6 +79,37 @@ class Presets(unittest.TestCase):
                 with open(os.path.join(tmp, "conf", "errors", name), "rb") as a, \
                         open(os.path.join(REPO, "conf", "errors", name), "rb") as b:
                     self.assertEqual(a.read(), b.read(), f"conf/errors/{name} differs from what the fit writes")
+            self.assert_calibrations(tmp)
+
+    def assert_calibrations(self, tmp):
+        for flight in ("const3-tdoa2-obs-log1", "0426-traj15"):
+            for suffix in ("", "_pairs"):
+                name = os.path.join("conf", "errors", "calibration", flight + suffix + ".csv")
+                with open(os.path.join(tmp, name), "rb") as a, open(os.path.join(REPO, name), "rb") as b:
+                    self.assertEqual(a.read(), b.read(), f"{name} differs from what the fit writes")
+
+    @unittest.skipUnless(os.path.isfile(FLIGHTS), "the shared flights are not beside the tree")
+    def test_calibration_only_writes_the_committed_calibrations(self):
+        """--calibration-only: the twins' constellation calibrations alone, from the flights alone."""
+        with tempfile.TemporaryDirectory() as tmp:
+            p = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "channel", "fit_persistent.py"),
+                                "--out-dir", tmp, "--calibration-only"], capture_output=True, text=True)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            self.assertEqual(sorted(os.listdir(os.path.join(tmp, "conf", "errors"))), ["calibration"])
+            self.assert_calibrations(tmp)
+
+    def test_committed_calibrations_are_what_the_twin_reads(self):
+        """Header, every anchor once with offsets summing to 0; _pairs adds each ordered pair the flight has."""
+        for flight, n_pairs in (("const3-tdoa2-obs-log1", 8), ("0426-traj15", 56)):
+            for suffix in ("", "_pairs"):
+                with open(os.path.join(REPO, "conf", "errors", "calibration", flight + suffix + ".csv")) as f:
+                    rows = [r for r in f.read().splitlines() if r and not r.startswith("#")]
+                self.assertEqual(rows[0], "kind,a,b,offset_m")
+                anchors = [r.split(",") for r in rows[1:] if r.startswith("anchor,")]
+                pairs = [r for r in rows[1:] if r.startswith("pair,")]
+                self.assertEqual([int(a[1]) for a in anchors], list(range(8)))
+                self.assertAlmostEqual(sum(float(a[3]) for a in anchors), 0.0, delta=1e-4)
+                self.assertEqual(len(pairs), n_pairs if suffix else 0)
 
 
 class SepTransfer(unittest.TestCase):

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <string>
 
 #include "errors/persistent_errors.h"
@@ -174,6 +175,116 @@ TEST(PersistentErrors, PlacementLawKeepsOneBiasPerLinkAndObstacle) {
   // The same link and obstacle keep their bias for a given run; another seed draws another.
   Rng r1(1, 0, Purpose::kChannelTdoa), r2(1, 0, Purpose::kChannelTdoa);
   EXPECT_EQ(ch.tdoa_error_placement_m(tag, ai, aj, 5, 0, 1, r1), ch.tdoa_error_placement_m(tag, ai, aj, 5, 0, 1, r2));
+}
+
+}  // namespace
+}  // namespace uwbsim
+
+// err_tdoa_calibration_file (docs/real_flights.md, "The twin with its constellation's calibration"): a
+// constellation's measured anchor offsets replace the draws, ordered pair constants add to d_ab, every
+// other persistent term stays drawn per seed, and a bad file exits 2 naming file:line.
+namespace uwbsim {
+namespace {
+
+std::string write_calibration(const std::string& name, const std::string& body) {
+  const std::string d = test::temp_dir("calib_" + name);
+  std::ofstream(d + "/c.csv") << body;
+  return d + "/c.csv";
+}
+
+const char* const kCalib8 =
+    "# a comment\nkind,a,b,offset_m\nanchor,0,,0.10\nanchor,1,,-0.05\nanchor,2,,0\nanchor,3,,0.02\n"
+    "anchor,4,,0\nanchor,5,,0\nanchor,6,,0\nanchor,7,,-0.07\npair,0,1,0.03\npair,1,0,-0.01\n";
+
+TEST(PersistentErrors, CalibrationFileSetsTheOffsetsAndOrderedPairConstants) {
+  const std::string f = write_calibration("ok", kCalib8);
+  // The offsets' spread is set too: the file wins over the draw, for every seed.
+  auto s = test::scenario({"err_tdoa_anchor_offset_sigma_m=0.3", "err_tdoa_calibration_file=" + f, "seed=5"});
+  ASSERT_NE(s->errors, nullptr);
+  const errors::ErrorModel& e = *s->errors;
+  EXPECT_EQ(e.anchor_offset_m(0), 0.10);
+  EXPECT_EQ(e.anchor_offset_m(1), -0.05);
+  EXPECT_EQ(e.anchor_offset_m(7), -0.07);
+  const std::vector<errors::LinkField> none;
+  // d_01 carries o_1 - o_0 + c_01, d_10 carries o_0 - o_1 + c_10 (ordered, not antisymmetrised); unlisted pairs 0.
+  EXPECT_NEAR(errors::tdoa_persistent_m(e, none, 0, 1, 0, 0), -0.05 - 0.10 + 0.03, 1e-12);
+  EXPECT_NEAR(errors::tdoa_persistent_m(e, none, 1, 0, 0, 0), 0.10 + 0.05 - 0.01, 1e-12);
+  EXPECT_NEAR(errors::tdoa_persistent_m(e, none, 3, 7, 0, 0), -0.07 - 0.02, 1e-12);
+  auto s2 = test::scenario({"err_tdoa_anchor_offset_sigma_m=0.3", "err_tdoa_calibration_file=" + f, "seed=6"});
+  for (int j = 0; j < 8; ++j) EXPECT_EQ(s2->errors->anchor_offset_m(j), e.anchor_offset_m(j));
+  // Alone it is an error model (errors otherwise off); the other terms keep their own draws.
+  EXPECT_NE(test::scenario({"err_tdoa_calibration_file=" + f})->errors, nullptr);
+  auto with = test::scenario({"err_anchor_survey_sigma_m=0.05", "err_tdoa_calibration_file=" + f, "seed=5"});
+  auto without = test::scenario({"err_anchor_survey_sigma_m=0.05", "seed=5"});
+  EXPECT_EQ(with->errors->true_anchor(2).x_m, without->errors->true_anchor(2).x_m);
+  EXPECT_NE(with->errors->true_anchor(2).x_m, s->prefs.anchors[2].x_m);
+  // Through the receiver (as in AnchorOffsetsAndPairBiasEnterTheTdoaDifference): anchor 0, then anchor 1.
+  auto r = test::scenario({"sigma_tdoa_m=0", "err_tdoa_calibration_file=" + f});
+  TdoaReceiver rx(*r, 0);
+  rx.receive(*r, {0, 0}, 8.0, 0.5, 0);
+  rx.receive(*r, {1, 1}, 8.0, 0.5, 1);
+  TdoaPair pr;
+  ASSERT_TRUE(rx.take(*r, pr));
+  const Point2 a0 = r->prefs.anchors[0], a1 = r->prefs.anchors[1];
+  const double truth = std::hypot(8.0 - a1.x_m, 0.5 - a1.y_m) - std::hypot(8.0 - a0.x_m, 0.5 - a0.y_m);
+  EXPECT_NEAR(pr.d_m - truth, -0.05 - 0.10 + 0.03, 1e-9);
+}
+
+TEST(PersistentErrors, CalibrationRunIsDeterministicAndDefaultKeepsItsBits) {
+  const std::string f = write_calibration("det", kCalib8);
+  Params p = test::params({"duration_s=10", "err_link_bias_sigma_m=0.1", "err_tdoa_calibration_file=" + f});
+  const RunResult a = test::run(p), b = test::run(p);
+  EXPECT_EQ(a.trace_hash, b.trace_hash);
+  Params q = test::params({"duration_s=10", "err_link_bias_sigma_m=0.1"});
+  EXPECT_NE(a.trace_hash, test::run(q).trace_hash);
+  // An empty name is the default: no model, the same bits as never setting it.
+  EXPECT_EQ(test::scenario({"err_tdoa_calibration_file="})->errors, nullptr);
+  EXPECT_EQ(test::run(test::params({"duration_s=10", "err_tdoa_calibration_file="})).trace_hash,
+            test::run(test::params({"duration_s=10"})).trace_hash);
+}
+
+TEST(PersistentErrors, BadCalibrationFileThrowsNamingFileAndLine) {
+  const std::string head = "kind,a,b,offset_m\n";
+  std::string anchors;
+  for (int j = 0; j < 8; ++j) anchors += "anchor," + std::to_string(j) + ",,0.01\n";
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"", "no header"},
+      {"kind,a,offset_m\n" + anchors, ":1: "},
+      {head + "anchor,0,,x\n", ":2: "},
+      {head + "anchor,0,,nan\n", ":2: "},
+      {head + "anchor,0,,101\n", ":2: "},
+      {head + "anchor,8,,0.1\n", ":2: "},
+      {head + "anchor,-1,,0.1\n", ":2: "},
+      {head + "anchor,0x1,,0.1\n", ":2: "},
+      {head + "anchor,0,1,0.1\n", ":2: "},
+      {head + "anchor,0,,0.1\nanchor,0,,0.2\n", ":3: "},
+      {head + "anchor,0,,0.1,5\n", ":2: "},
+      {head + anchors + "pair,2,2,0.1\n", ":10: "},
+      {head + anchors + "pair,2,3,0.1\npair,2,3,0.1\n", ":11: "},
+      {head + anchors + "pair,2,,0.1\n", ":10: "},
+      {head + anchors + "link,2,3,0.1\n", ":10: "},
+      {head + "anchor,0,,0.1\n", "anchor 1 has no offset"},
+  };
+  for (const auto& [body, where] : bad) {
+    const std::string f = write_calibration("bad", body);
+    try {
+      test::scenario({"err_tdoa_calibration_file=" + f});
+      ADD_FAILURE() << "accepted:\n" << body;
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(f), std::string::npos) << m;
+      EXPECT_NE(m.find(where), std::string::npos) << where << " in " << m;
+      EXPECT_NE(m.find("err_tdoa_calibration_file"), std::string::npos) << m;
+    }
+  }
+  EXPECT_THROW(test::scenario({"err_tdoa_calibration_file=/no/such/calibration.csv"}), InputError);
+  // The program: exit 2 with file:line, nothing written.
+  const std::string d = test::temp_dir("calib_cli");
+  std::ofstream(d + "/c.csv") << head << "anchor,0,,oops\n";
+  const test::Proc r = test::run_binary("--quiet --set duration_s=1 --set err_tdoa_calibration_file=" + d + "/c.csv --summary " + d + "/s.json");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find(d + "/c.csv:2: "), std::string::npos) << r.out;
+  EXPECT_TRUE(test::slurp(d + "/s.json").empty());
 }
 
 }  // namespace

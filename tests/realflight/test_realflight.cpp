@@ -184,6 +184,50 @@ TEST(RealFlight, TwinTrajectoryIsTheTruthPath) {
             r.rmse_m);
 }
 
+TEST(RealFlight, TwinTakesTheConstellationsCalibrationInPlaceOfTheDraws) {
+  // err_tdoa_calibration_file (docs/real_flights.md): every twin TDOA of pair (A, B) carries o_B - o_A + c_AB of
+  // the file, the same for every seed, whatever err_tdoa_anchor_offset_sigma_m says; anchors by anchors.csv row.
+  const std::string d = write_flight("rf_twin_cal");
+  const realflight::Flight f = realflight::load_flight(d);
+  const double o[8] = {0.11, -0.04, 0.02, 0.0, -0.09, 0.05, 0.01, -0.06};
+  std::string body = "kind,a,b,offset_m\n";
+  for (int j = 0; j < 8; ++j) body += "anchor," + std::to_string(j) + ",," + std::to_string(o[j]) + "\n";
+  body += "pair,0,1,0.03\npair,1,0,-0.02\n";
+  std::ofstream(d + "/cal.csv") << body;
+  std::string anchors = "anchors=";  // the flight's anchors are the scenario's, as --twin sets them
+  for (const realflight::Anchor& an : f.anchors)
+    anchors += (anchors.size() > 8 ? "; " : "") + std::to_string(an.p_m.x) + "," + std::to_string(an.p_m.y);
+  auto twin = [&](const std::string& seed, bool cal) {
+    const auto s = filter_scenario({anchors, "sigma_tdoa_m=0", "err_tdoa_anchor_offset_sigma_m=0.3", "seed=" + seed,
+                                    cal ? "err_tdoa_calibration_file=" + d + "/cal.csv" : "err_tdoa_calibration_file="});
+    return realflight::twin_inputs(*s, f, realflight::build_settings(s->prefs), "test");
+  };
+  const realflight::Inputs a = twin("3", true), b = twin("4", true), c = twin("3", false);
+  ASSERT_GT(a.tdoa.size(), 1000u);
+  ASSERT_EQ(a.tdoa.size(), b.tdoa.size());
+  int n01 = 0, n10 = 0;
+  bool drawn_differ = false;
+  for (size_t k = 0; k < a.tdoa.size(); ++k) {
+    const realflight::TdoaInput& t = a.tdoa[k];
+    const double c_ab = t.a == 0 && t.b == 1 ? 0.03 : t.a == 1 && t.b == 0 ? -0.02 : 0.0;
+    n01 += t.a == 0 && t.b == 1;
+    n10 += t.a == 1 && t.b == 0;
+    EXPECT_NEAR(t.truth_residual_m, o[t.b] - o[t.a] + c_ab, 1e-9) << t.a << "-" << t.b;
+    EXPECT_EQ(t.d_m, b.tdoa[k].d_m);  // the same for another seed
+    drawn_differ = drawn_differ || std::fabs(c.tdoa[k].truth_residual_m - t.truth_residual_m) > 1e-6;
+  }
+  EXPECT_GT(n01 + n10, 0);  // the flight has pair 0-1 in one order or the other
+  EXPECT_TRUE(drawn_differ);  // without the file the offsets are drawn (sigma 0.3 m)
+  // A bad file: the program exits 2 naming it, and writes no summary.
+  std::ofstream(d + "/bad.csv") << "kind,a,b,offset_m\nanchor,0,,0.1\n";
+  const test::Proc r = test::run_binary("--twin '" + d + "' --seed 1 --set err_tdoa_calibration_file=" + d +
+                                        "/bad.csv --summary '" + d + "/s.json' --quiet");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find(d + "/bad.csv"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("anchor 1 has no offset"), std::string::npos) << r.out;
+  EXPECT_TRUE(test::slurp(d + "/s.json").empty());
+}
+
 void replace_line(const std::string& path, int line, const std::string& text) {
   std::ifstream in(path);
   std::string all, l;

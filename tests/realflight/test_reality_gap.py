@@ -3,6 +3,7 @@ matches the exact one of two normals, and its null (self_ks) is near 0 for white
 expected value when each seed carries a persistent offset."""
 import os
 import sys
+import tempfile
 import unittest
 
 import numpy as np
@@ -46,6 +47,36 @@ class SelfKs(unittest.TestCase):
             draws.append(np.max(np.abs(stats.norm.cdf(x, o, 0.1) - stats.norm.cdf(x, 0, np.sqrt(0.02)))))
         self.assertAlmostEqual(np.median(null), np.median(draws), delta=0.03)
         self.assertGreater(np.median(null), 0.1)
+
+
+class Calibration(unittest.TestCase):
+    """--calibration PATTERN: one file per flight ({flight} in the pattern), each checked before any run."""
+
+    def run_gap(self, data, pattern):
+        import subprocess
+        with tempfile.TemporaryDirectory() as out:
+            return subprocess.run([sys.executable, os.path.join(REPO, "scripts", "realflight", "reality_gap.py"), "--data", data,
+                                   "--out", out, "--seeds", "1", "--calibration", pattern, "--binary", "/no/such/binary"],
+                                  capture_output=True, text=True)
+
+    def test_a_pattern_without_the_flight_exits_2(self):
+        with tempfile.TemporaryDirectory() as data:
+            p = self.run_gap(data, "conf/errors/calibration/one.csv")
+            self.assertEqual(p.returncode, 2, p.stderr)
+            self.assertIn("{flight}", p.stderr)
+
+    def test_a_missing_calibration_exits_2_naming_it(self):
+        with tempfile.TemporaryDirectory() as data:
+            for f in rg.FLIGHTS:
+                os.makedirs(os.path.join(data, f))
+            p = self.run_gap(data, os.path.join(data, "{flight}.csv"))
+            self.assertEqual(p.returncode, 2, p.stderr)
+            self.assertIn(os.path.join(data, "const3-tdoa2-obs-log1.csv"), p.stderr)
+
+    def test_the_committed_calibrations_exist_for_both_flights(self):
+        for f in rg.FLIGHTS:
+            for suffix in ("", "_pairs"):
+                self.assertTrue(os.path.isfile(os.path.join(REPO, "conf", "errors", "calibration", f + suffix + ".csv")), f)
 
 
 if __name__ == "__main__":
