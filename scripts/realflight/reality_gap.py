@@ -17,7 +17,7 @@ reads against what a flight drawn from the twin's own model would score. Estimat
 of |e|, NEES for the real replay and the twin (median and 95 % interval over seeds).
 --calibration PATTERN: per flight --set err_tdoa_calibration_file=PATTERN with {flight} replaced by the flight's
 folder name (e.g. conf/errors/calibration/{flight}.csv, written by scripts/channel/fit_persistent.py), on both sides
-(the replay ignores it; the twin takes the constellation's fitted anchor offsets instead of drawing them). Those
+(the replay only validates it; the twin takes the constellation's fitted anchor offsets instead of drawing them). Those
 offsets are fitted on the very flight: an in-sample comparison (docs/real_flights.md).
 Data: UTIL (Zhao, Goudar, Qiao, Schoellig, IJRR 2024). Bad input exits 2.
 """

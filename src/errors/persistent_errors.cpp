@@ -60,6 +60,7 @@ std::vector<std::string> split_csv(const std::string& line) {
 TdoaCalibration load_tdoa_calibration(const std::string& path, size_t n) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, kCalKey, "cannot open the TDOA calibration file", "a readable file of kind,a,b,offset_m rows");
+  if (n == 0) throw InputError(path, kCalKey, "the anchors preference is empty", "anchors for the calibration's offsets");
   TdoaCalibration cal;
   cal.offset_m.assign(n, 0.0);
   cal.pair_m.assign(n * n, 0.0);
