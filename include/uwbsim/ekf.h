@@ -25,9 +25,8 @@ struct ConsiderModel {
   double field_var_m2 = 0;       // sigma_f^2 of one link's field
   double field_corr_m = 1;       // its exponential correlation length in distance travelled
   double offset_var_m2 = 0;      // sigma_o^2 of one anchor's offset
-  static constexpr int kMaxAnchors = 16;
   /// What the preferences tell (ekf_link_bias_sigma_m, ekf_link_bias_corr_m, ekf_anchor_offset_sigma_m) for
-  /// `anchors` static anchors: off unless one of the two spreads is set (or beyond kMaxAnchors).
+  /// `anchors` static anchors: off unless one of the two spreads is set.
   static ConsiderModel from(const Params& p, int anchors);
 };
 
@@ -41,7 +40,8 @@ class Ekf {
   using Mat = Eigen::Matrix<double, kN, kN>;
   using Row = Eigen::Matrix<double, 1, kN>;
 
-  using ConsiderCov = Eigen::Matrix<double, kN, Eigen::Dynamic, 0, kN, 2 * ConsiderModel::kMaxAnchors>;
+  // Sized at run time (2 columns per anchor, none when off): an agent without consider states carries no storage.
+  using ConsiderCov = Eigen::Matrix<double, kN, Eigen::Dynamic>;
 
   /// Starts at position/velocity (x, y, vx, vy) with zero bias and diagonal covariance.
   void init(double x_m, double y_m, double vx_mps, double vy_mps, double sigma_pos_m, double sigma_vel_mps,
@@ -51,7 +51,7 @@ class Ekf {
   /// Scalar update z = h(x) + v, v ~ N(0, r): `innovation` = z - h(x), `h_pos` = dh/d(px, py).
   /// Rejected (state untouched) when gate_sigma > 0 and innovation^2 > gate^2 * S.
   UpdateOutcome update_position_scalar(double innovation, double hx, double hy, double r_m2, double gate_sigma);
-  /// Turns on the consider states of `m` (m.anchors <= kMaxAnchors), uncorrelated with the state; anchors = 0: off.
+  /// Turns on the consider states of `m`, uncorrelated with the state; anchors = 0: off.
   void set_consider(const ConsiderModel& m);
   bool considers() const { return cm_.anchors > 0; }
   const ConsiderModel& consider_model() const { return cm_; }

@@ -551,11 +551,6 @@ void validate_params(const Params& p, const std::string& where) {
   divides("ekf_hz", p.ekf_hz, p.sim_hz, "sim_hz");
   divides("tdoa_update_hz", p.tdoa_update_hz, p.sim_hz, "sim_hz");
   divides("log_hz", p.log_hz, p.ekf_hz, "ekf_hz");
-  if ((p.ekf_link_bias_sigma_m > 0 || p.ekf_anchor_offset_sigma_m > 0) && p.anchors.size() > 16)
-    throw InputError(p.where_of("ekf_link_bias_sigma_m", where), "ekf_link_bias_sigma_m",
-                     "the told TDOA biases (a consider state per anchor) take at most 16 static anchors, not " +
-                         std::to_string(p.anchors.size()),
-                     "0 (and ekf_anchor_offset_sigma_m 0) with more anchors");
   // The consider states enter the plain TDOA update only (mm_tdoa_update); a robust mode's update would
   // run without them and the told biases would be silently unused.
   if ((p.ekf_link_bias_sigma_m > 0 || p.ekf_anchor_offset_sigma_m > 0) && p.robust != "off") {

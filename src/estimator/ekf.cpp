@@ -114,7 +114,7 @@ UpdateOutcome Ekf::update(double innovation, const Row& H, double r, double gate
 
 ConsiderModel ConsiderModel::from(const Params& p, int anchors) {
   ConsiderModel m;
-  if ((p.ekf_link_bias_sigma_m <= 0 && p.ekf_anchor_offset_sigma_m <= 0) || anchors <= 0 || anchors > kMaxAnchors) return m;
+  if ((p.ekf_link_bias_sigma_m <= 0 && p.ekf_anchor_offset_sigma_m <= 0) || anchors <= 0) return m;
   m.anchors = anchors;
   m.field_var_m2 = p.ekf_link_bias_sigma_m * p.ekf_link_bias_sigma_m;
   m.field_corr_m = p.ekf_link_bias_corr_m;
@@ -123,7 +123,7 @@ ConsiderModel ConsiderModel::from(const Params& p, int anchors) {
 }
 
 void Ekf::set_consider(const ConsiderModel& m) {
-  cm_ = m.anchors > 0 && m.anchors <= ConsiderModel::kMaxAnchors ? m : ConsiderModel{};
+  cm_ = m.anchors > 0 ? m : ConsiderModel{};
   C_ = ConsiderCov::Zero(kN, 2 * cm_.anchors);
 }
 
