@@ -260,6 +260,12 @@
   <err_twr_calibrated>false</err_twr_calibrated>
   <!-- calibrated antenna delays: spread of each radio's residual range bias [m] (0 .. 100) -->
   <err_twr_delay_residual_m>0</err_twr_delay_residual_m>
+  <!-- LOS TWR error law: mean of its Gaussian core (sd sigma_twr_m) [m] (-10 .. 10) -->
+  <err_twr_core_mean_m>0</err_twr_core_mean_m>
+  <!-- LOS TWR error law: share of ranges with a late first path, whose excess is exponential (0 = the Gaussian of sigma_twr_m) (0 .. 1) -->
+  <err_twr_tail_fraction>0</err_twr_tail_fraction>
+  <!-- LOS TWR error law: mean excess of a late first path [m] (0 .. 100) -->
+  <err_twr_tail_mean_m>0</err_twr_tail_mean_m>
   <!-- attitude estimate error per axis (stationary Gauss-Markov): g tan(e) joins the horizontal acceleration [deg] (0 .. 45) -->
   <err_attitude_sigma_deg>0</err_attitude_sigma_deg>
   <!-- correlation time of the attitude error [s] (0.001 .. 1e+06) -->

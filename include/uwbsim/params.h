@@ -148,6 +148,9 @@ struct Params {
   double err_twr_delay_sigma_m = 0;           // its spread between radios
   bool err_twr_calibrated = false;            // calibration removes the delay, leaving err_twr_delay_residual_m
   double err_twr_delay_residual_m = 0;
+  double err_twr_core_mean_m = 0;             // LOS TWR error: the core's mean (src/radio/twr_noise.h)
+  double err_twr_tail_fraction = 0;           // share of ranges with a late first path (0: the Gaussian)
+  double err_twr_tail_mean_m = 0;             // the mean of that late path's excess (exponential)
   double err_attitude_sigma_deg = 0;          // attitude error (per axis, Gauss-Markov) leaking g into the acceleration
   double err_attitude_tau_s = 1;
   double err_flow_scale_sigma = 0;            // each flow deck's scale error (fraction), once per run

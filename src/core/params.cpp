@@ -410,6 +410,11 @@ std::vector<Entry> make_table() {
           "the antenna delays are calibrated: each radio keeps only err_twr_delay_residual_m of its delay");
   real("err_twr_delay_residual_m", &Params::err_twr_delay_residual_m, "m", 0, 100,
        "calibrated antenna delays: spread of each radio's residual range bias");
+  real("err_twr_core_mean_m", &Params::err_twr_core_mean_m, "m", -10, 10,
+       "LOS TWR error law: mean of its Gaussian core (sd sigma_twr_m)");
+  real("err_twr_tail_fraction", &Params::err_twr_tail_fraction, "", 0, 1,
+       "LOS TWR error law: share of ranges with a late first path, whose excess is exponential (0 = the Gaussian of sigma_twr_m)");
+  real("err_twr_tail_mean_m", &Params::err_twr_tail_mean_m, "m", 0, 100, "LOS TWR error law: mean excess of a late first path");
   real("err_attitude_sigma_deg", &Params::err_attitude_sigma_deg, "deg", 0, 45,
        "attitude estimate error per axis (stationary Gauss-Markov): g tan(e) joins the horizontal acceleration");
   real("err_attitude_tau_s", &Params::err_attitude_tau_s, "s", 0.001, 1e6, "correlation time of the attitude error");

@@ -7,6 +7,7 @@
 #include "channel/clock_drift.h"
 #include "../errors/persistent_errors.h"
 #include "peer_link.h"
+#include "twr_noise.h"
 #include "uwbsim/geometry.h"
 
 namespace uwbsim {
@@ -48,7 +49,7 @@ TwrRefusal DynamicAnchor::answer(const Scenario& s, const TwrRequest& r, const A
                   (s.channel->settings().placements ? s.channel->twr_error_placement_m(a, b, r.from, id_, channel_error_)
                                                     : s.channel->twr_error_m(a, b, channel_error_));
   } else {
-    out.range_m = dist + noise_.normal(p.sigma_twr_m);
+    out.range_m = dist + twr_noise_law(p).sample_m(noise_);
   }
   if (s.errors) out.range_m += s.errors->twr_bias_m(r.from, id_);  // issue 20: the radios' antenna delays
   const AdversarySettings& adv = *s.adversary;  // issue 24: nothing changes with adversary = off

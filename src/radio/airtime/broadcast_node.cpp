@@ -8,6 +8,7 @@
 
 #include "../../errors/persistent_errors.h"
 #include "../channel/channel.h"
+#include "../twr_noise.h"
 #include "uwbsim/ekf.h"
 
 namespace uwbsim {
@@ -90,7 +91,7 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     d.deliver_tick = t;
     d.sender = f.sender;
     const Point2 me{true_x_m, true_y_m}, peer{f.frame->x_m, f.frame->y_m};
-    d.range_m = r.range_m + (s.channel ? s.channel->twr_error_m(me, peer, b.noise) : b.noise.normal(s.prefs.sigma_twr_m));
+    d.range_m = r.range_m + (s.channel ? s.channel->twr_error_m(me, peer, b.noise) : twr_noise_law(s.prefs).sample_m(b.noise));
     if (s.errors) d.range_m += s.errors->twr_bias_m(f.sender, id);
     d.peer_x_m = r.peer.x_m;
     d.peer_y_m = r.peer.y_m;

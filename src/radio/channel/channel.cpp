@@ -324,7 +324,7 @@ double Channel::tdoa_error_placement_m(Point2 p, Point2 a_i, Point2 a_j, uint64_
 
 double Channel::twr_error_placement_m(Point2 p, Point2 q, int a, int b, Rng& rng) const {
   const int k = blocking_obstacle(p, q);
-  if (k < 0) return settings_.sigma_twr_los_m * rng.normal();
+  if (k < 0) return settings_.twr_los.sample_m(rng);
   const PlacementLaw& law = laws_.materials[static_cast<size_t>(material_of_[static_cast<size_t>(k)])].placement_at;
   const uint64_t lo = static_cast<uint64_t>(std::min(a, b)), hi = static_cast<uint64_t>(std::max(a, b));
   return placement_bias_m(law, settings_.seed, lo, hi, k, settings_.placement_corr_m, {0.5 * (p.x_m + q.x_m), 0.5 * (p.y_m + q.y_m)}) +
@@ -376,7 +376,7 @@ Channel::ErrorPrior Channel::twr_error_prior(Point2 p, Point2 q) const {
 
 double Channel::twr_error_m(Point2 p, Point2 q, Rng& rng) const {
   const int m = blocking(p, q);
-  if (m < 0) return settings_.sigma_twr_los_m * rng.normal();
+  if (m < 0) return settings_.twr_los.sample_m(rng);
   return laws_.materials[static_cast<size_t>(m)].anchor_tag.sample(rng);
 }
 
@@ -393,7 +393,7 @@ std::shared_ptr<const Channel> build_channel(const Params& p) {
   s.loss_nlos = p.channel_loss_nlos;
   s.loss_per_m = p.channel_loss_per_m;
   s.drift_sigma_ppm = p.clock_drift_ppm;
-  s.sigma_twr_los_m = p.sigma_twr_m;
+  s.twr_los = twr_noise_law(p);
   ChannelLaws laws = load_channel_laws(p.channel_file);
   if (!p.channel_placement_file.empty()) {
     load_placement_laws(p.channel_placement_file, laws);

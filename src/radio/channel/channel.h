@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "radio/channel/error_law.h"
+#include "radio/twr_noise.h"
 #include "uwbsim/params.h"
 
 namespace uwbsim::channel {
@@ -57,7 +58,7 @@ struct ChannelSettings {
   double loss_nlos = 0;        // packet loss probability on a NLOS link
   double loss_per_m = 0;       // added loss probability per metre of link length
   double drift_sigma_ppm = 0;  // per-device clock drift ~ N(0, sigma^2), ppm
-  double sigma_twr_los_m = 0;  // LOS TWR noise (the data hold no TWR: the thesis's Gaussian)
+  TwrNoiseLaw twr_los;         // LOS TWR noise (src/radio/twr_noise.h; the static data hold no TWR)
   bool placements = false;     // issue 20: blocked links draw from the placement laws
   double placement_corr_m = 0.5;  // correlation length of a placement's bias field
   uint64_t seed = 0;

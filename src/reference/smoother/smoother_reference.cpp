@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "../../radio/twr_noise.h"
+
 namespace uwbsim {
 
 SmootherReference::SmootherReference(const Scenario& s, const std::vector<Ekf>& initial) : s_(s) {
@@ -26,8 +28,9 @@ void SmootherReference::epoch(const SwarmTape& tape) {
     if (tape[static_cast<size_t>(i)]->size() != ticks) throw std::logic_error("smoother: agents out of step");
   // NEES samples every sim_hz / smoother_nees_hz ticks (a multiple of the EKF period: ekf_hz % nees_hz == 0).
   const int64_t every = p.sim_hz / p.smoother_nees_hz;
-  // The oracle's noise model (Reference): TDOA with the filters' ekf_sigma_tdoa_m, a range with the true sigma_twr_m.
-  const double r_tdoa = p.ekf_sigma_tdoa_m * p.ekf_sigma_tdoa_m, r_twr = p.sigma_twr_m * p.sigma_twr_m;
+  // The oracle's noise model (Reference): TDOA with the filters' ekf_sigma_tdoa_m, a range with the true law's sd.
+  const double sd_twr_m = twr_noise_law(p).sd_m();
+  const double r_tdoa = p.ekf_sigma_tdoa_m * p.ekf_sigma_tdoa_m, r_twr = sd_twr_m * sd_twr_m;
   auto input = [&tape](int i, size_t e) -> const EstimatorInput& { return (*tape[static_cast<size_t>(i)])[e].input; };
   for (size_t e = 0; e < ticks; ++e) {
     for (int i = 0; i < n; ++i) {

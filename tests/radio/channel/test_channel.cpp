@@ -217,7 +217,7 @@ TEST(ChannelLoss, LossRateAsConfigured) {
 
 TEST(ChannelLoss, TwrLosIsTheGaussianNlosTheMaterialLaw) {
   ChannelSettings s;
-  s.sigma_twr_los_m = 0.16;
+  s.twr_los.sigma_m = 0.16;
   const Channel ch = make_channel(s);
   Rng rng(9, 0, 99);
   double sum = 0, sum2 = 0;
