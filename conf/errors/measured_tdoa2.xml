@@ -34,6 +34,14 @@
   <err_twr_delay_sigma_m>0.036477</err_twr_delay_sigma_m>
   <!-- MILUV inter-robot: spread of the calibrated shares -->
   <err_twr_delay_residual_m>0.011015</err_twr_delay_residual_m>
+  <!-- MILUV inter-robot (1052 calibrated ranges): the error law's Gaussian core (maximum likelihood; KS 0.022, the thesis's N(0, 0.16^2) 0.155) -->
+  <sigma_twr_m>0.072935</sigma_twr_m>
+  <!-- MILUV inter-robot: the core's mean -->
+  <err_twr_core_mean_m>-0.048208</err_twr_core_mean_m>
+  <!-- MILUV inter-robot: share of ranges with a late first path -->
+  <err_twr_tail_fraction>0.2328</err_twr_tail_fraction>
+  <!-- MILUV inter-robot: its mean excess (the law's mean +0.011 m, sd 0.178 m) -->
+  <err_twr_tail_mean_m>0.25273</err_twr_tail_mean_m>
   <!-- TDoA2 flight (Flowdeck vehicle) IMU at rest: per-sample noise -->
   <accel_noise_sigma_mps2>0.010979</accel_noise_sigma_mps2>
   <!-- TDoA2 flight: mean horizontal acceleration error airborne (rms of the axes) -->
@@ -54,8 +62,18 @@
   <err_flow_gyro_bias_radps>0.00018119</err_flow_gyro_bias_radps>
   <!-- TDoA2 flight: ToF against Vicon, airborne -->
   <err_tof_bias_m>-0.01414</err_tof_bias_m>
-  <!-- told: the TDOA error's whole spread (nugget, link fields, anchor offsets), TDoA2 terms -->
-  <ekf_sigma_tdoa_m>0.15378</ekf_sigma_tdoa_m>
+  <!-- told: the nugget, TDoA2 (the persistent terms are the consider states) -->
+  <ekf_sigma_tdoa_m>0.072715</ekf_sigma_tdoa_m>
+  <!-- told: the link field's spread, TDoA2 -->
+  <ekf_link_bias_sigma_m>0.071995</ekf_link_bias_sigma_m>
+  <!-- told: the field's length as an exponential, sqrt(pi) L / 2 for the TDoA2 L = 0.200 m -->
+  <ekf_link_bias_corr_m>0.17753</ekf_link_bias_corr_m>
+  <!-- told: the anchor offsets' spread, TDoA2 -->
+  <ekf_anchor_offset_sigma_m>0.063223</ekf_anchor_offset_sigma_m>
+  <!-- told: a TDOA beyond 5 sigma of its predicted spread is rejected, and after a run of them P is widened -->
+  <ekf_tdoa_recover_sigma>5</ekf_tdoa_recover_sigma>
+  <!-- told: the run's length (0.1 s of TDOA at 50 Hz) -->
+  <ekf_tdoa_recover_after>5</ekf_tdoa_recover_after>
   <!-- told: the accelerometer noise -->
   <ekf_accel_noise_sigma_mps2>0.010979</ekf_accel_noise_sigma_mps2>
   <!-- told: the bias spread -->
@@ -66,8 +84,8 @@
   <ekf_accel_model_mps2>0.58249</ekf_accel_model_mps2>
   <!-- told: the firmware model's residual 2.26 counts, and the scale error on the flight's typical 2.27 counts shared by 100 frames (1 s) -->
   <ekf_flow_sigma_counts>5.0949</ekf_flow_sigma_counts>
-  <!-- told: NOT from data - the one value chosen on the headline grid (docs/errors.md): 0.18 (MILUV sd) let n = 6-8 swarms at 15-20 Hz run away -->
-  <ekf_sigma_twr_m>0.3</ekf_sigma_twr_m>
+  <!-- told: the TWR error law's standard deviation (MILUV inter-robot) -->
+  <ekf_sigma_twr_m>0.17776</ekf_sigma_twr_m>
   <!-- told: no robust kernel (1.6 % of the in-flight TDOA beyond 1 m; cauchy raised the NEES) -->
   <robust>off</robust>
   <!-- told: the iterated TDOA update (a long blind stretch otherwise ends in a jump out of the room) -->

@@ -53,12 +53,15 @@ UPSTREAM_OMEGA_FACTOR = 1.25                   # upstream mm_flow.c subtracts 1.
 FLOW_SHARED_FRAMES = 100
 # What the filter is told (chosen once, for every scenario and scheme; docs/errors.md says why).
 FILTER = {
-    "sigma_twr_m": 0.3,  # chosen on the headline grid (not fitted): 0.18 (MILUV's sd) let swarms run away
     "robust": "off",  # in flight 1.6 % of TDOA beyond 1 m (TDoA3): the told spread covers the body; cauchy was worse (docs)
     # iterated TDOA update: after a blind stretch one linear step along the hyperbola's gradient leaves the room
     # (docs/errors.md); 5 relinearisations take the metres of the overshoot (Gauss-Newton converges linearly
     # there, tests/estimator/test_ekf.cpp), at five times a TDOA update's cost
     "tdoa_iterations": 5,
+    # the TDOA recovery rule (docs/errors.md, "The n = 2 lock-out, recovered"): k = the project's 5-sigma gate
+    # (robust_gate_sigma's default, not scanned), after 5 rejected in a row (0.1 s at 50 Hz; measured, not derived)
+    "tdoa_recover_sigma": 5,
+    "tdoa_recover_after": 5,
 }
 EKF_HZ = 250  # conf/parameters.xml's ekf_hz: ekf_accel_model_mps2 is a white acceleration per EKF step
 
@@ -309,7 +312,37 @@ def miluv_delays(d):
         res[col] = (float(np.mean(share)), float(np.std(share, ddof=1)))
     return {"raw_pair_mean_m": 2 * res["raw_err"][0], "raw_share_sd_m": res["raw_err"][1],
             "calibrated_share_sd_m": res["err_m"][1], "calibrated_mad_m": mad(g.err_m),
-            "calibrated_median_m": float(g.err_m.median()), "calibrated_sd_m": float(g.err_m.std())}
+            "calibrated_median_m": float(g.err_m.median()), "calibrated_sd_m": float(g.err_m.std()),
+            "law": twr_tail_law(g.err_m)}
+
+
+def twr_tail_law(err_m):
+    """The LOS TWR error law (src/radio/twr_noise.h) by maximum likelihood: a Gaussian core N(mu, s^2) and,
+    with probability w, a late first path mu + Exp(mean b) + N(0, s^2) (an exponentially modified Gaussian).
+    Returns the parameters, the law's mean and sd, and the KS statistic against the sample."""
+    e = np.sort(np.asarray(err_m, dtype=float))
+
+    def unpack_(p):
+        return p[0], np.exp(p[1]), 1.0 / (1.0 + np.exp(-p[2])), np.exp(p[3])
+
+    def pdf(x, mu, s, w, b):
+        return (1 - w) * stats.norm.pdf(x, mu, s) + w * stats.exponnorm.pdf(x, b / s, loc=mu, scale=s)
+
+    def nll(p):
+        return -np.sum(np.log(pdf(e, *unpack_(p)) + 1e-300))
+
+    med = float(np.median(e))
+    start = [med, np.log(mad(e)), -2.0, np.log(0.3)]
+    r = optimize.minimize(nll, start, method="Nelder-Mead", options={"maxiter": 8000, "xatol": 1e-8, "fatol": 1e-9})
+    mu, s, w, b = unpack_(r.x)
+
+    def cdf(x):
+        return (1 - w) * stats.norm.cdf(x, mu, s) + w * stats.exponnorm.cdf(x, b / s, loc=mu, scale=s)
+
+    return {"core_mean_m": float(mu), "sigma_m": float(s), "tail_fraction": float(w), "tail_mean_m": float(b),
+            "mean_m": float(mu + w * b), "sd_m": float(np.sqrt(s * s + w * (2 - w) * b * b)),
+            "ks": float(stats.kstest(e, cdf).statistic), "ks_gauss": float(stats.kstest(e, "norm", (0.0, 0.16)).statistic),
+            "n": int(len(e))}
 
 
 # --- outputs -----------------------------------------------------------------------------------
@@ -364,18 +397,21 @@ def write_placement_laws(path, df, gross):
                  f'cluster_sd_m="{g["cluster_sd_m"]:.5f}" gross_lo_m="{g["lo_m"]:.5f}" gross_hi_m="{g["hi_m"]:.5f}" '
                  f'gross_pos_frac="{g["pos_frac"]:.4g}"/>')
     L.append("</placements>")
-    with open(path, "w") as f:
+    # Written beside and renamed: a failed run never leaves a half-written preset.
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
         f.write("\n".join(L) + "\n")
+    os.replace(tmp, path)
 
 
 def r5(v):
     return f"{v:.5g}"
 
 
-def told_tdoa_sigma(v, offset_sd_m):
-    """What the filter is told of a TDOA: the whole spread of the in-flight error, nugget, a pair's
-    link-field difference and two anchor offsets."""
-    return float(np.sqrt(v["nugget_m"] ** 2 + v["pair_bias_m"] ** 2 + 2 * offset_sd_m ** 2))
+def consider_corr_m(gauss_corr_m):
+    """The consider state's exponential length in distance travelled with the integral of the fitted Gaussian
+    correlation exp(-(h/L)^2): the integral over h >= 0 is sqrt(pi) L / 2."""
+    return float(np.sqrt(np.pi) * gauss_corr_m / 2.0)
 
 
 def write_preset(path, vals, name="measured"):
@@ -391,8 +427,11 @@ def write_preset(path, vals, name="measured"):
         L.append(f"  <!-- {why} -->")
         L.append(f"  <{key}>{value}</{key}>")
     L.append("</parameters>")
-    with open(path, "w") as f:
+    # Written beside and renamed: a failed run never leaves a half-written preset.
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
         f.write("\n".join(L) + "\n")
+    os.replace(tmp, path)
 
 
 def main():
@@ -467,9 +506,9 @@ def main():
     sep_why = ("static LOS: placement median = c0 + c1 sep ({}, chosen by LOPO)".format(best) if sep_kept else
                "static LOS gives c0 = {:+.4f}, c1 = {:+.5f}; 0 here: the TDoA3 flight rejects it (beta = {:+.2f} +- {:.2f} "
                "over {} pairs, 1 if it held)".format(c.get("c0", 0.0), c.get("sep", 0.0), *transfer))
-    tdoa_told = told_tdoa_sigma(v3, off3_sd)
     link_sigma = v3["pair_bias_m"] / np.sqrt(2.0)  # a pair's field is the difference of two links' fields
     att_deg = np.degrees(imu2["slow_sd_mps2"] / G)
+    law = twr["law"]
     vals = [
         ("channel_placement_file", "../channel/util_placement.xml",
          "with channel=fitted: each blocked link's error is a bias per (link, obstacle) plus noise (static data)"),
@@ -490,6 +529,12 @@ def main():
         ("err_twr_delay_mean_m", r5(twr["raw_pair_mean_m"]), "MILUV inter-robot: raw (uncalibrated) range bias of a pair"),
         ("err_twr_delay_sigma_m", r5(twr["raw_share_sd_m"]), "MILUV inter-robot: spread of the radios' raw shares"),
         ("err_twr_delay_residual_m", r5(twr["calibrated_share_sd_m"]), "MILUV inter-robot: spread of the calibrated shares"),
+        ("sigma_twr_m", r5(law["sigma_m"]), f"MILUV inter-robot ({law['n']} calibrated ranges): the error law's Gaussian core "
+         f"(maximum likelihood; KS {law['ks']:.3f}, the thesis's N(0, 0.16^2) {law['ks_gauss']:.3f})"),
+        ("err_twr_core_mean_m", r5(law["core_mean_m"]), "MILUV inter-robot: the core's mean"),
+        ("err_twr_tail_fraction", r5(law["tail_fraction"]), "MILUV inter-robot: share of ranges with a late first path"),
+        ("err_twr_tail_mean_m", r5(law["tail_mean_m"]),
+         f"MILUV inter-robot: its mean excess (the law's mean {law['mean_m']:+.3f} m, sd {law['sd_m']:.3f} m)"),
         ("accel_noise_sigma_mps2", r5(imu2["noise_mps2"]), "TDoA2 flight (Flowdeck vehicle) IMU at rest: per-sample noise"),
         ("accel_bias_sigma_mps2", r5(imu2["bias_mps2"]), "TDoA2 flight: mean horizontal acceleration error airborne (rms of the axes)"),
         ("accel_bias_walk_mps2_sqrt_s", r5(imu2["walk_bound"]),
@@ -501,8 +546,17 @@ def main():
         ("err_flow_gyro_scale", r5(flow["gyro_left"]), "TDoA2 flight: rotation left after upstream's 1.25 x compensation"),
         ("err_flow_gyro_bias_radps", r5(imu2["gyro_bias_radps"]), "TDoA2 flight: gyro mean at rest"),
         ("err_tof_bias_m", r5(flow["tof_bias_m"]), "TDoA2 flight: ToF against Vicon, airborne"),
-        # What the filter is told: the same fitted values, once.
-        ("ekf_sigma_tdoa_m", r5(tdoa_told), "told: the TDOA error's whole spread (nugget, link fields, anchor offsets)"),
+        # What the filter is told: the same fitted values, once. The persistent TDOA terms as Schmidt consider
+        # states (docs/errors.md, "Remedy 2"): R is the nugget alone, the link fields and anchor offsets are told
+        # with their spread and persistence (an exponential with the fitted Gaussian correlation's integral length).
+        ("ekf_sigma_tdoa_m", r5(v3["nugget_m"]), "told: the nugget (the persistent terms are the consider states below)"),
+        ("ekf_link_bias_sigma_m", r5(link_sigma), "told: the link field's spread (err_link_bias_sigma_m)"),
+        ("ekf_link_bias_corr_m", r5(consider_corr_m(v3["corr_m"])),
+         f"told: the field's length as an exponential, sqrt(pi) L / 2 for the fitted L = {v3['corr_m']:.3f} m"),
+        ("ekf_anchor_offset_sigma_m", r5(off3_sd), "told: the anchor offsets' spread (err_tdoa_anchor_offset_sigma_m)"),
+        ("ekf_tdoa_recover_sigma", FILTER["tdoa_recover_sigma"],
+         "told: a TDOA beyond 5 sigma of its predicted spread is rejected, and after a run of them P is widened"),
+        ("ekf_tdoa_recover_after", FILTER["tdoa_recover_after"], "told: the run's length (0.1 s of TDOA at 50 Hz)"),
         ("ekf_accel_noise_sigma_mps2", r5(imu2["noise_mps2"]), "told: the accelerometer noise"),
         ("ekf_accel_bias_sigma_mps2", r5(imu2["bias_mps2"]), "told: the bias spread"),
         ("ekf_bias_walk_mps2_sqrt_s", r5(imu2["walk_bound"]), "told: the fitted bias walk (the Allan bound)"),
@@ -514,9 +568,7 @@ def main():
                                              (flow["scale_mean"] * flow["typical_counts"]) ** 2)),
          f"told: the firmware model's residual {flow['fw_rms_counts']:.2f} counts, and the scale error on the flight's "
          f"typical {flow['typical_counts']:.2f} counts shared by {FLOW_SHARED_FRAMES} frames (1 s)"),
-        ("ekf_sigma_twr_m", r5(FILTER["sigma_twr_m"]),
-         "told: NOT from data - the one value chosen on the headline grid (docs/errors.md): 0.18 (MILUV sd) let "
-         "n = 6-8 swarms at 15-20 Hz run away"),
+        ("ekf_sigma_twr_m", r5(law["sd_m"]), "told: the TWR error law's standard deviation (MILUV inter-robot)"),
         ("robust", FILTER["robust"], "told: no robust kernel (1.6 % of the in-flight TDOA beyond 1 m; cauchy raised the NEES)"),
         ("ekf_tdoa_iterations", FILTER["tdoa_iterations"],
          "told: the iterated TDOA update (a long blind stretch otherwise ends in a jump out of the room)"),
@@ -531,8 +583,11 @@ def main():
         "err_link_bias_sigma_m": (r5(v2["pair_bias_m"] / np.sqrt(2.0)),
                                   f"TDoA2 flight, LOS pairs: the variogram's sill {v2['pair_bias_m']:.3f} m per pair / sqrt 2"),
         "err_link_bias_corr_m": (r5(v2["corr_m"]), "TDoA2 flight, LOS pairs: the variogram's length"),
-        "ekf_sigma_tdoa_m": (r5(told_tdoa_sigma(v2, off2_sd)),
-                             "told: the TDOA error's whole spread (nugget, link fields, anchor offsets), TDoA2 terms"),
+        "ekf_sigma_tdoa_m": (r5(v2["nugget_m"]), "told: the nugget, TDoA2 (the persistent terms are the consider states)"),
+        "ekf_link_bias_sigma_m": (r5(v2["pair_bias_m"] / np.sqrt(2.0)), "told: the link field's spread, TDoA2"),
+        "ekf_link_bias_corr_m": (r5(consider_corr_m(v2["corr_m"])),
+                                 f"told: the field's length as an exponential, sqrt(pi) L / 2 for the TDoA2 L = {v2['corr_m']:.3f} m"),
+        "ekf_anchor_offset_sigma_m": (r5(off2_sd), "told: the anchor offsets' spread, TDoA2"),
     }
     vals2 = [(k, *tdoa2[k]) if k in tdoa2 else (k, v, w) for k, v, w in vals]
     write_preset(os.path.join(out_conf, "measured_tdoa2.xml"), vals2, "measured_tdoa2")

@@ -149,3 +149,31 @@ class SepTransfer(unittest.TestCase):
         td, an = self.flight(1.0)
         ring = td[((td.idB - td.idA) % 8) == 1]  # a TDoA2 ring: as many pairs as anchors
         self.assertIsNone(fp.sep_transfer(ring, an, 0.15, -0.025, 2.4, 8.7))
+
+
+class TwrTailLaw(unittest.TestCase):
+    """The TWR error law's fit (the preset's sigma_twr_m and err_twr_*) recovers a known law."""
+
+    def test_recovers_a_drawn_law(self):
+        sys.path.insert(0, os.path.join(REPO, "scripts", "channel"))
+        import numpy as np
+        import fit_persistent as fp
+        rng = np.random.default_rng(11)
+        n, mu, s, w, b = 20000, -0.05, 0.07, 0.25, 0.3
+        x = mu + s * rng.standard_normal(n) + np.where(rng.random(n) < w, rng.exponential(b, n), 0.0)
+        law = fp.twr_tail_law(x)
+        self.assertAlmostEqual(law["core_mean_m"], mu, delta=0.005)
+        self.assertAlmostEqual(law["sigma_m"], s, delta=0.005)
+        self.assertAlmostEqual(law["tail_fraction"], w, delta=0.03)
+        self.assertAlmostEqual(law["tail_mean_m"], b, delta=0.03)
+        self.assertLess(law["ks"], 0.015)
+        self.assertGreater(law["ks_gauss"], 0.1)
+
+    def test_a_gaussian_has_no_tail_to_speak_of(self):
+        sys.path.insert(0, os.path.join(REPO, "scripts", "channel"))
+        import numpy as np
+        import fit_persistent as fp
+        x = 0.16 * np.random.default_rng(5).standard_normal(20000)
+        law = fp.twr_tail_law(x)
+        self.assertLess(law["tail_fraction"] * law["tail_mean_m"], 0.01)
+        self.assertAlmostEqual(law["sd_m"], 0.16, delta=0.005)
