@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/text.h"
 #include "uwbsim/error.h"
 
 #include "uwbsim/rng.h"
@@ -40,21 +41,6 @@ namespace {
 const char* const kCalKey = "err_tdoa_calibration_file";
 const char* const kCalHeader = "kind,a,b,offset_m";
 
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> f;
-  std::string cur;
-  for (char ch : line) {
-    if (ch == ',') {
-      f.push_back(cur);
-      cur.clear();
-    } else {
-      cur += ch;
-    }
-  }
-  f.push_back(cur);
-  return f;
-}
-
 }  // namespace
 
 TdoaCalibration load_tdoa_calibration(const std::string& path, size_t n) {
@@ -78,7 +64,7 @@ TdoaCalibration load_tdoa_calibration(const std::string& path, size_t n) {
       header = true;
       continue;
     }
-    const std::vector<std::string> f = split_csv(line);
+    const std::vector<std::string> f = split_fields(line);
     if (f.size() != 4)
       throw InputError(where, kCalKey, std::to_string(f.size()) + " fields", "4 fields: kind,a,b,offset_m");
     auto index = [&](const std::string& s, const char* col) {

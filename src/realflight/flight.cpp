@@ -7,6 +7,7 @@
 #include <fstream>
 #include <set>
 
+#include "core/text.h"
 #include "uwbsim/error.h"
 
 namespace uwbsim::realflight {
@@ -29,7 +30,7 @@ class Csv {
     present_ = true;
     std::string line;
     if (!next_line(line)) throw InputError(path_ + ":1", "", "empty file", "the header " + joined());
-    if (split(line) != header_) throw InputError(path_ + ":1:1", "", "header '" + line + "'", "the header " + joined());
+    if (split_fields(line) != header_) throw InputError(path_ + ":1:1", "", "header '" + line + "'", "the header " + joined());
   }
   bool present() const { return present_; }
   const std::string& path() const { return path_; }
@@ -41,7 +42,7 @@ class Csv {
       if (!next_line(line)) return false;
       if (!line.empty()) break;
     }
-    fields_ = split(line);
+    fields_ = split_fields(line);
     if (fields_.size() != header_.size())
       throw InputError(where(static_cast<int>(std::min(fields_.size(), header_.size())) + 1), "",
                        std::to_string(fields_.size()) + " fields (a truncated or malformed row)",
@@ -93,16 +94,6 @@ class Csv {
     ++line_;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     return true;
-  }
-  static std::vector<std::string> split(const std::string& line) {
-    std::vector<std::string> f;
-    size_t b = 0;
-    for (;;) {
-      const size_t e = line.find(',', b);
-      f.push_back(line.substr(b, e == std::string::npos ? std::string::npos : e - b));
-      if (e == std::string::npos) return f;
-      b = e + 1;
-    }
   }
   std::string joined() const {
     std::string s;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/log_observers.h"
+#include "core/text.h"
 #include "io/flight_log.h"
 #include "replay/replay.h"
 #include "test_util.h"
@@ -98,23 +99,9 @@ struct Csv {
     ADD_FAILURE() << name;
     return 0;
   }
-  static std::vector<std::string> split(const std::string& l) {
-    std::vector<std::string> f;
-    std::string cur;
-    for (char ch : l) {
-      if (ch == ',') {
-        f.push_back(cur);
-        cur.clear();
-      } else {
-        cur += ch;
-      }
-    }
-    f.push_back(cur);
-    return f;
-  }
-  std::string get(size_t line1, const std::string& name) const { return split(lines[line1 - 1])[col(name)]; }
+  std::string get(size_t line1, const std::string& name) const { return split_fields(lines[line1 - 1])[col(name)]; }
   void set(size_t line1, const std::string& name, const std::string& v) {
-    auto f = split(lines[line1 - 1]);
+    auto f = split_fields(lines[line1 - 1]);
     f[col(name)] = v;
     std::string l;
     for (size_t i = 0; i < f.size(); ++i) l += (i ? "," : "") + f[i];
