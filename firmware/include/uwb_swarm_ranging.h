@@ -141,21 +141,23 @@ typedef struct {
   float x_m, y_m, pxx_m2, pxy_m2, pyy_m2;
 } uwb_sr_state_t;
 
+/* One neighbour. Its id is kept apart, in uwb_sr_t.nb_id (a lookup by id reads
+ * those 64 bytes, not the whole table); the fields are ordered so that an entry
+ * has no padding beyond its last 8-byte word (64 B on the host and the M4). */
 typedef struct {
-  uint16_t id;           /* UWB_SR_NO_ID: free slot */
   uint8_t have_prev;     /* prev_* hold its latest frame */
   uint8_t fresh;         /* heard since our last frame: to be reported */
   uint8_t prev_seq;
+  uint8_t have_older;    /* older_* hold the frame before (a range may need it: below) */
+  uint8_t fused_ever;
+  uint16_t period_ms;    /* the period its frames announce (adaptive back-off) */
   uint64_t prev_tx_ts;   /* its clock */
   uint64_t prev_rx_ts;   /* our clock */
-  uint8_t have_older;    /* older_* hold the frame before (a range may need it: below) */
   uint64_t older_tx_ts, older_rx_ts;
-  uint16_t period_ms;    /* the period its frames announce (adaptive back-off) */
   uint32_t last_heard_ms;
   uint32_t last_included; /* our frame count when we last carried its entry (0: never) */
   float drift_ppm;       /* its clock relative to ours, from the last range */
   uint32_t last_fused_ms; /* uwb_sr_fuse: when its last range went into the estimator */
-  uint8_t fused_ever;
   uwb_replay_t replay;
 } uwb_sr_neighbour_t;
 
@@ -174,7 +176,13 @@ typedef struct {
     uint8_t valid;
     uint64_t tx_ts;
   } tx[UWB_SR_TX_HISTORY];
+  uint16_t nb_id[UWB_SR_MAX_NEIGHBOURS]; /* nb[i]'s peer id; UWB_SR_NO_ID: slot i is free */
   uwb_sr_neighbour_t nb[UWB_SR_MAX_NEIGHBOURS];
+  /* Ageing without a scan per frame: every neighbour in the table has been
+   * silent for at most age_ms - (age_left_ms - 1) at aged_at_ms (the time of
+   * the last build or receive), so none can pass age_ms before age_left_ms
+   * more milliseconds; the table is scanned only then (0: at the next call). */
+  uint32_t aged_at_ms, age_left_ms;
   uint16_t heard_with_entries, quoted; /* since our last frame: frames carrying entries, and quoting a frame of ours */
   uint16_t last_heard_with_entries, last_quoted; /* the same over the period before our last frame */
   float fuse_tokens;     /* uwb_sr_fuse's bucket (<= 1) and its last refill */
@@ -216,6 +224,21 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
  * a range (reason counted); < 0: refused (UWB_SR_ERR_*, counted). */
 int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts, uint32_t now_ms,
                    uwb_sr_range_t *out);
+
+/* What uwb_auth_open(key, buf, len, 0, &ctr) returned for a frame: rc and ctr. */
+typedef struct {
+  int rc;
+  uint32_t ctr;
+} uwb_sr_opened_t;
+
+/* uwb_sr_receive, with the frame's tag checked by the caller when `opened` is
+ * not NULL (the simulator checks each frame once for all its receivers, which
+ * hold the same key): *opened must be uwb_auth_open's result for buf and len
+ * with sr's key, and the result is then the same as uwb_sr_receive's. Frames
+ * refused for their length or type before the check, as there. NULL: checked
+ * here (uwb_sr_receive). Without a key, `opened` is not read. */
+int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uwb_sr_opened_t *opened, uint64_t rx_ts,
+                          uint32_t now_ms, uwb_sr_range_t *out);
 
 /* Codec without the trailer (body = header + entries). */
 int uwb_sr_encode(const uwb_sr_frame_t *f, uint8_t *buf, size_t cap);

@@ -18,9 +18,8 @@ static void put_u40(uint8_t *p, uint64_t v) {
   for (unsigned i = 0; i < 5u; ++i) p[i] = (uint8_t)((v >> (8u * i)) & 0xFFu);
 }
 static uint64_t get_u40(const uint8_t *p) {
-  uint64_t v = 0;
-  for (unsigned i = 0; i < 5u; ++i) v |= (uint64_t)p[i] << (8u * i);
-  return v;
+  return (uint64_t)p[0] | ((uint64_t)p[1] << 8) | ((uint64_t)p[2] << 16) | ((uint64_t)p[3] << 24) |
+         ((uint64_t)p[4] << 32);
 }
 static void put_f32(uint8_t *p, float f) {
   uint32_t u;
@@ -28,8 +27,7 @@ static void put_f32(uint8_t *p, float f) {
   for (unsigned i = 0; i < 4u; ++i) p[i] = (uint8_t)((u >> (8u * i)) & 0xFFu);
 }
 static float get_f32(const uint8_t *p) {
-  uint32_t u = 0;
-  for (unsigned i = 0; i < 4u; ++i) u |= (uint32_t)p[i] << (8u * i);
+  const uint32_t u = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
   float f;
   memcpy(&f, &u, sizeof f);
   return f;
@@ -60,40 +58,53 @@ int uwb_sr_encode(const uwb_sr_frame_t *f, uint8_t *buf, size_t cap) {
   return (int)len;
 }
 
-int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
-  if (buf == NULL || out == NULL) return UWB_SR_ERR_ARG;
+/* uwb_sr_decode into *out itself (uwb_sr_receive's frame is its own local):
+ * on an error *out may hold part of the frame. */
+static int decode_into(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
   if (len < UWB_SR_HEADER_BYTES) return UWB_SR_ERR_LENGTH;
   if (buf[0] != UWB_SR_FRAME_TYPE) return UWB_SR_ERR_TYPE;
   const uint8_t n = buf[31];
   if (n > UWB_SR_MAX_SLOTS) return UWB_SR_ERR_FIELD;
   if (len != UWB_SR_HEADER_BYTES + (size_t)n * UWB_SR_ENTRY_BYTES) return UWB_SR_ERR_LENGTH;
-  uwb_sr_frame_t f;
-  f.sender_id = get_u16(buf + 1);
-  f.seq = buf[3];
-  f.tx_ts = get_u40(buf + 4);
-  f.period_ms = get_u16(buf + 9);
-  f.state.x_m = get_f32(buf + 11);
-  f.state.y_m = get_f32(buf + 15);
-  f.state.pxx_m2 = get_f32(buf + 19);
-  f.state.pxy_m2 = get_f32(buf + 23);
-  f.state.pyy_m2 = get_f32(buf + 27);
-  f.n_rx = n;
-  if (f.sender_id == UWB_SR_NO_ID || f.period_ms < UWB_SR_MIN_PERIOD_MS || f.period_ms > UWB_SR_MAX_PERIOD_MS)
+  uwb_sr_frame_t *const f = out;
+  f->sender_id = get_u16(buf + 1);
+  f->seq = buf[3];
+  f->tx_ts = get_u40(buf + 4);
+  f->period_ms = get_u16(buf + 9);
+  f->state.x_m = get_f32(buf + 11);
+  f->state.y_m = get_f32(buf + 15);
+  f->state.pxx_m2 = get_f32(buf + 19);
+  f->state.pxy_m2 = get_f32(buf + 23);
+  f->state.pyy_m2 = get_f32(buf + 27);
+  f->n_rx = n;
+  if (f->sender_id == UWB_SR_NO_ID || f->period_ms < UWB_SR_MIN_PERIOD_MS || f->period_ms > UWB_SR_MAX_PERIOD_MS)
     return UWB_SR_ERR_FIELD;
-  const float v[5] = {f.state.x_m, f.state.y_m, f.state.pxx_m2, f.state.pxy_m2, f.state.pyy_m2};
+  const float v[5] = {f->state.x_m, f->state.y_m, f->state.pxx_m2, f->state.pxy_m2, f->state.pyy_m2};
   for (unsigned i = 0; i < 5u; ++i)
     if (!isfinite(v[i])) return UWB_SR_ERR_FIELD;
+  uint32_t seen = 0; /* bit id % 32 of the ids so far: only an id whose bit is set can repeat one */
   for (unsigned k = 0; k < n; ++k) {
     const uint8_t *e = buf + UWB_SR_HEADER_BYTES + k * UWB_SR_ENTRY_BYTES;
-    f.rx[k].id = get_u16(e);
-    f.rx[k].seq = e[2];
-    f.rx[k].rx_ts = get_u40(e + 3);
-    if (f.rx[k].id == UWB_SR_NO_ID || f.rx[k].id == f.sender_id) return UWB_SR_ERR_FIELD;
-    for (unsigned q = 0; q < k; ++q)
-      if (f.rx[q].id == f.rx[k].id) return UWB_SR_ERR_FIELD; /* one entry per neighbour */
+    const uint16_t id = get_u16(e);
+    f->rx[k].id = id;
+    f->rx[k].seq = e[2];
+    f->rx[k].rx_ts = get_u40(e + 3);
+    if (id == UWB_SR_NO_ID || id == f->sender_id) return UWB_SR_ERR_FIELD;
+    const uint32_t bit = (uint32_t)1 << (id & 31u);
+    if (seen & bit)
+      for (unsigned q = 0; q < k; ++q)
+        if (f->rx[q].id == id) return UWB_SR_ERR_FIELD; /* one entry per neighbour */
+    seen |= bit;
   }
-  *out = f;
   return (int)len;
+}
+
+int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
+  if (buf == NULL || out == NULL) return UWB_SR_ERR_ARG;
+  uwb_sr_frame_t f;
+  const int rc = decode_into(buf, len, &f);
+  if (rc >= 0) *out = f; /* *out untouched on an error */
+  return rc;
 }
 
 int uwb_sr_init(uwb_sr_t *sr, uint16_t my_id, uint16_t period_ms, uint16_t age_ms, const uwb_auth_key_t *key) {
@@ -108,7 +119,7 @@ int uwb_sr_init(uwb_sr_t *sr, uint16_t my_id, uint16_t period_ms, uint16_t age_m
   sr->auth_tx.next = 1u;
   sr->auth_tx.limit = UINT32_MAX;
   uwb_plausible_default(&sr->plausible);
-  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) sr->nb[i].id = UWB_SR_NO_ID;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) sr->nb_id[i] = UWB_SR_NO_ID;
   sr->fuse_tokens = 1.0f;
   return 0;
 }
@@ -127,7 +138,7 @@ int uwb_sr_fuse(uwb_sr_t *sr, uint16_t peer_id, uint32_t now_ms, float rate_hz) 
   if (!(rate_hz > 0.0f)) return 1;
   uwb_sr_neighbour_t *p = NULL;
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
-    if (sr->nb[i].id == peer_id) p = &sr->nb[i];
+    if (sr->nb_id[i] == peer_id) p = &sr->nb[i];
   if (p == NULL) return 0; /* not in the table: no range of it can be current */
   sr->fuse_tokens += rate_hz * (float)(uint32_t)(now_ms - sr->fuse_ms) * 1e-3f;
   if (sr->fuse_tokens > 1.0f) sr->fuse_tokens = 1.0f;
@@ -144,18 +155,32 @@ int uwb_sr_fuse(uwb_sr_t *sr, uint16_t peer_id, uint32_t now_ms, float rate_hz) 
 
 unsigned uwb_sr_neighbours(const uwb_sr_t *sr) {
   unsigned n = 0;
-  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) n += sr->nb[i].id != UWB_SR_NO_ID;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) n += sr->nb_id[i] != UWB_SR_NO_ID;
   return n;
 }
 
+/* Drops the neighbours silent for more than age_ms. The scan runs only when
+ * one of them can be (uwb_sr_t.age_left_ms); otherwise the bound is moved on
+ * to now, so that a clock going backwards (a wrapped difference) scans too. */
 static void age_table(uwb_sr_t *sr, uint32_t now_ms) {
+  const uint32_t since = now_ms - sr->aged_at_ms;
+  sr->aged_at_ms = now_ms;
+  if (since < sr->age_left_ms) {
+    sr->age_left_ms -= since;
+    return;
+  }
+  uint32_t left = (uint32_t)sr->age_ms + 1u; /* an empty table, or entries heard just now */
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
-    uwb_sr_neighbour_t *n = &sr->nb[i];
-    if (n->id != UWB_SR_NO_ID && (uint32_t)(now_ms - n->last_heard_ms) > sr->age_ms) {
-      n->id = UWB_SR_NO_ID;
+    if (sr->nb_id[i] == UWB_SR_NO_ID) continue;
+    const uint32_t silent = now_ms - sr->nb[i].last_heard_ms;
+    if (silent > sr->age_ms) {
+      sr->nb_id[i] = UWB_SR_NO_ID;
       ++sr->counts.aged_out;
+    } else if (sr->age_ms - silent + 1u < left) {
+      left = sr->age_ms - silent + 1u;
     }
   }
+  sr->age_left_ms = left;
 }
 
 int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_state_t *me, uint8_t *buf, size_t cap) {
@@ -171,29 +196,32 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
   /* The rotation: among neighbours heard since our last frame, the ones
    * carried longest ago first; ties in table order from one past the slot
    * picked last (a fixed tie order would favour the low slots for ever). Selection by repeated
-   * minimum: at most slots x table comparisons, no sort buffer. */
-  uint8_t taken[UWB_SR_MAX_NEIGHBOURS];
-  memset(taken, 0, sizeof taken);
+   * minimum over the candidates (in the table and fresh), gathered once: at
+   * most slots x candidates comparisons; each pick moves from cand[0..nc) to
+   * picked[]. */
+  uint8_t cand[UWB_SR_MAX_NEIGHBOURS], picked[UWB_SR_MAX_SLOTS];
+  unsigned nc = 0;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
+    if (sr->nb_id[i] != UWB_SR_NO_ID && sr->nb[i].fresh) cand[nc++] = (uint8_t)i;
   const uint32_t frame_no = sr->frames + 1u; /* this frame's number (>= 1) */
   unsigned last_pick = sr->cursor + UWB_SR_MAX_NEIGHBOURS - 1u;
-  while (f.n_rx < UWB_SR_MAX_SLOTS) {
-    int best = -1;
-    unsigned best_rank = 0;
-    for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
-      const uwb_sr_neighbour_t *n = &sr->nb[i];
-      if (n->id == UWB_SR_NO_ID || !n->fresh || taken[i]) continue;
+  while (f.n_rx < UWB_SR_MAX_SLOTS && nc > 0u) {
+    unsigned best = 0, best_rank = 0;
+    for (unsigned c = 0; c < nc; ++c) {
+      const unsigned i = cand[c];
       const unsigned rank = (i + UWB_SR_MAX_NEIGHBOURS - sr->cursor) % UWB_SR_MAX_NEIGHBOURS;
-      if (best < 0 || n->last_included < sr->nb[best].last_included ||
-          (n->last_included == sr->nb[best].last_included && rank < best_rank)) {
-        best = (int)i;
+      const uint32_t inc = sr->nb[i].last_included, best_inc = sr->nb[cand[best]].last_included;
+      if (c == 0u || inc < best_inc || (inc == best_inc && rank < best_rank)) {
+        best = c;
         best_rank = rank;
       }
     }
-    if (best < 0) break;
-    taken[best] = 1u;
-    last_pick = (unsigned)best;
-    uwb_sr_neighbour_t *n = &sr->nb[best];
-    f.rx[f.n_rx].id = n->id;
+    const unsigned i = cand[best];
+    cand[best] = cand[--nc]; /* the order among candidates does not matter: (last_included, rank) decides */
+    last_pick = i;
+    picked[f.n_rx] = (uint8_t)i;
+    const uwb_sr_neighbour_t *n = &sr->nb[i];
+    f.rx[f.n_rx].id = sr->nb_id[i];
     f.rx[f.n_rx].seq = n->prev_seq;
     f.rx[f.n_rx].rx_ts = n->prev_rx_ts;
     ++f.n_rx;
@@ -210,13 +238,16 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
     if (len < 0) return len;
   }
   /* Committed: the carried entries are served, every neighbour waits for its next frame. */
-  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
-    if (taken[i]) sr->nb[i].last_included = frame_no;
+  for (unsigned k = 0; k < f.n_rx; ++k) {
+    sr->nb[picked[k]].last_included = frame_no;
+    sr->nb[picked[k]].fresh = 0u;
   }
   /* An entry is useful in our first frame after the neighbour's frame only:
    * the neighbour pairs it with the frame of ours it heard before its own,
-   * and this one now comes after. Not carried now = not carried for it. */
-  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) sr->nb[i].fresh = 0u;
+   * and this one now comes after. Not carried now = not carried for it.
+   * (Every fresh entry in the table was a candidate; the fresh flag of a
+   * free slot is never read: slot_for clears the entry it hands out.) */
+  for (unsigned c = 0; c < nc; ++c) sr->nb[cand[c]].fresh = 0u;
   sr->last_heard_with_entries = sr->heard_with_entries;
   sr->last_quoted = sr->quoted;
   sr->heard_with_entries = 0u;
@@ -281,30 +312,36 @@ static int refuse(uwb_sr_t *sr, int err) {
   return err;
 }
 
-/* The table slot of `id`, or a new one (NULL: full). */
+/* The table slot of `id`, or a new one (NULL: full): the first free slot,
+ * else the entry silent for longest if that is more than two periods. */
 static uwb_sr_neighbour_t *slot_for(uwb_sr_t *sr, uint16_t id, uint32_t now_ms) {
-  int free_slot = -1, stale = -1;
-  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
-    uwb_sr_neighbour_t *n = &sr->nb[i];
-    if (n->id == id) return n;
-    if (n->id == UWB_SR_NO_ID) {
-      if (free_slot < 0) free_slot = (int)i;
-    } else if ((uint32_t)(now_ms - n->last_heard_ms) > 2u * sr->period_ms &&
-               (stale < 0 || (int32_t)(n->last_heard_ms - sr->nb[stale].last_heard_ms) < 0)) {
-      stale = (int)i;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
+    if (sr->nb_id[i] == id) return &sr->nb[i];
+  int pick = -1;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS && pick < 0; ++i)
+    if (sr->nb_id[i] == UWB_SR_NO_ID) pick = (int)i;
+  if (pick < 0) { /* full: every slot holds a neighbour */
+    for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+      const uwb_sr_neighbour_t *n = &sr->nb[i];
+      if ((uint32_t)(now_ms - n->last_heard_ms) > 2u * sr->period_ms &&
+          (pick < 0 || (int32_t)(n->last_heard_ms - sr->nb[pick].last_heard_ms) < 0))
+        pick = (int)i;
     }
+    if (pick < 0) return NULL;
   }
-  const int pick = free_slot >= 0 ? free_slot : stale;
-  if (pick < 0) return NULL;
   uwb_sr_neighbour_t *n = &sr->nb[pick];
-  memset(n, 0, sizeof *n);
-  n->id = id;
-  n->last_included = 0u;
+  memset(n, 0, sizeof *n); /* last_heard_ms 0 until the frame is taken (uwb_sr_receive) */
+  sr->nb_id[pick] = id;
   return n;
 }
 
 int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts, uint32_t now_ms,
                    uwb_sr_range_t *out) {
+  return uwb_sr_receive_opened(sr, buf, len, NULL, rx_ts, now_ms, out);
+}
+
+int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uwb_sr_opened_t *opened, uint64_t rx_ts,
+                          uint32_t now_ms, uwb_sr_range_t *out) {
   if (sr == NULL || buf == NULL || out == NULL) return UWB_SR_ERR_ARG;
   age_table(sr, now_ms);
   size_t body = len;
@@ -313,12 +350,18 @@ int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts,
     if (len < UWB_SR_HEADER_BYTES + UWB_AUTH_TRAILER_BYTES) return refuse(sr, UWB_SR_ERR_LENGTH);
     /* Length and type before the MAC: what is not ours costs no SipHash. */
     if (buf[0] != UWB_SR_FRAME_TYPE) return refuse(sr, UWB_SR_ERR_TYPE);
-    const int b = uwb_auth_open(sr->key, buf, len, 0u, &ctr);
+    int b;
+    if (opened != NULL) {
+      b = opened->rc;
+      ctr = opened->ctr;
+    } else {
+      b = uwb_auth_open(sr->key, buf, len, 0u, &ctr);
+    }
     if (b < 0) return refuse(sr, b == UWB_AUTH_ERR_FORGED ? UWB_SR_ERR_FORGED : UWB_SR_ERR_LENGTH);
     body = (size_t)b;
   }
   uwb_sr_frame_t f;
-  const int rc = uwb_sr_decode(buf, body, &f);
+  const int rc = decode_into(buf, body, &f);
   if (rc < 0) return refuse(sr, rc);
   if (f.sender_id == sr->my_id) return refuse(sr, UWB_SR_ERR_SELF);
   if (uwb_plausible_state(&sr->plausible, f.state.x_m, f.state.y_m, f.state.pxx_m2, f.state.pxy_m2,
@@ -327,7 +370,10 @@ int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts,
   uwb_sr_neighbour_t *n = slot_for(sr, f.sender_id, now_ms);
   if (n == NULL) return refuse(sr, UWB_SR_ERR_TABLE_FULL);
   if (sr->key) {
-    if (uwb_replay_check(&n->replay, ctr) != 0) return refuse(sr, UWB_SR_ERR_REPLAYED);
+    if (uwb_replay_check(&n->replay, ctr) != 0) {
+      sr->age_left_ms = 0u; /* a new entry refused here keeps last_heard_ms 0: the ages are checked at the next call */
+      return refuse(sr, UWB_SR_ERR_REPLAYED);
+    }
     uwb_replay_accept(&n->replay, ctr);
   } else if (n->have_prev && n->prev_seq == f.seq && n->prev_tx_ts == f.tx_ts) {
     return refuse(sr, UWB_SR_ERR_DUPLICATE);
@@ -335,16 +381,17 @@ int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts,
   ++sr->counts.rx_ok;
   int result = 0;
   int entry = -1;
-  for (unsigned k = 0; k < f.n_rx; ++k)
+  for (unsigned k = 0; k < f.n_rx && entry < 0; ++k) /* decode let through one entry per id */
     if (f.rx[k].id == sr->my_id) entry = (int)k;
   uint64_t tr = 0;
+  const int have_tr = entry >= 0 && tx_lookup(sr, f.rx[entry].seq, &tr);
   if (f.n_rx > 0u && sr->heard_with_entries < UINT16_MAX) ++sr->heard_with_entries;
-  if (entry >= 0 && tx_lookup(sr, f.rx[entry].seq, &tr) && sr->quoted < UINT16_MAX) ++sr->quoted;
+  if (have_tr && sr->quoted < UINT16_MAX) ++sr->quoted;
   if (entry < 0) {
     ++sr->counts.no_entry;
   } else if (!n->have_prev) {
     ++sr->counts.no_previous;
-  } else if (!tx_lookup(sr, f.rx[entry].seq, &tr)) {
+  } else if (!have_tr) {
     ++sr->counts.stale_tx;
   } else {
     float r = 0.0f, drift = 0.0f;
@@ -393,7 +440,7 @@ uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks,
   int conflict = 0;
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
     const uwb_sr_neighbour_t *nb = &sr->nb[i];
-    if (nb->id == UWB_SR_NO_ID || !nb->have_prev) continue;
+    if (sr->nb_id[i] == UWB_SR_NO_ID || !nb->have_prev) continue;
     const uint64_t p = (uint64_t)nb->period_ms * ticks_per_ms;
     if (p == 0u) continue;
     /* Its arrivals prev + k p; the first at or after the window start. */

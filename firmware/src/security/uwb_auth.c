@@ -61,7 +61,11 @@ void uwb_siphash_init(uwb_siphash_t *s, const uwb_auth_key_t *key) {
   s->len = 0;
 }
 
-void uwb_siphash_update(uwb_siphash_t *s, const uint8_t *data, size_t len) {
+void uwb_siphash_update(uwb_siphash_t *st, const uint8_t *data, size_t len) {
+  /* On a copy: stores through a byte pointer may alias *st, so the rounds on
+   * *st itself would go through memory at every step. */
+  uwb_siphash_t h = *st;
+  uwb_siphash_t *const s = &h;
   size_t i = 0;
   /* finish a partial word first */
   while (i < len && (s->len & 7u) != 0u) {
@@ -79,6 +83,7 @@ void uwb_siphash_update(uwb_siphash_t *s, const uint8_t *data, size_t len) {
     s->tail |= (uint64_t)data[i] << (8u * (s->len & 7u));
     s->len++;
   }
+  *st = h;
 }
 
 uint64_t uwb_siphash_final(const uwb_siphash_t *s) {

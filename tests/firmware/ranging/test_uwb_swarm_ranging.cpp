@@ -1,6 +1,7 @@
 // Broadcast swarm ranging (firmware/src/ranging/uwb_swarm_ranging.c): ranges
 // from a synthetic exchange with drifting clocks, the rotation's fairness, the
-// table's ageing and bound, malformed and attacked frames refused and counted.
+// table's ageing and bound, malformed and attacked frames refused and counted,
+// and the tag checked by the caller (uwb_sr_receive_opened) giving the same.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -334,6 +335,178 @@ TEST(SwarmRanging, AdaptiveBackoffMovesOnlyOffAPredictedOverlap) {
   const uint64_t l2 = m[0].ticks(3 * P - 0.0001);
   EXPECT_EQ(uwb_sr_next_tx(&m[0].sr, l2, guard, 12345u), (l2 + static_cast<uint64_t>(P * 1000) * static_cast<uint64_t>(UWB_DW_TICKS_PER_S / 1000.0)) & UWB_DW_TICKS_MASK);
   EXPECT_EQ(m[0].sr.counts.moves, 0u);
+}
+
+// Ageing scans the table only when an entry can have gone silent for age_ms (uwb_sr_t.age_left_ms): the
+// entries still leave exactly at the first call more than age_ms after their last frame, each by its own
+// age, and a clock that goes backwards (a wrapped difference) drops them as the per-call scan did.
+TEST(SwarmRanging, AgeingDropsEachNeighbourAtItsOwnAgeWhateverTheCalls) {
+  uwb_sr_t rx, s1, s2;
+  ASSERT_EQ(uwb_sr_init(&rx, 0, 50, 200, nullptr), 0);
+  ASSERT_EQ(uwb_sr_init(&s1, 1, 50, 200, nullptr), 0);
+  ASSERT_EQ(uwb_sr_init(&s2, 2, 50, 200, nullptr), 0);
+  const uwb_sr_state_t st{1.0f, 2.0f, 0.1f, 0.0f, 0.1f};
+  uint8_t buf[UWB_SR_MAX_FRAME_BYTES];
+  uwb_sr_range_t out{};
+  auto hear = [&](uwb_sr_t& from, uint64_t ts, uint32_t now) {
+    std::vector<uint8_t> b = frame_of(from, st, ts);
+    EXPECT_GE(uwb_sr_receive(&rx, b.data(), b.size(), ts + 7, now, &out), 0);
+  };
+  auto build = [&](uint32_t now) { EXPECT_GT(uwb_sr_build(&rx, 5000000u + now, now, &st, buf, sizeof buf), 0); };
+  hear(s1, 1000000, 10000);
+  hear(s2, 2000000, 10150);
+  for (uint32_t now : {10151u, 10160u, 10199u, 10200u}) build(now);
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 2u);
+  build(10201);  // s1: 201 ms
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 1u);
+  EXPECT_EQ(rx.counts.aged_out, 1u);
+  build(10350);
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 1u);
+  build(10351);  // s2: 201 ms
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 0u);
+  EXPECT_EQ(rx.counts.aged_out, 2u);
+  // Heard at 20,000, then a call at 19,000: 2^32 - 1,000 ms of silence as uint32_t, dropped.
+  hear(s1, 3000000, 20000);
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 1u);
+  build(19000);
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 0u);
+  EXPECT_EQ(rx.counts.aged_out, 3u);
+}
+
+// A new sender whose first frame is refused as a replay (counter 0 under a valid tag) keeps its slot with
+// last_heard_ms = 0, so the next call finds it silent since 0 ms and drops it, as the per-call scan did.
+TEST(SwarmRanging, NewNeighbourRefusedAsReplayedAgesOutAtTheNextCall) {
+  uwb_auth_key_t key;
+  const uint8_t kb[16] = {3, 1, 4, 1, 5, 9, 2, 6, 5, 3, 5, 8, 9, 7, 9, 3};
+  uwb_auth_key_from_bytes(&key, kb);
+  uwb_sr_t rx, s1;
+  ASSERT_EQ(uwb_sr_init(&rx, 0, 50, 200, &key), 0);
+  ASSERT_EQ(uwb_sr_init(&s1, 1, 50, 200, &key), 0);
+  const uwb_sr_state_t st{1.0f, 2.0f, 0.1f, 0.0f, 0.1f};
+  std::vector<uint8_t> b = frame_of(s1, st);
+  const size_t body = b.size() - UWB_AUTH_TRAILER_BYTES;
+  // Counter 0 and its tag, SipHash(key, ctr || reply_to || body) (uwb_auth.h).
+  const uint8_t pre[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  uwb_siphash_t h;
+  uwb_siphash_init(&h, &key);
+  uwb_siphash_update(&h, pre, sizeof pre);
+  uwb_siphash_update(&h, b.data(), body);
+  const uint64_t tag = uwb_siphash_final(&h);
+  for (unsigned i = 0; i < UWB_AUTH_CTR_BYTES; ++i) b[body + i] = 0;
+  for (unsigned i = 0; i < UWB_AUTH_TAG_BYTES; ++i) b[body + UWB_AUTH_CTR_BYTES + i] = static_cast<uint8_t>(tag >> (8 * i));
+  uwb_sr_range_t out{};
+  EXPECT_EQ(uwb_sr_receive(&rx, b.data(), b.size(), 5, 1000, &out), UWB_SR_ERR_REPLAYED);
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 1u);
+  uint8_t buf[UWB_SR_MAX_FRAME_BYTES];
+  ASSERT_GT(uwb_sr_build(&rx, 9000000, 1000, &st, buf, sizeof buf), 0);  // same millisecond: 1,000 ms since 0
+  EXPECT_EQ(uwb_sr_neighbours(&rx), 0u);
+  EXPECT_EQ(rx.counts.aged_out, 1u);
+}
+
+// uwb_sr_receive_opened with uwb_auth_open's result (the simulator checks each frame once for all its
+// receivers) gives what uwb_sr_receive gives: the same returns, ranges and counters, forgeries and replays too.
+TEST(SwarmRanging, ReceiveWithTheTagCheckedBeforeIsReceive) {
+  uwb_auth_key_t key;
+  const uint8_t kb[16] = {2, 7, 1, 8, 2, 8, 1, 8, 2, 8, 4, 5, 9, 0, 4, 5};
+  uwb_auth_key_from_bytes(&key, kb);
+  std::vector<Node> n = swarm(4, &key);
+  uwb_sr_t a, b;
+  ASSERT_EQ(uwb_sr_init(&a, 9, 50, 200, &key), 0);
+  ASSERT_EQ(uwb_sr_init(&b, 9, 50, 200, &key), 0);
+  const uwb_sr_state_t me{0.5f, 0.5f, 0.01f, 0.0f, 0.01f};
+  int ranges = 0, refused = 0;
+  for (int k = 0; k < 20; ++k) {
+    for (int s = 0; s < 4; ++s) {
+      Node& tx = n[static_cast<size_t>(s)];
+      const double t = 0.050 * k + 0.009 * s;
+      std::vector<uint8_t> f(UWB_SR_MAX_FRAME_BYTES);
+      const uwb_sr_state_t st = state_of(tx);
+      const int len = uwb_sr_build(&tx.sr, tx.ticks(t), tx.ms(t), &st, f.data(), f.size());
+      ASSERT_GT(len, 0);
+      f.resize(static_cast<size_t>(len));
+      // The other senders hear it too ...
+      for (int r = 0; r < 4; ++r) {
+        if (r == s) continue;
+        uwb_sr_range_t o{};
+        (void)uwb_sr_receive(&n[static_cast<size_t>(r)].sr, f.data(), f.size(), n[static_cast<size_t>(r)].ticks(t), n[static_cast<size_t>(r)].ms(t), &o);
+      }
+      if (k % 7 == 3 && s == 1) f[14] ^= 0x10;  // now and then a forgery ...
+      for (int rep = 0; rep < (k % 5 == 2 ? 2 : 1); ++rep) {  // ... or the same frame twice (a replay)
+        uwb_sr_opened_t op{};
+        op.rc = uwb_auth_open(&key, f.data(), f.size(), 0u, &op.ctr);
+        uwb_sr_range_t ra{}, rb{};
+        const uint64_t at = n[0].ticks(t + 1e-8);
+        const uint32_t now = n[0].ms(t);
+        const int rc_a = uwb_sr_receive(&a, f.data(), f.size(), at, now, &ra);
+        const int rc_b = uwb_sr_receive_opened(&b, f.data(), f.size(), &op, at, now, &rb);
+        ASSERT_EQ(rc_a, rc_b) << k << " " << s;
+        ranges += rc_a == 1;
+        refused += rc_a < 0;
+        if (rc_a == 1) {
+          EXPECT_EQ(ra.peer_id, rb.peer_id);
+          EXPECT_EQ(ra.range_m, rb.range_m);
+        }
+      }
+    }
+    const double t9 = 0.050 * k + 0.040;
+    uint8_t mine[UWB_SR_MAX_FRAME_BYTES], twin[UWB_SR_MAX_FRAME_BYTES];
+    const int len9 = uwb_sr_build(&a, n[0].ticks(t9), n[0].ms(t9), &me, mine, sizeof mine);
+    ASSERT_GT(len9, 0);
+    ASSERT_EQ(uwb_sr_build(&b, n[0].ticks(t9), n[0].ms(t9), &me, twin, sizeof twin), len9);
+    ASSERT_EQ(std::memcmp(mine, twin, static_cast<size_t>(len9)), 0);  // a and b are one drone twice
+    for (Node& x : n) {  // everyone hears drone 9 after the others' frames, so their next ones quote it
+      uwb_sr_range_t o{};
+      const int rc9 = uwb_sr_receive(&x.sr, mine, static_cast<size_t>(len9), x.ticks(t9 + 1e-8), x.ms(t9), &o);
+      ASSERT_GE(rc9, 0);
+    }
+  }
+  EXPECT_GT(ranges, 20);
+  EXPECT_GT(refused, 4);
+  EXPECT_EQ(std::memcmp(&a.counts, &b.counts, sizeof a.counts), 0);
+  EXPECT_GT(a.counts.err_forged, 0u);
+  EXPECT_GT(a.counts.err_replayed, 0u);
+  // The caller's result is the one used: a genuine frame said to be forged is refused as forged, and its
+  // counter is the one given.
+  std::vector<uint8_t> f(UWB_SR_MAX_FRAME_BYTES);
+  const uwb_sr_state_t st = state_of(n[1]);
+  const int len = uwb_sr_build(&n[1].sr, n[1].ticks(1.01), n[1].ms(1.01), &st, f.data(), f.size());
+  ASSERT_GT(len, 0);
+  uwb_sr_opened_t op{};
+  op.rc = uwb_auth_open(&key, f.data(), static_cast<size_t>(len), 0u, &op.ctr);
+  ASSERT_GT(op.rc, 0);
+  uwb_sr_range_t r{};
+  const uwb_sr_opened_t forged{UWB_AUTH_ERR_FORGED, 0u};
+  EXPECT_EQ(uwb_sr_receive_opened(&b, f.data(), static_cast<size_t>(len), &forged, n[0].ticks(1.01), n[0].ms(1.01), &r),
+            UWB_SR_ERR_FORGED);
+  const uwb_sr_opened_t old{op.rc, op.ctr - 1u};  // the counter of its previous frame, which b took: a replay
+  EXPECT_EQ(uwb_sr_receive_opened(&b, f.data(), static_cast<size_t>(len), &old, n[0].ticks(1.01), n[0].ms(1.01), &r),
+            UWB_SR_ERR_REPLAYED);
+  EXPECT_GE(uwb_sr_receive_opened(&b, f.data(), static_cast<size_t>(len), &op, n[0].ticks(1.01), n[0].ms(1.01), &r), 0);
+}
+
+// The decoder's duplicate check looks only at ids whose bit (id mod 32) came up before: ids 32 apart are
+// two neighbours, a repeated id still refuses the frame.
+TEST(SwarmRanging, DecoderRefusesARepeatedIdAndNotIdsThatShareABit) {
+  uwb_sr_frame_t f{};
+  f.sender_id = 1;
+  f.period_ms = 50;
+  f.state = {1.0f, 2.0f, 0.1f, 0.0f, 0.1f};
+  f.n_rx = 3;
+  f.rx[0] = {5, 1, 100};
+  f.rx[1] = {37, 2, 200};
+  f.rx[2] = {69, 3, 300};
+  uint8_t buf[UWB_SR_MAX_BODY_BYTES];
+  int len = uwb_sr_encode(&f, buf, sizeof buf);
+  ASSERT_GT(len, 0);
+  uwb_sr_frame_t g{};
+  ASSERT_EQ(uwb_sr_decode(buf, static_cast<size_t>(len), &g), len);
+  EXPECT_EQ(g.rx[1].id, 37u);
+  EXPECT_EQ(g.rx[2].rx_ts, 300u);
+  f.rx[2] = {5, 3, 300};
+  len = uwb_sr_encode(&f, buf, sizeof buf);
+  EXPECT_EQ(uwb_sr_decode(buf, static_cast<size_t>(len), &g), UWB_SR_ERR_FIELD);
+  EXPECT_EQ(g.rx[2].rx_ts, 300u);  // *out untouched on an error
+  EXPECT_EQ(g.rx[2].id, 69u);
 }
 
 TEST(SwarmRanging, FullFrameFitsTheDw1000Payload) {
