@@ -24,7 +24,7 @@ void AirMedium::hear(const AirFrame& f, std::vector<AirPort>& ports, std::vector
   const size_t at = static_cast<size_t>(f.tick - f.tick / S.epoch_ticks * S.epoch_ticks);
   auto consider = [&](int r) {
     if (r == f.sender) return;
-    const AgentPub& p = (*ports[static_cast<size_t>(r)].pubs)[at];
+    const AgentPub& p = pubs_[static_cast<size_t>(r)][at];
     const double x = p.true_x_m, y = p.true_y_m;
     const double d = distance_m(x - f.x_m, y - f.y_m);
     if (range > 0 && d > range) return;
@@ -76,7 +76,10 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   cur.frames.clear();
   cur.first.clear();
   cur.rx.clear();
-  for (AirPort& p : ports) {  // one pass over the agents' radios: their frames out, last epoch's inboxes emptied
+  pubs_.resize(n);
+  for (size_t r = 0; r < n; ++r) {  // one pass over the agents' radios: their frames out, last epoch's inboxes emptied
+    AirPort& p = ports[r];
+    pubs_[r] = p.pubs->data();  // one look-up per agent and epoch, not one per frame it may hear
     for (const AirFrame& f : p.node->outbox) cur.frames.push_back(f);
     p.counts->frames_sent += static_cast<int64_t>(p.node->outbox.size());
     p.node->outbox.clear();

@@ -66,6 +66,7 @@ class AirMedium {
   std::vector<int> touched_;  // receivers with something in their inbox
   std::vector<std::pair<uint8_t, uint32_t>> order_;  // the sweep's frames (epoch slot, index) in (start, sender) order
   std::vector<Rng> loss_;  // per receiver (channel on)
+  std::vector<const AgentPub*> pubs_;  // per agent, its positions of the current epoch (AirPort::pubs' data)
 };
 
 }  // namespace uwbsim::airtime

@@ -33,6 +33,7 @@ struct AirFrame {
   double x_m = 0, y_m = 0;    // sender's true position then
   std::array<uint8_t, UWB_SR_MAX_FRAME_BYTES> bytes{};
   uint8_t len = 0;
+  uwb_sr_opened_t opened{};   // its tag checked once with the swarm key (peer_auth on), for every receiver
 };
 
 /// A frame one receiver decoded, to be handed to it at deliver_tick.

@@ -62,6 +62,9 @@ void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x
   const int len = uwb_sr_build(b.sr.get(), b.ticks(f.start_s), b.ms(t_s), &me, f.bytes.data(), f.bytes.size());
   if (len <= 0) throw std::logic_error("uwb_sr_build failed on a valid state");
   f.len = static_cast<uint8_t>(len);
+  // Every receiver holds the swarm key: the tag is checked once here, not once per receiver (the result
+  // is the one uwb_sr_receive would compute at each of them; uwb_sr_receive_opened).
+  if (s.auth->on) f.opened.rc = uwb_auth_open(&s.auth->key, f.bytes.data(), f.len, 0u, &f.opened.ctr);
   const airtime::AirFrame& q = f;
   b.outbox.push_back(q);
   const Params& p = s.prefs;
@@ -78,10 +81,13 @@ void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x
 
 void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, double true_x_m, double true_y_m,
                      std::vector<TwrDelivery>& pending, AgentResult& c) {
+  if (b.inbox_next >= b.inbox.size() || b.inbox[b.inbox_next].deliver_tick != t) return;
+  const uint32_t now_ms = b.ms(static_cast<double>(t) * s.dt_s);
   while (b.inbox_next < b.inbox.size() && b.inbox[b.inbox_next].deliver_tick == t) {
     const BcastRx& f = b.inbox[b.inbox_next++];
     uwb_sr_range_t r{};
-    const int rc = uwb_sr_receive(b.sr.get(), f.frame->bytes.data(), f.frame->len, b.ticks(f.rx_s), b.ms(static_cast<double>(t) * s.dt_s), &r);
+    const int rc = uwb_sr_receive_opened(b.sr.get(), f.frame->bytes.data(), f.frame->len, &f.frame->opened,
+                                         b.ticks(f.rx_s), now_ms, &r);
     if (rc < 0) {
       ++b.refused;
       continue;
@@ -102,7 +108,7 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     // The radio gives more ranges than the schemes were built to fuse: every one re-uses the peer's
     // estimate, which the independence assumption counts again (docs/ranging.md). At most
     // bcast_fuse_hz of them reach the filter, round the neighbours (uwb_sr_fuse); the rest are counted.
-    if (!uwb_sr_fuse(b.sr.get(), r.peer_id, b.ms(static_cast<double>(t) * s.dt_s), static_cast<float>(s.prefs.bcast_fuse_hz))) {
+    if (!uwb_sr_fuse(b.sr.get(), r.peer_id, now_ms, static_cast<float>(s.prefs.bcast_fuse_hz))) {
       ++c.ranges_unfused;
       continue;
     }

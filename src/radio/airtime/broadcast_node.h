@@ -34,7 +34,7 @@ struct BcastRx {
 };
 
 struct BroadcastNode {
-  std::unique_ptr<uwb_sr_t> sr;  // the firmware's state (2.4 KB: kept off the agent's own struct)
+  std::unique_ptr<uwb_sr_t> sr;  // the firmware's state (2.3 KB: kept off the agent's own struct)
   double drift = 0, offset_s = 0;  // local = (1 + drift) t + offset
   double next_tx_s = 0;
   Rng jitter, noise;
