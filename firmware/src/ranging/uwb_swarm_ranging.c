@@ -195,37 +195,45 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
   f.n_rx = 0;
   /* The rotation: among neighbours heard since our last frame, the ones
    * carried longest ago first; ties in table order from one past the slot
-   * picked last (a fixed tie order would favour the low slots for ever). Selection by repeated
-   * minimum over the candidates (in the table and fresh), gathered once: at
-   * most slots x candidates comparisons; each pick moves from cand[0..nc) to
-   * picked[]. */
-  uint8_t cand[UWB_SR_MAX_NEIGHBOURS], picked[UWB_SR_MAX_SLOTS];
-  unsigned nc = 0;
+   * picked last (a fixed tie order would favour the low slots for ever).
+   * (last_included, rank) orders the candidates strictly (ranks differ), so
+   * the first `slots` of them in that order are kept in one pass, sorted by
+   * insertion: picked[0..np) in the order they are carried. */
+  uint8_t cand[UWB_SR_MAX_NEIGHBOURS], picked[UWB_SR_MAX_SLOTS], picked_rank[UWB_SR_MAX_SLOTS];
+  uint32_t picked_inc[UWB_SR_MAX_SLOTS];
+  unsigned nc = 0, np = 0;
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
     if (sr->nb_id[i] != UWB_SR_NO_ID && sr->nb[i].fresh) cand[nc++] = (uint8_t)i;
-  const uint32_t frame_no = sr->frames + 1u; /* this frame's number (>= 1) */
-  unsigned last_pick = sr->cursor + UWB_SR_MAX_NEIGHBOURS - 1u;
-  while (f.n_rx < UWB_SR_MAX_SLOTS && nc > 0u) {
-    unsigned best = 0, best_rank = 0;
-    for (unsigned c = 0; c < nc; ++c) {
-      const unsigned i = cand[c];
-      const unsigned rank = (i + UWB_SR_MAX_NEIGHBOURS - sr->cursor) % UWB_SR_MAX_NEIGHBOURS;
-      const uint32_t inc = sr->nb[i].last_included, best_inc = sr->nb[cand[best]].last_included;
-      if (c == 0u || inc < best_inc || (inc == best_inc && rank < best_rank)) {
-        best = c;
-        best_rank = rank;
-      }
+  for (unsigned c = 0; c < nc; ++c) {
+    const unsigned i = cand[c];
+    const uint32_t inc = sr->nb[i].last_included;
+    const uint8_t rank = (uint8_t)((i + UWB_SR_MAX_NEIGHBOURS - sr->cursor) % UWB_SR_MAX_NEIGHBOURS);
+    unsigned j = np;
+    if (np == UWB_SR_MAX_SLOTS) { /* full: it must come before the last kept, which it then replaces */
+      if (!(inc < picked_inc[np - 1u] || (inc == picked_inc[np - 1u] && rank < picked_rank[np - 1u]))) continue;
+      j = np - 1u;
+    } else {
+      ++np;
     }
-    const unsigned i = cand[best];
-    cand[best] = cand[--nc]; /* the order among candidates does not matter: (last_included, rank) decides */
-    last_pick = i;
-    picked[f.n_rx] = (uint8_t)i;
-    const uwb_sr_neighbour_t *n = &sr->nb[i];
-    f.rx[f.n_rx].id = sr->nb_id[i];
-    f.rx[f.n_rx].seq = n->prev_seq;
-    f.rx[f.n_rx].rx_ts = n->prev_rx_ts;
-    ++f.n_rx;
+    for (; j > 0u && (inc < picked_inc[j - 1u] || (inc == picked_inc[j - 1u] && rank < picked_rank[j - 1u])); --j) {
+      picked[j] = picked[j - 1u];
+      picked_inc[j] = picked_inc[j - 1u];
+      picked_rank[j] = picked_rank[j - 1u];
+    }
+    picked[j] = (uint8_t)i;
+    picked_inc[j] = inc;
+    picked_rank[j] = rank;
   }
+  const uint32_t frame_no = sr->frames + 1u; /* this frame's number (>= 1) */
+  const unsigned last_pick = np > 0u ? picked[np - 1u] : sr->cursor + UWB_SR_MAX_NEIGHBOURS - 1u;
+  for (unsigned k = 0; k < np; ++k) {
+    const unsigned i = picked[k];
+    const uwb_sr_neighbour_t *n = &sr->nb[i];
+    f.rx[k].id = sr->nb_id[i];
+    f.rx[k].seq = n->prev_seq;
+    f.rx[k].rx_ts = n->prev_rx_ts;
+  }
+  f.n_rx = (uint8_t)np;
   const size_t trailer = sr->key ? UWB_AUTH_TRAILER_BYTES : 0u;
   const size_t need = UWB_SR_HEADER_BYTES + (size_t)f.n_rx * UWB_SR_ENTRY_BYTES + trailer;
   if (cap < need) return UWB_SR_ERR_LENGTH;
@@ -238,10 +246,7 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
     if (len < 0) return len;
   }
   /* Committed: the carried entries are served, every neighbour waits for its next frame. */
-  for (unsigned k = 0; k < f.n_rx; ++k) {
-    sr->nb[picked[k]].last_included = frame_no;
-    sr->nb[picked[k]].fresh = 0u;
-  }
+  for (unsigned k = 0; k < np; ++k) sr->nb[picked[k]].last_included = frame_no;
   /* An entry is useful in our first frame after the neighbour's frame only:
    * the neighbour pairs it with the frame of ours it heard before its own,
    * and this one now comes after. Not carried now = not carried for it.
