@@ -386,7 +386,7 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
   ++sr->counts.rx_ok;
   int result = 0;
   int entry = -1;
-  for (unsigned k = 0; k < f.n_rx && entry < 0; ++k) /* decode let through one entry per id */
+  for (unsigned k = 0; k < f.n_rx && entry < 0; ++k) /* decode lets one entry per id through */
     if (f.rx[k].id == sr->my_id) entry = (int)k;
   uint64_t tr = 0;
   const int have_tr = entry >= 0 && tx_lookup(sr, f.rx[entry].seq, &tr);

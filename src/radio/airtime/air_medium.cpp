@@ -129,32 +129,45 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   std::inplace_merge(order_.begin(), order_.begin() + mid2, order_.end(), key_less);
   on_air_.resize(n);
   for (std::vector<OnAir>& o : on_air_) o.clear();
-  for (Rx& x : dec.rx) x.overlap = 0;
+  // dec.rx[].overlap are all 0 here: hear made them so, and the sweep of the call before marked only the
+  // receptions of its own decided epoch (k - 2), never those of k - 1.
   for (const auto& [slot, i] : order_) {
     Epoch& e = ep_[slot];
     sweep(e.frames[i], e, i, slot == s_dec, dec);
   }
   // The outcome at each receiver, in (start, sender) order there (its loss stream is drawn in that order).
   const int64_t epoch_ticks = S.epoch_ticks, next_epoch = (k + 1) * epoch_ticks;
+  // Counted in tally_ first (one array) and added to the agents' counters once, not one agent's counters
+  // touched per reception.
   touched_.clear();
+  tally_.assign(n, Tally{});
   for (uint32_t i = 0; i < dec.frames.size(); ++i) {
     const AirFrame& f = dec.frames[i];
     for (uint32_t j = dec.first[i]; j < dec.first[i + 1]; ++j) {
       const Rx& x = dec.rx[j];
       const size_t r = static_cast<size_t>(x.receiver);
-      AgentResult& c = *ports[r].counts;
+      Tally& c = tally_[r];
       if (x.overlap & kOwnOverlap) {
-        ++c.frames_half_duplex;
+        ++c.half_duplex;
       } else if (x.overlap & kOtherOverlap) {
-        ++c.frames_collided;
+        ++c.collided;
       } else if (S.channel && S.channel->lost({f.x_m, f.y_m}, {x.rx_x_m, x.rx_y_m}, loss_[r])) {
-        ++c.frames_lost;  // SPEC 3.6: lost with distance and obstruction, per frame and receiver
+        ++c.lost;  // SPEC 3.6: lost with distance and obstruction, per frame and receiver
       } else {
-        ++c.frames_received;
+        ++c.received;
         if (ports[r].node->inbox.empty()) touched_.push_back(x.receiver);
         ports[r].node->inbox.push_back({std::max(f.tick + 2 * epoch_ticks, next_epoch), f.sender, x.rx_s, &f});
       }
     }
+  }
+  for (size_t r = 0; r < n; ++r) {
+    const Tally& t = tally_[r];
+    if (t.half_duplex + t.collided + t.lost + t.received == 0) continue;
+    AgentResult& c = *ports[r].counts;
+    c.frames_half_duplex += t.half_duplex;
+    c.frames_collided += t.collided;
+    c.frames_lost += t.lost;
+    c.frames_received += t.received;
   }
   const auto by_tick = [](const BcastRx& a, const BcastRx& b) {
     return a.deliver_tick != b.deliver_tick ? a.deliver_tick < b.deliver_tick : a.sender < b.sender;

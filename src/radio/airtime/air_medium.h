@@ -67,6 +67,10 @@ class AirMedium {
   std::vector<std::pair<uint8_t, uint32_t>> order_;  // the sweep's frames (epoch slot, index) in (start, sender) order
   std::vector<Rng> loss_;  // per receiver (channel on)
   std::vector<const AgentPub*> pubs_;  // per agent, its positions of the current epoch (AirPort::pubs' data)
+  struct Tally {  // one epoch's outcomes at one receiver, added to its counters once the epoch is decided
+    int64_t half_duplex = 0, collided = 0, lost = 0, received = 0;
+  };
+  std::vector<Tally> tally_;
 };
 
 }  // namespace uwbsim::airtime
