@@ -1,6 +1,6 @@
 // Small text helpers shared by the preference parsers (core/params.cpp, core/obstacles_text.cpp,
 // io/params_file.cpp, radio/channel/obstacles.cpp) and the CSV readers (realflight/flight.cpp,
-// errors/persistent_errors.cpp).
+// errors/persistent_errors.cpp, replay/replay.cpp).
 #pragma once
 #include <string>
 #include <vector>

@@ -13,6 +13,7 @@
 #include <optional>
 #include <sstream>
 
+#include "../core/text.h"
 #include "../io/flight_log.h"
 #include "uwbsim/ekf.h"
 #include "uwbsim/error.h"
@@ -43,17 +44,6 @@ struct AgentReplay {
   EstimatorInput input;
   ReplayAgent out;
 };
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> f;
-  size_t b = 0;
-  for (;;) {
-    const size_t e = line.find(',', b);
-    f.push_back(line.substr(b, e == std::string::npos ? std::string::npos : e - b));
-    if (e == std::string::npos) return f;
-    b = e + 1;
-  }
-}
 
 // What a flight log's numbers may be (finite is not enough: one acc_x_mps2 of 1e300 replayed to a
 // position of 4e297 m with exit 0). Positions within the preferences' own bound on coordinates
@@ -265,7 +255,7 @@ ReplayResult replay_flight_log(const Scenario& s, const std::string& path) {
     ++ln;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
-    const std::vector<std::string> f = split(line);
+    const std::vector<std::string> f = split_fields(line);
     if (col.empty()) {  // the header
       for (size_t i = 0; i < f.size(); ++i) col[f[i]] = i;
       static const char* kNeeded[] = {"t_s", "id", "est_x_m", "est_y_m", "pxx_m2", "pxy_m2", "pyy_m2", "est_vx_mps",
