@@ -13,7 +13,8 @@ Reference::Reference(const Scenario& s, const std::vector<Ekf>& initial)
     // src/radio/twr_noise.h) for a range (the schemes' own R is theirs);
     // TDOA and the gate are the agents' filter's (ekf_sigma_tdoa_m, gate_sigma), so only the fusion differs.
     : s_(s),
-      joint_(s, initial, twr_noise_law(s.prefs).sd_m() * twr_noise_law(s.prefs).sd_m()),
+      twr_sd_m_(twr_noise_law(s.prefs).sd_m()),
+      joint_(s, initial, twr_sd_m_ * twr_sd_m_),
       bound_(s.n_agents()),
       q_true_(Pcrb::true_noise(s.prefs)),
       err_(static_cast<size_t>(s.n_agents())),
@@ -46,7 +47,7 @@ void Reference::epoch(const SwarmTape& tape) {
       const EstimatorInput& t = *inputs_[static_cast<size_t>(i)];
       for (const TwrDelivery& m : t.twr) {
         const Kinematics& tj = inputs_[static_cast<size_t>(m.sender)]->truth;
-        bound_.add_range(i, m.sender, t.truth.x_m, t.truth.y_m, tj.x_m, tj.y_m, twr_noise_law(p).sd_m());
+        bound_.add_range(i, m.sender, t.truth.x_m, t.truth.y_m, tj.x_m, tj.y_m, twr_sd_m_);
       }
     }
     // Metrics (SPEC 6) of the oracle at the same samples as the agents', and the bound beside them.

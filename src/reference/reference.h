@@ -29,6 +29,7 @@ class Reference {
 
  private:
   const Scenario& s_;
+  double twr_sd_m_;  // the generator's range noise (twr_noise_law), once
   JointFilter joint_;
   Pcrb bound_;
   EkfNoise q_true_;
