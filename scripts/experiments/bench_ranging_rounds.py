@@ -10,6 +10,7 @@ rounds with a 95 % bootstrap interval (10,000 resamples, seed 1): a shared machi
 by tenths, which one least-of-REPEAT figure does not show.
   scripts/experiments/bench_ranging_rounds.py BINARY[,BINARY] [ROUNDS=10] [DURATION_S=5]
 """
+import json
 import os
 import random
 import resource
@@ -21,11 +22,13 @@ CONFS = {"all8": ("conf/parameters.xml", 8, ["coverage=full"]), "shipped1024": (
          "3m1024": ("conf/large.xml", 1024, ["twr_range_m=3"])}
 
 
-def cost(b, conf, n, more, dur):
-    """CPU seconds per agent-second of one run (user + sys of the child)."""
+def run_once(b, conf, n, more, dur):
+    """CPU seconds (user + sys of the child) of one broadcast run of 1,024 x dur agent-seconds, and its
+    summary; bench_ranging_scale.sh runs the same command lines through this."""
     d = 1024 * dur / n
     cmd = [b, "--conf", conf, "--engine", "serial", "--quiet", "--no-window", "--set", f"agents={n}",
-           "--set", f"duration_s={d}", "--set", "ranging_protocol=broadcast", "--set", "bcast_period_ms=50"]
+           "--set", f"duration_s={d}", "--set", "ranging_protocol=broadcast",
+           "--set", "bcast_period_ms=50"]  # one period for all: the derived default would give the 8-agent baseline 20 ms
     for e in more:
         cmd += ["--set", e]
     fd, out = tempfile.mkstemp(suffix=".json")
@@ -34,9 +37,16 @@ def cost(b, conf, n, more, dur):
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         subprocess.run(cmd + ["--summary", out], check=True, capture_output=True)
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        with open(out) as f:
+            summary = json.load(f)
     finally:
         os.remove(out)
-    return ((r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)) / (n * d)
+    return (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), summary
+
+
+def cost(b, conf, n, more, dur):
+    """CPU seconds per agent-second of one run."""
+    return run_once(b, conf, n, more, dur)[0] / (1024 * dur)
 
 
 def mean_ci(xs):

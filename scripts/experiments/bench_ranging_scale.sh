@@ -17,34 +17,20 @@ bins=${1:-./swarmulator}
 dur=${2:-2}
 shift $(( $# > 2 ? 2 : $# )) || true
 exec /usr/bin/python3 - "$bins" "$dur" "${REPEAT:-1}" "$@" <<'PY'
-import json, os, resource, subprocess, sys, tempfile
+import sys
+sys.path.insert(0, "scripts/experiments")
+from bench_ranging_rounds import run_once  # noqa: E402  the same command line and CPU count
 bins, dur, repeat, extra = sys.argv[1].split(","), float(sys.argv[2]), int(sys.argv[3]), sys.argv[4:]
 if repeat < 1:
     sys.exit("bench_ranging_scale.sh: REPEAT must be >= 1")
 
 def cost(b, conf, n, more):
     """Least CPU seconds over `repeat` runs of 1,024 x dur agent-seconds, and the last run's summary."""
-    d = 1024 * dur / n
-    cmd = [b, "--conf", conf, "--engine", "serial", "--quiet", "--no-window", "--set", f"agents={n}",
-           "--set", f"duration_s={d}", "--set", "ranging_protocol=broadcast",
-           "--set", "bcast_period_ms=50"]  # one period for all: the derived default would give the 8-agent baseline 20 ms
-    for e in more + extra:
-        cmd += ["--set", e]
     best = None
     for _ in range(repeat):
-        fd, out = tempfile.mkstemp(suffix=".json")
-        os.close(fd)
-        try:
-            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-            subprocess.run(cmd + ["--summary", out], check=True, capture_output=True)
-            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-            with open(out) as f:
-                j = json.load(f)
-        finally:
-            os.remove(out)
-        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        cpu, j = run_once(b, conf, n, more + extra, dur)
         best = cpu if best is None else min(best, cpu)
-    return best, best / (n * d), j
+    return best, best / (1024 * dur), j
 
 runs = [("conf/large.xml", 8, [], "a"), ("conf/parameters.xml", 8, ["coverage=full"], "c"),
         ("conf/large.xml", 1024, [], "b"),
