@@ -208,7 +208,11 @@
   <channel_file>channel/util.xml</channel_file>
   <!-- closed polygons with a material of channel_file [m], e.g.
        <obstacle material="wooden_shelf">-4.5,-2; -3.5,-2; -3.5,2; -4.5,2; -4.5,-2</obstacle>
-       (or the text form 'material: x,y; ...; x,y | ...', as --set obstacles=... takes it); none here -->
+       (or the text form 'material: x,y; ...; x,y | ...', as --set obstacles=... takes it); none here.
+       z_bottom="0" z_top="1.1" (text: '... @ 0,1.1') makes an obstacle a vertical prism: a link is NLOS
+       only where its 3-D segment passes inside the footprint at those heights (the 2-D simulator's radios
+       are all at flow_height_m; the twin's at the tag's and the surveyed anchors' heights). Without them
+       the obstacle is unbounded in height: the x-y segment's 2-D test. -->
   <obstacles></obstacles>
   <!-- packet loss probability of a LOS link (channel=fitted) (0 .. 1) -->
   <channel_loss_los>0</channel_loss_los>

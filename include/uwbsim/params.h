@@ -2,6 +2,7 @@
 // never mutated (the MuJoCo "model"). Runs read it through const references.
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <string>
 #include <utility>
@@ -14,12 +15,25 @@ struct Point2 {
   double y_m = 0.0;
 };
 
+/// A radio's 3-D position (the channel's link test, SPEC 3.6/3.7): real anchors stand at their own heights.
+struct Point3 {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double z_m = 0.0;
+};
+
 /// An obstacle of the UWB channel (SPEC 3.6): a closed polygon (its last vertex repeats
-/// the first), metres, with a material of the channel file. `where` is its file:line.
+/// the first), metres, with a material of the channel file, standing as a vertical prism from
+/// z_bottom_m to z_top_m (issue 19; unbounded by default: a wall of infinite height, the 2-D test).
+/// `where` is its file:line.
 struct Obstacle {
   std::vector<Point2> ring;
   std::string material;
   std::string where;
+  double z_bottom_m = -std::numeric_limits<double>::infinity();
+  double z_top_m = std::numeric_limits<double>::infinity();
+  /// True when a height range was given (both ends finite, z_top_m > z_bottom_m).
+  bool bounded() const { return z_bottom_m > -std::numeric_limits<double>::infinity() || z_top_m < std::numeric_limits<double>::infinity(); }
 };
 
 struct Params {

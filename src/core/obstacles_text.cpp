@@ -74,7 +74,13 @@ std::vector<Obstacle> parse_obstacles_text(const std::string& text, const std::s
                        "'material: x,y; ...; x,y' items separated by '|'");
     Obstacle o;
     o.material = trim(item.substr(0, colon));
-    o.ring = parse_ring(item.substr(colon + 1), where, "obstacles");
+    std::string ring = item.substr(colon + 1);
+    const size_t at = ring.rfind('@');  // issue 19: "ring @ z_bottom,z_top"
+    if (at != std::string::npos) {
+      parse_heights(o, ring.substr(at + 1), where, "obstacles");
+      ring = ring.substr(0, at);
+    }
+    o.ring = parse_ring(ring, where, "obstacles");
     o.where = where;
     out.push_back(std::move(o));
   }
@@ -86,9 +92,39 @@ std::string obstacles_text(const std::vector<Obstacle>& obstacles) {
   for (const Obstacle& o : obstacles) {
     if (!s.empty()) s += " | ";
     s += o.material + ": " + ring_text(o.ring);
+    if (o.bounded()) s += " @ " + heights_text(o);
   }
   return s;
 }
+
+void set_heights(Obstacle& o, double z_bottom_m, double z_top_m, const std::string& where, const std::string& key) {
+  if (!std::isfinite(z_bottom_m) || !std::isfinite(z_top_m))
+    throw InputError(where, key, "height range " + fmt(z_bottom_m) + ".." + fmt(z_top_m) + " is not finite",
+                     "finite z_bottom < z_top in metres, or no height range (unbounded)");
+  if (!(z_top_m > z_bottom_m))
+    throw InputError(where, key, "z_top " + fmt(z_top_m) + " is not above z_bottom " + fmt(z_bottom_m),
+                     "z_bottom < z_top in metres");
+  o.z_bottom_m = z_bottom_m;
+  o.z_top_m = z_top_m;
+}
+
+void parse_heights(Obstacle& o, const std::string& text, const std::string& where, const std::string& key) {
+  const std::string t = trim(text);
+  const size_t c = t.find(',');
+  if (c == std::string::npos)
+    throw InputError(where, key, "height range '" + t + "' is not 'z_bottom,z_top'", "'... @ z_bottom,z_top' in metres");
+  auto num = [&](const std::string& v) {
+    char* end = nullptr;
+    errno = 0;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || errno == ERANGE)
+      throw InputError(where, key, "'" + v + "' is not a number", "'... @ z_bottom,z_top' in metres");
+    return x;
+  };
+  set_heights(o, num(trim(t.substr(0, c))), num(trim(t.substr(c + 1))), where, key);
+}
+
+std::string heights_text(const Obstacle& o) { return fmt(o.z_bottom_m) + "," + fmt(o.z_top_m); }
 
 std::string ring_text(const std::vector<Point2>& ring) {
   std::string s;

@@ -363,7 +363,8 @@ std::vector<Entry> make_table() {
     Entry e;
     e.info = {"obstacles", "polygons", "m",
               "closed polygons with a material of channel_file: <obstacle material=\"m\">x,y; ...</obstacle> children, "
-              "or the text form of docs/channel.md",
+              "or the text form of docs/channel.md; optional z_bottom=\"m\" z_top=\"m\" (text: '... @ z_bottom,z_top') "
+              "make one a vertical prism that blocks a link only at those heights (default unbounded: the 2-D test)",
               "", 0, 0, false};
     e.set = [](Params& p, const std::string& s, const std::string& w) { p.obstacles = channel::parse_obstacles_text(s, w); };
     e.get = [](const Params& p) { return channel::obstacles_text(p.obstacles); };

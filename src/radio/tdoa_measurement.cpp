@@ -18,10 +18,17 @@ double tdoa_link_error_m(const Scenario& s, Point2 p, Point2 a_i, Point2 a_j, ui
                          Rng& channel_rng, Rng& noise_rng) {
   if (!s.channel) return noise_rng.normal(s.prefs.sigma_tdoa_m);
   const channel::Channel& c = *s.channel;
-  if (s.errors && c.blocking(p, a_i) < 0 && c.blocking(p, a_j) < 0 && c.blocking(a_i, a_j) < 0)
+  return tdoa_link_error_3d_m(s, c.lift(p), c.lift(a_i), c.lift(a_j), agent, i, j, channel_rng, noise_rng);
+}
+
+double tdoa_link_error_3d_m(const Scenario& s, Point3 p, Point3 a_i, Point3 a_j, uint64_t agent, int i, int j,
+                         Rng& channel_rng, Rng& noise_rng) {
+  if (!s.channel) return noise_rng.normal(s.prefs.sigma_tdoa_m);
+  const channel::Channel& c = *s.channel;
+  if (s.errors && c.blocking_3d(p, a_i) < 0 && c.blocking_3d(p, a_j) < 0 && c.blocking_3d(a_i, a_j) < 0)
     return noise_rng.normal(s.prefs.sigma_tdoa_m);
-  return c.settings().placements ? c.tdoa_error_placement_m(p, a_i, a_j, agent, i, j, channel_rng)
-                                 : c.tdoa_error_m(p, a_i, a_j, channel_rng);
+  return c.settings().placements ? c.tdoa_error_placement_3d_m(p, a_i, a_j, agent, i, j, channel_rng)
+                                 : c.tdoa_error_3d_m(p, a_i, a_j, channel_rng);
 }
 
 TdoaReceiver::TdoaReceiver(const Scenario& s, uint64_t agent_id)

@@ -25,8 +25,12 @@ bool in_zone(const Scenario& s, double x_m, double y_m);
 /// are all in line of sight gets the nugget N(0, sigma_tdoa_m): the pooled LOS law of the static data
 /// already holds the spread between placements that the persistent terms model, and counting it twice made
 /// the twin 1.5x too noisy (docs/real_flights.md). `agent`, i and j key the placement biases.
+/// The Point2 form places the radios at the channel's radio_height_m (the 2-D simulator); the _3d form
+/// (the twin: the tag's and the surveyed anchors' heights) tests the links in 3-D (issue 19).
 double tdoa_link_error_m(const Scenario& s, Point2 p, Point2 a_i, Point2 a_j, uint64_t agent, int i, int j,
                          Rng& channel_rng, Rng& noise_rng);
+double tdoa_link_error_3d_m(const Scenario& s, Point3 p, Point3 a_i, Point3 a_j, uint64_t agent, int i, int j,
+                            Rng& channel_rng, Rng& noise_rng);
 
 /// A formed TDOA pair waiting for the filter.
 struct TdoaPair {

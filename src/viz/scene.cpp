@@ -91,6 +91,7 @@ Scene::Scene(const Params& p, const std::vector<bool>& enabled)
       zone_w_m(p.zone_size_x_m),
       zone_h_m(p.zone_size_y_m),
       obstacles(p.obstacles),
+      radio_height_m(p.flow_height_m),
       sim_hz(p.sim_hz) {
   anchor_enabled.resize(anchors.size(), true);
   char b[160];
@@ -144,8 +145,10 @@ bool Scene::link_nlos(const Link& l) const {
   const Point2 a{agents[static_cast<size_t>(l.a)].true_x_m, agents[static_cast<size_t>(l.a)].true_y_m};
   const Point2 b{agents[static_cast<size_t>(l.b)].true_x_m, agents[static_cast<size_t>(l.b)].true_y_m};
   for (const Obstacle& o : obstacles)
-    if (channel::segment_crosses_ring(o.ring, a, b) || channel::point_in_ring(o.ring, a) ||
-        channel::point_in_ring(o.ring, b))
+    if (o.bounded() ? channel::segment_meets_prism(o.ring, o.z_bottom_m, o.z_top_m, {a.x_m, a.y_m, radio_height_m},
+                                                   {b.x_m, b.y_m, radio_height_m})
+                    : channel::segment_crosses_ring(o.ring, a, b) || channel::point_in_ring(o.ring, a) ||
+                          channel::point_in_ring(o.ring, b))
       return true;
   return false;
 }

@@ -87,6 +87,7 @@ class Scene {
   bool limited = false;
   double zone_cx_m = 0, zone_cy_m = 0, zone_w_m = 0, zone_h_m = 0;
   std::vector<Obstacle> obstacles;  // the preferences' polygons (drawn whether the channel is on or not)
+  double radio_height_m = 1.0;      // flow_height_m: where the channel puts the agents' radios (prisms, issue 19)
   int sim_hz = 1000;
   std::string title;
 

@@ -245,17 +245,45 @@ Channel::Channel(ChannelLaws laws, std::vector<Obstacle> obstacles, ChannelSetti
   }
 }
 
-int Channel::blocking(Point2 a, Point2 b) const {
-  const int k = blocking_obstacle(a, b);
+bool segment_meets_prism(const std::vector<Point2>& ring, double z_bottom_m, double z_top_m, Point3 a, Point3 b) {
+  // The parameters t in [0, 1] of a + t (b - a) whose height lies in [z_bottom, z_top]: one interval [lo, hi].
+  double lo = 0.0, hi = 1.0;
+  const double dz = b.z_m - a.z_m;
+  if (dz == 0.0) {
+    if (!(a.z_m >= z_bottom_m && a.z_m <= z_top_m)) return false;
+  } else {
+    const double t1 = (z_bottom_m - a.z_m) / dz, t2 = (z_top_m - a.z_m) / dz;
+    lo = std::fmax(lo, std::fmin(t1, t2));
+    hi = std::fmin(hi, std::fmax(t1, t2));
+    if (lo > hi) return false;
+  }
+  // The segment meets the prism iff its part at those heights meets the closed footprint in x-y: the 2-D test
+  // (an edge crossed or touched, or an end inside) of that sub-segment, exact up to the rounding of its ends.
+  auto at = [&](double t) -> Point2 {
+    if (t == 0.0) return {a.x_m, a.y_m};
+    if (t == 1.0) return {b.x_m, b.y_m};
+    return {a.x_m + t * (b.x_m - a.x_m), a.y_m + t * (b.y_m - a.y_m)};
+  };
+  const Point2 p = at(lo), q = at(hi);
+  return segment_crosses_ring(ring, p, q) || point_in_ring(ring, p) || point_in_ring(ring, q);
+}
+
+int Channel::blocking_3d(Point3 a, Point3 b) const {
+  const int k = blocking_obstacle_3d(a, b);
   return k < 0 ? -1 : material_of_[static_cast<size_t>(k)];
 }
 
-int Channel::blocking_obstacle(Point2 a, Point2 b) const {
+int Channel::blocking_obstacle_3d(Point3 a, Point3 b) const {
   int best = -1, best_k = -1;
+  const Point2 a2{a.x_m, a.y_m}, b2{b.x_m, b.y_m};
   for (size_t i = 0; i < obstacles_.size(); ++i) {
-    const std::vector<Point2>& ring = obstacles_[i].ring;
-    // A radio inside an obstacle (an agent over a plant row) is blocked too.
-    if (!(segment_crosses_ring(ring, a, b) || point_in_ring(ring, a) || point_in_ring(ring, b))) continue;
+    const Obstacle& o = obstacles_[i];
+    const std::vector<Point2>& ring = o.ring;
+    // A radio inside an obstacle (an agent over a plant row) is blocked too. Unbounded in height (the
+    // default): the 2-D test of the x-y segment; a prism (issue 19): the 3-D segment against it.
+    if (o.bounded() ? !segment_meets_prism(ring, o.z_bottom_m, o.z_top_m, a, b)
+                    : !(segment_crosses_ring(ring, a2, b2) || point_in_ring(ring, a2) || point_in_ring(ring, b2)))
+      continue;
     // Several obstacles on one link: the most obstructive material (largest median excess) decides.
     const int m = material_of_[i];
     if (best < 0 || laws_.materials[static_cast<size_t>(m)].anchor_tag.gross_median_m >
@@ -297,8 +325,9 @@ double placement_bias_m(const PlacementLaw& law, uint64_t seed, uint64_t link_a,
 constexpr uint64_t kAnchorKey = 1ULL << 40;  // anchor j's end of a link: kAnchorKey + j (agents are below)
 }  // namespace
 
-double Channel::tdoa_error_placement_m(Point2 p, Point2 a_i, Point2 a_j, uint64_t agent, int i, int j, Rng& rng) const {
-  const int ki = blocking_obstacle(p, a_i), kj = blocking_obstacle(p, a_j), kij = blocking_obstacle(a_i, a_j);
+double Channel::tdoa_error_placement_3d_m(Point3 p3, Point3 a_i, Point3 a_j, uint64_t agent, int i, int j, Rng& rng) const {
+  const Point2 p{p3.x_m, p3.y_m};  // the bias field is a function of the tag's x-y
+  const int ki = blocking_obstacle_3d(p3, a_i), kj = blocking_obstacle_3d(p3, a_j), kij = blocking_obstacle_3d(a_i, a_j);
   if (ki < 0 && kj < 0 && kij < 0) return laws_.los.sample(rng);
   const uint64_t seed = settings_.seed;
   const double corr = settings_.placement_corr_m;
@@ -331,8 +360,8 @@ double Channel::twr_error_placement_m(Point2 p, Point2 q, int a, int b, Rng& rng
          law.sample_noise(rng);
 }
 
-double Channel::tdoa_error_m(Point2 p, Point2 a_i, Point2 a_j, Rng& rng) const {
-  const int mi = blocking(p, a_i), mj = blocking(p, a_j), mij = blocking(a_i, a_j);
+double Channel::tdoa_error_3d_m(Point3 p, Point3 a_i, Point3 a_j, Rng& rng) const {
+  const int mi = blocking_3d(p, a_i), mj = blocking_3d(p, a_j), mij = blocking_3d(a_i, a_j);
   if (mi < 0 && mj < 0 && mij < 0) return laws_.los.sample(rng);
   // One blocked link is exactly the fitted case; several are summed (beyond the data: docs/channel.md).
   double x = 0.0;
@@ -345,8 +374,8 @@ double Channel::tdoa_error_m(Point2 p, Point2 a_i, Point2 a_j, Rng& rng) const {
   return x;
 }
 
-Channel::ErrorPrior Channel::tdoa_error_prior(Point2 p, Point2 a_i, Point2 a_j) const {
-  const int mi = blocking(p, a_i), mj = blocking(p, a_j), mij = blocking(a_i, a_j);
+Channel::ErrorPrior Channel::tdoa_error_prior_3d(Point3 p, Point3 a_i, Point3 a_j) const {
+  const int mi = blocking_3d(p, a_i), mj = blocking_3d(p, a_j), mij = blocking_3d(a_i, a_j);
   ErrorPrior e;
   if (mi < 0 && mj < 0 && mij < 0) return e;  // LOS: the filter's own sigma_tdoa stands
   e.nlos = true;
@@ -394,6 +423,7 @@ std::shared_ptr<const Channel> build_channel(const Params& p) {
   s.loss_per_m = p.channel_loss_per_m;
   s.drift_sigma_ppm = p.clock_drift_ppm;
   s.twr_los = twr_noise_law(p);
+  s.radio_height_m = p.flow_height_m;
   ChannelLaws laws = load_channel_laws(p.channel_file);
   if (!p.channel_placement_file.empty()) {
     load_placement_laws(p.channel_placement_file, laws);

@@ -62,6 +62,10 @@ struct ChannelSettings {
   bool placements = false;     // issue 20: blocked links draw from the placement laws
   double placement_corr_m = 0.5;  // correlation length of a placement's bias field
   uint64_t seed = 0;
+  /// The height of every radio the 2-D simulator places (its x-y positions: the held flight height
+  /// flow_height_m, anchors at the vehicle's height as SPEC 3.7's 2.5-D model reads today's layouts);
+  /// the Point2 calls below test their links at it. Only obstacles with a height range see it.
+  double radio_height_m = 1.0;
 };
 
 /// True when the segment a-b crosses an edge of the closed polygon `ring` (touching
@@ -70,6 +74,10 @@ struct ChannelSettings {
 bool segment_crosses_ring(const std::vector<Point2>& ring, Point2 a, Point2 b);
 /// True when p lies inside the closed polygon `ring` (even-odd rule).
 bool point_in_ring(const std::vector<Point2>& ring, Point2 p);
+/// Issue 19: true when the 3-D segment a-b meets the vertical prism `ring` x [z_bottom, z_top] (closed:
+/// touching counts, as in 2-D). Exact: the segment's parameter interval at those heights, then the 2-D
+/// test of that sub-segment against the footprint.
+bool segment_meets_prism(const std::vector<Point2>& ring, double z_bottom_m, double z_top_m, Point3 a, Point3 b);
 
 class Channel;
 /// The channel the preferences describe: null when channel=off (then nothing of the channel
@@ -84,11 +92,17 @@ class Channel {
   Channel(ChannelLaws laws, std::vector<Obstacle> obstacles, ChannelSettings settings);
 
   /// Material on the link a-b (of the obstacles it crosses, the one with the largest median
-  /// excess; the first of equals in preference order); -1 when the link is LOS.
-  int blocking(Point2 a, Point2 b) const;
+  /// excess; the first of equals in preference order); -1 when the link is LOS. The *_3d forms test
+  /// the 3-D segment between the radios (issue 19: an obstacle with a height range blocks only at its
+  /// heights); the Point2 forms place both radios at settings().radio_height_m.
+  int blocking_3d(Point3 a, Point3 b) const;
+  int blocking(Point2 a, Point2 b) const { return blocking_3d(lift(a), lift(b)); }
+  /// A 2-D simulator radio's 3-D position: at settings().radio_height_m.
+  Point3 lift(Point2 p) const { return {p.x_m, p.y_m, settings_.radio_height_m}; }
   /// Error x (m) of the TDOA difference d_ij = |p - a_j| - |p - a_i| (fit_channel.py's sense):
   /// LOS law when no link is blocked, else the blocked links' laws, summed.
-  double tdoa_error_m(Point2 p, Point2 a_i, Point2 a_j, Rng& rng) const;
+  double tdoa_error_3d_m(Point3 p, Point3 a_i, Point3 a_j, Rng& rng) const;
+  double tdoa_error_m(Point2 p, Point2 a_i, Point2 a_j, Rng& rng) const { return tdoa_error_3d_m(lift(p), lift(a_i), lift(a_j), rng); }
   /// Error (m) of a TWR range between p and q: N(0, sigma_twr_los^2) when LOS, else
   /// the blocking material's anchor-tag law (the error of a TDOA with one link blocked).
   double twr_error_m(Point2 p, Point2 q, Rng& rng) const;
@@ -100,17 +114,22 @@ class Channel {
     double variance_m2 = 0;
     bool nlos = false;
   };
-  ErrorPrior tdoa_error_prior(Point2 p, Point2 a_i, Point2 a_j) const;
+  ErrorPrior tdoa_error_prior_3d(Point3 p, Point3 a_i, Point3 a_j) const;
+  ErrorPrior tdoa_error_prior(Point2 p, Point2 a_i, Point2 a_j) const { return tdoa_error_prior_3d(lift(p), lift(a_i), lift(a_j)); }
   /// The same for a TWR range p-q; LOS: mean 0, variance 0 (the filter's own sigma_twr stands).
   ErrorPrior twr_error_prior(Point2 p, Point2 q) const;
   /// Issue 20 (settings().placements): the error of d_ij when a link is blocked is, per blocked link, the
   /// placement bias of (link, obstacle) at p plus its noise; LOS: the LOS law. `agent` and the anchors'
   /// indices key the links.
-  double tdoa_error_placement_m(Point2 p, Point2 a_i, Point2 a_j, uint64_t agent, int i, int j, Rng& rng) const;
+  double tdoa_error_placement_3d_m(Point3 p, Point3 a_i, Point3 a_j, uint64_t agent, int i, int j, Rng& rng) const;
+  double tdoa_error_placement_m(Point2 p, Point2 a_i, Point2 a_j, uint64_t agent, int i, int j, Rng& rng) const {
+    return tdoa_error_placement_3d_m(lift(p), lift(a_i), lift(a_j), agent, i, j, rng);
+  }
   /// The same for a TWR range between agents a (at p) and b (at q).
   double twr_error_placement_m(Point2 p, Point2 q, int a, int b, Rng& rng) const;
   /// The obstacle that decides the link a-b (as blocking()), -1 when LOS.
-  int blocking_obstacle(Point2 a, Point2 b) const;
+  int blocking_obstacle_3d(Point3 a, Point3 b) const;
+  int blocking_obstacle(Point2 a, Point2 b) const { return blocking_obstacle_3d(lift(a), lift(b)); }
   /// Draws whether a packet on the link a-b is lost (one uniform per call).
   bool lost(Point2 a, Point2 b, Rng& rng) const;
   /// Loss probability of a packet on the link a-b.

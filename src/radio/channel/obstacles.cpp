@@ -2,6 +2,9 @@
 // parser are core/obstacles_text.h.
 #include "radio/channel/obstacles.h"
 
+#include <cmath>
+#include <cstdlib>
+
 #include "core/text.h"
 #include "uwbsim/error.h"
 
@@ -18,12 +21,28 @@ std::vector<Obstacle> parse_obstacles(const pugi::xml_node& node, const std::fun
     if (std::string(n.name()) != "obstacle")
       throw InputError(where, n.name(), "unknown element in <obstacles>", "<obstacle material=\"...\">x,y; ...</obstacle>");
     for (const pugi::xml_attribute& a : n.attributes())
-      if (std::string(a.name()) != "material")
-        throw InputError(where, a.name(), "unknown attribute of <obstacle>", "material=\"...\" only");
+      if (std::string(a.name()) != "material" && std::string(a.name()) != "z_bottom" && std::string(a.name()) != "z_top")
+        throw InputError(where, a.name(), "unknown attribute of <obstacle>", "material=\"...\" and optionally z_bottom=\"m\" z_top=\"m\"");
     Obstacle o;
     o.material = trim(n.attribute("material").value());
     if (o.material.empty()) throw InputError(where, "material", "obstacle without a material", "material=\"name\"");
     o.ring = parse_ring(n.text().as_string(), where, "obstacle");
+    // Issue 19: a vertical prism when both heights are given (neither: unbounded, the 2-D test).
+    const pugi::xml_attribute zb = n.attribute("z_bottom"), zt = n.attribute("z_top");
+    if (zb || zt) {
+      if (!zb || !zt)
+        throw InputError(where, zb ? "z_top" : "z_bottom", "only one end of the height range given",
+                         "both z_bottom=\"m\" and z_top=\"m\", or neither (unbounded)");
+      auto num = [&](const pugi::xml_attribute& a) {
+        const std::string v = trim(a.value());
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end != '\0') throw InputError(where, a.name(), "'" + v + "' is not a number", "a height in metres");
+        return x;
+      };
+      const double b = num(zb), t = num(zt);
+      set_heights(o, b, t, where, std::isfinite(b) ? "z_top" : "z_bottom");
+    }
     o.where = where;
     out.push_back(std::move(o));
   }
@@ -48,7 +67,13 @@ std::string obstacles_xml(const std::vector<Obstacle>& obstacles, const std::str
   };
   std::string s;
   for (const Obstacle& o : obstacles) {
-    s += indent + "<obstacle material=\"" + attr(o.material) + "\">";
+    s += indent + "<obstacle material=\"" + attr(o.material) + "\"";
+    if (o.bounded()) {
+      const std::string h = heights_text(o);
+      const size_t c = h.find(',');
+      s += " z_bottom=\"" + h.substr(0, c) + "\" z_top=\"" + h.substr(c + 1) + "\"";
+    }
+    s += ">";
     s += ring_text(o.ring);
     s += "</obstacle>\n";
   }

@@ -13,6 +13,7 @@
 #include "radio/channel/channel.h"
 #include "radio/channel/obstacles.h"
 #include "uwbsim/error.h"
+#include "uwbsim/rng.h"
 
 namespace uwbsim::channel {
 namespace {
@@ -155,6 +156,108 @@ TEST(ChannelGeometry, ALinkCrossingAnObstacleIsNlosAndOneBesideItIsNot) {
   EXPECT_EQ(ch.blocking({1, -2}, {1, 2}), metal);        // grazing the end edge counts
 }
 
+// --- obstacles as vertical prisms (issue 19) --------------------------------------------
+
+Channel prism_channel(double z_bottom, double z_top, ChannelSettings s = {}) {
+  Obstacle box;
+  box.ring = parse_ring("-1,-0.5; 1,-0.5; 1,0.5; -1,0.5; -1,-0.5", "test", "obstacle");
+  box.material = "metal";
+  box.where = "test:1";
+  box.z_bottom_m = z_bottom;
+  box.z_top_m = z_top;
+  return Channel(load_channel_laws(kUtil), {box}, s);
+}
+
+TEST(ChannelPrism, ALinkOverOrUnderThePrismIsLosThroughItsSideNlos) {
+  const Channel ch = prism_channel(1.0, 2.0);
+  const int metal = ch.laws().find("metal");
+  EXPECT_EQ(ch.blocking_3d(Point3{0, -2, 1.5}, Point3{0, 2, 1.5}), metal);  // through its side
+  EXPECT_EQ(ch.blocking_3d(Point3{0, -2, 2.5}, Point3{0, 2, 3.0}), -1);     // over it
+  EXPECT_EQ(ch.blocking_3d(Point3{0, -2, 0.5}, Point3{0, 2, 0.2}), -1);     // under it
+  EXPECT_EQ(ch.blocking_3d(Point3{0, -2, 0.0}, Point3{0, 2, 4.0}), metal);  // climbing: in the footprint at z 1.5..2.5
+  EXPECT_EQ(ch.blocking_3d(Point3{3, -2, 1.5}, Point3{3, 2, 1.5}), -1);     // beside it at its height
+  // A radio inside the footprint: blocked at the prism's heights, not above them.
+  EXPECT_EQ(ch.blocking_3d(Point3{0, 0, 1.5}, Point3{0, 5, 3.0}), metal);
+  EXPECT_EQ(ch.blocking_3d(Point3{0, 0, 2.5}, Point3{0, 5, 2.5}), -1);
+  // A vertical link: through the prism inside the footprint, beside it outside.
+  EXPECT_EQ(ch.blocking_3d(Point3{0, 0, 0}, Point3{0, 0, 3}), metal);
+  EXPECT_EQ(ch.blocking_3d(Point3{0, 0, 2.5}, Point3{0, 0, 3}), -1);
+  EXPECT_EQ(ch.blocking_3d(Point3{0, 2, 0}, Point3{0, 2, 3}), -1);
+  // The same in every sense of the link.
+  EXPECT_EQ(ch.blocking_3d(Point3{0, 2, 4.0}, Point3{0, -2, 0.0}), metal);
+  EXPECT_EQ(ch.blocking_3d(Point3{0, 2, 3.0}, Point3{0, -2, 2.5}), -1);
+}
+
+TEST(ChannelPrism, TheHeightTestIsExactNotSampled) {
+  // z = y + 2 along the link: it enters the footprint (y = -0.5) at z = 1.5 exactly and leaves at 2.5.
+  const Point3 a{0, -2, 0}, b{0, 2, 4};
+  const int metal = prism_channel(0.0, 1.0).laws().find("metal");
+  EXPECT_EQ(prism_channel(0.0, 1.5).blocking_3d(a, b), metal);              // touches the top edge: counts
+  EXPECT_EQ(prism_channel(0.0, std::nextafter(1.5, 0.0)).blocking_3d(a, b), -1);  // one ulp below: clear
+  EXPECT_EQ(prism_channel(2.5, 3.0).blocking_3d(a, b), metal);              // leaves through the bottom edge
+  EXPECT_EQ(prism_channel(std::nextafter(2.5, 3.0), 3.0).blocking_3d(a, b), -1);
+  EXPECT_EQ(prism_channel(1.9, 1.9 + 1e-9).blocking_3d(a, b), metal);       // a thin slab crossed inside
+}
+
+TEST(ChannelPrism, GrazingACornerCountsOnlyAtThePrismsHeights) {
+  // The line through the corner (1, -0.5) with slope 1 touches the footprint there only.
+  const Channel ch = prism_channel(0.0, 1.0);
+  const int metal = ch.laws().find("metal");
+  EXPECT_EQ(ch.blocking_3d(Point3{0, -1.5, 0.5}, Point3{2, 0.5, 0.5}), metal);
+  EXPECT_EQ(ch.blocking_3d(Point3{0, -1.5, 1.5}, Point3{2, 0.5, 1.5}), -1);
+  // Rising 0 -> 2: at the corner (halfway) z = 1 = the top: touching, blocked; a lower top misses.
+  EXPECT_EQ(ch.blocking_3d(Point3{0, -1.5, 0}, Point3{2, 0.5, 2}), metal);
+  EXPECT_EQ(prism_channel(0.0, 0.99).blocking_3d(Point3{0, -1.5, 0}, Point3{2, 0.5, 2}), -1);
+  EXPECT_EQ(ch.blocking_3d(Point3{0.1, -1.5, 0.5}, Point3{2.1, 0.5, 0.5}), -1);  // a hair beside the corner
+}
+
+TEST(ChannelPrism, UnboundedIsTheOld2dAnswerAndATallPrismAgrees) {
+  // The default obstacle (no height range) takes the 2-D test verbatim, whatever the radios' heights; the
+  // prism code with a range that holds every link gives the same answer on random links.
+  const Channel flat = make_channel(), tall = [] {
+    Obstacle wall;
+    wall.ring = parse_ring("-1,-0.1; 1,-0.1; 1,0.1; -1,0.1; -1,-0.1", "test", "obstacle");
+    wall.material = "metal";
+    wall.where = "test:1";
+    wall.z_bottom_m = -1e6;
+    wall.z_top_m = 1e6;
+    return Channel(load_channel_laws(kUtil), {wall}, {});
+  }();
+  const std::vector<Point2> ring = flat.obstacles()[0].ring;
+  EXPECT_FALSE(flat.obstacles()[0].bounded());
+  Rng rng(7, 0, 99);
+  int nlos = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Point2 a{rng.uniform() * 6 - 3, rng.uniform() * 2 - 1}, b{rng.uniform() * 6 - 3, rng.uniform() * 2 - 1};
+    const bool old = segment_crosses_ring(ring, a, b) || point_in_ring(ring, a) || point_in_ring(ring, b);
+    const Point3 a3{a.x_m, a.y_m, rng.uniform() * 4 - 2}, b3{b.x_m, b.y_m, rng.uniform() * 4 - 2};
+    EXPECT_EQ(flat.blocking_obstacle_3d(a3, b3) >= 0, old) << k;
+    EXPECT_EQ(flat.blocking_obstacle(a, b) >= 0, old) << k;
+    EXPECT_EQ(tall.blocking_obstacle_3d(a3, b3) >= 0, old) << k;
+    nlos += old;
+  }
+  EXPECT_GT(nlos, 2000);
+  EXPECT_LT(nlos, 18000);
+}
+
+TEST(ChannelPrism, TheSimulatorsRadiosStandAtTheRadioHeight) {
+  // The Point2 calls (the 2-D simulator) lift both radios to settings().radio_height_m (flow_height_m).
+  ChannelSettings low, high;
+  low.radio_height_m = 0.5;
+  high.radio_height_m = 2.5;
+  const int metal = prism_channel(0.0, 1.0).laws().find("metal");
+  EXPECT_EQ(prism_channel(0.0, 1.0, low).blocking(Point2{0, -2}, Point2{0, 2}), metal);
+  EXPECT_EQ(prism_channel(0.0, 1.0, high).blocking(Point2{0, -2}, Point2{0, 2}), -1);
+  Params p = Params{};
+  p.flow_height_m = 2.5;
+  p.channel = "fitted";
+  p.channel_file = kUtil;
+  p.obstacles = parse_obstacles_text("metal: -1,-0.5; 1,-0.5; 1,0.5; -1,0.5; -1,-0.5 @ 0,1", "test");
+  EXPECT_EQ(build_channel(p)->blocking(Point2{0, -2}, Point2{0, 2}), -1);
+  p.flow_height_m = 0.7;
+  EXPECT_EQ(build_channel(p)->blocking(Point2{0, -2}, Point2{0, 2}), metal);
+}
+
 TEST(ChannelGeometry, BlockedAnchorLinkShiftsTheTdoaDifferenceWithTheRightSign) {
   const Channel ch = make_channel();
   // Agent at (0, -2); anchor A below (LOS), anchor B above the wall (NLOS through metal).
@@ -261,6 +364,59 @@ TEST(ChannelInput, ObstaclesParseAndRoundTrip) {
   EXPECT_EQ(obs[0].ring.size(), 4u);
   EXPECT_EQ(obs[0].where, "obst.xml:2");
   EXPECT_EQ(obstacles_xml(obs, ""), "<obstacle material=\"foam\">0,0; 1,0; 1,1; 0,0</obstacle>\n");
+}
+
+TEST(ChannelInput, ObstacleHeightsParseAndRoundTrip) {
+  const auto obs = parse_xml(
+      "<obstacles>\n  <obstacle material=\"metal\" z_bottom=\"0\" z_top=\"1.12781\">0,0; 1,0; 1,1; 0,0</obstacle>\n"
+      "  <obstacle material=\"foam\">0,0; 1,0; 1,1; 0,0</obstacle>\n</obstacles>");
+  ASSERT_EQ(obs.size(), 2u);
+  EXPECT_TRUE(obs[0].bounded());
+  EXPECT_EQ(obs[0].z_bottom_m, 0.0);
+  EXPECT_EQ(obs[0].z_top_m, 1.12781);
+  EXPECT_FALSE(obs[1].bounded());
+  EXPECT_EQ(obstacles_xml(obs, ""),
+            "<obstacle material=\"metal\" z_bottom=\"0\" z_top=\"1.12781\">0,0; 1,0; 1,1; 0,0</obstacle>\n"
+            "<obstacle material=\"foam\">0,0; 1,0; 1,1; 0,0</obstacle>\n");
+  // The text form: "ring @ z_bottom,z_top", written back the same.
+  const std::string text = "metal: 0,0; 1,0; 1,1; 0,0 @ -0.5,2.03284 | foam: 0,0; 1,0; 1,1; 0,0";
+  const auto t = parse_obstacles_text(text, "test");
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_EQ(t[0].z_bottom_m, -0.5);
+  EXPECT_EQ(t[0].z_top_m, 2.03284);
+  EXPECT_EQ(t[0].ring.size(), 4u);
+  EXPECT_FALSE(t[1].bounded());
+  EXPECT_EQ(obstacles_text(t), text);
+}
+
+TEST(ChannelInput, BadObstacleHeightsAreRejectedWithLineAndKey) {
+  auto xml = [](const std::string& attrs) {
+    return message_of([&] {
+      parse_xml("<obstacles>\n\n  <obstacle material=\"metal\" " + attrs + ">0,0; 1,0; 1,1; 0,0</obstacle>\n</obstacles>");
+    });
+  };
+  std::string m = xml("z_bottom=\"1\" z_top=\"1\"");
+  EXPECT_NE(m.find("obst.xml:3: 'z_top': z_top 1 is not above z_bottom 1"), std::string::npos) << m;
+  m = xml("z_bottom=\"2\" z_top=\"1\"");
+  EXPECT_NE(m.find("obst.xml:3: 'z_top'"), std::string::npos) << m;
+  m = xml("z_bottom=\"nan\" z_top=\"1\"");
+  EXPECT_NE(m.find("obst.xml:3: 'z_bottom'"), std::string::npos) << m;
+  EXPECT_NE(m.find("not finite"), std::string::npos) << m;
+  m = xml("z_bottom=\"0\" z_top=\"inf\"");
+  EXPECT_NE(m.find("obst.xml:3: 'z_top'"), std::string::npos) << m;
+  EXPECT_NE(m.find("not finite"), std::string::npos) << m;
+  m = xml("z_top=\"1\"");
+  EXPECT_NE(m.find("obst.xml:3: 'z_bottom': only one end"), std::string::npos) << m;
+  m = xml("z_bottom=\"0\" z_top=\"1m\"");
+  EXPECT_NE(m.find("obst.xml:3: 'z_top': '1m' is not a number"), std::string::npos) << m;
+  auto text = [](const std::string& t) { return message_of([&] { parse_obstacles_text(t, "cmd"); }); };
+  m = text("metal: 0,0; 1,0; 1,1; 0,0 @ 1,0.5");
+  EXPECT_NE(m.find("cmd: 'obstacles': z_top 0.5 is not above z_bottom 1"), std::string::npos) << m;
+  m = text("metal: 0,0; 1,0; 1,1; 0,0 @ 1");
+  EXPECT_NE(m.find("'obstacles': height range '1' is not 'z_bottom,z_top'"), std::string::npos) << m;
+  m = text("metal: 0,0; 1,0; 1,1; 0,0 @ 0,nan");
+  EXPECT_NE(m.find("'obstacles'"), std::string::npos) << m;
+  EXPECT_NE(m.find("not finite"), std::string::npos) << m;
 }
 
 TEST(ChannelInput, OpenPolygonIsRejectedWithLineAndKey) {
