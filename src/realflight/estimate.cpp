@@ -163,7 +163,9 @@ FlightResult run_estimator(const Scenario& s, const Inputs& in, bool keep_log) {
         const auto m = mm_tdoa(ekf.x(), ax, ay, bx, by, d.d_m, sigma, dza, dzb);
         NlosPrior map;
         if (map_aware) {
-          const auto e = s.channel->tdoa_error_prior({ekf.px() + st.lever_x_m, ekf.py() + st.lever_y_m}, {a.x, a.y}, {b.x, b.y});
+          // In 3-D (issue 19): the tag at its height, the anchors at theirs, as the twin draws the links.
+          const auto e = s.channel->tdoa_error_prior_3d({ekf.px() + st.lever_x_m, ekf.py() + st.lever_y_m, st.tag_z_m},
+                                                        {a.x, a.y, a.z}, {b.x, b.y, b.z});
           map = {e.mean_m, e.variance_m2, e.nlos};
         }
         ok = m && robust_update(ekf, *m, 0.0, robust, rst, rc, robust_nlos_prior(robust, map)) == UpdateOutcome::kApplied;

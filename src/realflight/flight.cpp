@@ -187,8 +187,15 @@ Flight load_flight(const std::string& dir) {
       for (const FlightObstacle& o : f.obstacles)
         if (o.name == name) throw InputError(ob.where(1), "obstacle", "corners of '" + name + "' not together", "each obstacle's corners in consecutive rows");
       f.obstacles.push_back({name, {}, ob.number(4), ob.number(5)});
+      // Issue 19: the obstacle is the prism z_bottom_m..z_top_m for the channel's 3-D link test.
+      if (!(ob.number(5) > ob.number(4)))
+        throw InputError(ob.where(6), "z_top_m", "z_top_m " + ob.text(5) + " is not above z_bottom_m " + ob.text(4),
+                         "z_bottom_m < z_top_m");
     }
     FlightObstacle& o = f.obstacles.back();
+    if (ob.number(4) != o.z_bottom_m || ob.number(5) != o.z_top_m)
+      throw InputError(ob.where(ob.number(4) != o.z_bottom_m ? 5 : 6), ob.number(4) != o.z_bottom_m ? "z_bottom_m" : "z_top_m",
+                       "obstacle '" + name + "' changes height between its corners", "the same z_bottom_m, z_top_m on every corner row");
     if (ob.integer(1) != static_cast<int>(o.corners.size()))
       throw InputError(ob.where(2), "corner", "corner " + ob.text(1), "corners numbered 0, 1, 2, ... per obstacle");
     o.corners.push_back({ob.number(2), ob.number(3), 0});

@@ -48,6 +48,8 @@ std::string obstacles_preference(const Flight& f, const std::string& where) {
     out += m + ": ";
     for (const Vec3& c : o.corners) out += std::to_string(c.x) + "," + std::to_string(c.y) + "; ";
     out += std::to_string(o.corners.front().x) + "," + std::to_string(o.corners.front().y);
+    // Issue 19: the obstacle as the prism obstacles.csv gives (z_bottom_m..z_top_m, checked by load_flight).
+    out += " @ " + std::to_string(o.z_bottom_m) + "," + std::to_string(o.z_top_m);
   }
   return out;
 }
@@ -190,7 +192,8 @@ Inputs twin_inputs(const Scenario& s, const Flight& f, const BuildSettings& b, c
       }
       const double truth = tdoa_model_m(pt, ta, tb);
       // The simulator's law (tdoa_measurement.h): the channel's per placement when it has them.
-      double err = tdoa_link_error_m(s, {pt.x, pt.y}, {ta.x, ta.y}, {tb.x, tb.y}, 0, a, bb, chan, tdoa);
+      // Issue 19: the links in 3-D (the tag's height, the anchors' surveyed heights, obstacles.csv's prisms).
+      double err = tdoa_link_error_3d_m(s, {pt.x, pt.y, pt.z}, {ta.x, ta.y, ta.z}, {tb.x, tb.y, tb.z}, 0, a, bb, chan, tdoa);
       if (s.errors) err += errors::tdoa_persistent_m(*s.errors, fields, a, bb, pt.x, pt.y);
       // The residual the scoring sees is against the surveyed anchors, as on the real flight.
       err += truth - tdoa_model_m(pt, pa, pb);

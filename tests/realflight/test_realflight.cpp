@@ -15,6 +15,7 @@
 #include "realflight/flight.h"
 #include "realflight/inputs.h"
 #include "realflight/twin.h"
+#include "core/obstacles_text.h"
 #include "synthetic_flight.h"
 #include "test_util.h"
 #include "uwbsim/error.h"
@@ -234,6 +235,43 @@ void replace_line(const std::string& path, int line, const std::string& text) {
   for (int k = 1; std::getline(in, l); ++k) all += (k == line ? text : l) + "\n";
   in.close();
   std::ofstream(path) << all;
+}
+
+TEST(RealFlight, ObstaclesCsvGivesTheChannelItsPrisms) {
+  // Issue 19: obstacles.csv's z_bottom_m..z_top_m reach the channel as the obstacle's height range.
+  const std::string d = write_flight("rf_prism");
+  std::ofstream(d + "/obstacles.csv") << "obstacle,corner,x_m,y_m,z_bottom_m,z_top_m\n"
+                                         "metal,0,-1,-1,0.0,1.12781\nmetal,1,1,-1,0.0,1.12781\nmetal,2,1,1,0.0,1.12781\n"
+                                         "wood_shelf,0,2,2,0.5,2.0\nwood_shelf,1,3,2,0.5,2.0\nwood_shelf,2,3,3,0.5,2.0\n";
+  const realflight::Flight f = realflight::load_flight(d);
+  ASSERT_EQ(f.obstacles.size(), 2u);
+  const std::vector<Obstacle> obs = channel::parse_obstacles_text(realflight::obstacles_preference(f, d), "test");
+  ASSERT_EQ(obs.size(), 2u);
+  EXPECT_EQ(obs[0].material, "metal");
+  EXPECT_EQ(obs[0].z_bottom_m, 0.0);
+  EXPECT_NEAR(obs[0].z_top_m, 1.12781, 1e-6);
+  EXPECT_EQ(obs[1].material, "wooden_shelf");
+  EXPECT_EQ(obs[1].z_bottom_m, 0.5);
+  EXPECT_EQ(obs[1].z_top_m, 2.0);
+  // Bad heights: exit 2 naming obstacles.csv, the line, the column and the key; nothing written.
+  const std::string sum = d + "/s.json";
+  auto run = [&]() { return test::run_binary("--twin '" + d + "' --seed 1 --set channel=fitted --summary '" + sum + "' --quiet"); };
+  ASSERT_EQ(run().status, 0);
+  std::remove(sum.c_str());
+  replace_line(d + "/obstacles.csv", 5, "wood_shelf,0,2,2,2.0,2.0");  // z_top = z_bottom
+  test::Proc r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("obstacles.csv:5:6: 'z_top_m'"), std::string::npos) << r.out;
+  replace_line(d + "/obstacles.csv", 5, "wood_shelf,0,2,2,0.5,inf");  // not finite
+  r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("obstacles.csv:5:6: 'z_top_m'"), std::string::npos) << r.out;
+  replace_line(d + "/obstacles.csv", 5, "wood_shelf,0,2,2,0.5,2.0");
+  replace_line(d + "/obstacles.csv", 6, "wood_shelf,1,3,2,0.4,2.0");  // a corner at another height
+  r = run();
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("obstacles.csv:6:5: 'z_bottom_m'"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::ifstream(sum).good());
 }
 
 TEST(RealFlight, BadFlightFilesExit2NamingFileLineColumnAndWriteNothing) {
