@@ -84,6 +84,7 @@ add_library(uwbsim_core STATIC
   src/radio/peer_link.cpp
   src/radio/airtime/airtime.cpp
   src/radio/airtime/air_medium.cpp
+  src/radio/airtime/overlap_sweep.cpp
   src/radio/airtime/broadcast_node.cpp
   src/metrics/metrics.cpp
   src/engine/pool.cpp

@@ -5,8 +5,8 @@
 // Who can hear whom: every agent (no range limit) or the sender's neighbour
 // list (twr_range_m, refreshed by the world every 100 ms) checked against the
 // exact distance at the frame's tick, once per frame when it is sent.
-// Collisions by one sweep over the frames in (start, sender) order with the
-// frames still on air at each receiver: O(receptions), no per-receiver merge.
+// Collisions by one sweep over the frames in (start, sender) order with a fixed
+// state per agent (overlap_sweep.h): O(1) per reception, no list of frames on air.
 #pragma once
 #include <array>
 #include <cstdint>
@@ -14,6 +14,7 @@
 
 #include "airtime.h"
 #include "broadcast_node.h"
+#include "overlap_sweep.h"
 #include "uwbsim/rng.h"
 #include "uwbsim/scenario.h"
 
@@ -35,38 +36,37 @@ class AirMedium {
   void epoch(int64_t k, std::vector<AirPort>& ports);
 
  private:
-  enum : uint8_t { kOwnOverlap = 1, kOtherOverlap = 2 };
-  struct Rx {  // one frame at one receiver in range
-    int receiver;
-    uint8_t overlap;  // kOwnOverlap | kOtherOverlap: what it overlaps at that receiver (frames decided now)
-    double rx_s;
-    double rx_x_m, rx_y_m;  // the receiver's true position at the frame's tick
-  };
-  /// One epoch's frames in (start, sender) order; frame i reaches rx[first[i] .. first[i + 1]).
+  /// One epoch's frames in (start, sender) order; frame i reaches the receptions first[i] .. first[i + 1]
+  /// (the receivers in range, by agent id within a frame), in arrays by field: the sweep reads only the
+  /// receivers, and the arrival times and positions are read for the frames delivered.
   struct Epoch {
     std::vector<AirFrame> frames;
     std::vector<uint32_t> first;
-    std::vector<Rx> rx;
+    std::vector<uint32_t> rx;       // the receiver
+    std::vector<uint8_t> overlap;   // kOwnOverlap | kOtherOverlap: what it overlaps there (frames decided now)
+    std::vector<double> rx_s;       // true arrival time
+    std::vector<Point2> rx_at;      // the receiver's true position at the frame's tick (channel on only)
   };
-  /// A frame still on air at a receiver during the sweep: its end, and the reception to mark (decided
-  /// frames only) or its own transmission.
-  struct OnAir {
-    double end_s;
-    uint32_t rx;
-    bool decided, own;
-  };
-  void hear(const AirFrame& f, std::vector<AirPort>& ports, std::vector<Rx>& out);
-  void sweep(const AirFrame& g, Epoch& e, uint32_t i, bool decided, Epoch& dec);
+  void hear(const AirFrame& f, std::vector<AirPort>& ports, Epoch& e);
 
   const Scenario& S;
   // Epochs k - 2, k - 1, k by k % 3. Epoch k - 1's frames stay put until the call after next: the
   // inboxes point into them (BcastRx::frame) while the agents run epoch k + 1.
   std::array<Epoch, 3> ep_;
-  std::vector<std::vector<OnAir>> on_air_;  // per receiver, during one sweep
+  OverlapSweep sweep_;
+  std::vector<SweepFrame> order_;  // the sweep's frames in (start, sender) order
   std::vector<int> touched_;  // receivers with something in their inbox
-  std::vector<std::pair<uint8_t, uint32_t>> order_;  // the sweep's frames (epoch slot, index) in (start, sender) order
   std::vector<Rng> loss_;  // per receiver (channel on)
-  std::vector<const AgentPub*> pubs_;  // per agent, its positions of the current epoch (AirPort::pubs' data)
+  // The agents' true positions at the ticks of the current epoch with a frame: pos_[tick * n + agent]
+  // (one array read by every frame's receivers instead of each agent's AgentPub records).
+  std::vector<Point2> pos_;
+  std::vector<uint8_t> tick_used_;
+  struct Key {  // a frame of the current epoch: its sweep key and where it waits (agent, outbox index)
+    double start_s;
+    int sender;
+    uint32_t agent, index;
+  };
+  std::vector<Key> keys_;
   struct Tally {  // one epoch's outcomes at one receiver, added to its counters once the epoch is decided
     int64_t half_duplex = 0, collided = 0, lost = 0, received = 0;
   };
