@@ -23,43 +23,80 @@ void static_packets(World& w, int64_t k) {
 }
 
 // Range-limited ranging: who hears whom at the end of the epoch, from the true positions, through a
-// spatial hash with cells of the range limit (O(n) for a bounded density).
+// spatial hash with cells of the range limit (O(n) for a bounded density). The agents are laid out by
+// bucket (ascending id within one) with their cells and positions, so a candidate costs one read of that
+// array, and each of the nine cells around an agent gives its neighbours in ascending id: the list is
+// those runs merged, not sorted.
 void refresh_neighbours(World& w) {
   const Scenario& s = w.S;
   const int n = s.n_agents();
   const double r = s.prefs.twr_range_m;
   size_t buckets = 1;
   while (buckets < 2 * static_cast<size_t>(n)) buckets <<= 1;
-  w.grid_head.assign(buckets, -1);
-  w.grid_next.assign(static_cast<size_t>(n), -1);
-  std::vector<std::pair<int64_t, int64_t>> cell(static_cast<size_t>(n));
   auto hash_cell = [buckets](int64_t cx, int64_t cy) {
     return static_cast<size_t>((static_cast<uint64_t>(cx) * 0x9E3779B97F4A7C15ULL) ^
                                (static_cast<uint64_t>(cy) * 0xC2B2AE3D27D4EB4FULL)) &
            (buckets - 1);
   };
+  std::vector<World::GridAgent>& cell = w.grid_agent;  // per agent (its cell and position), then by bucket
+  std::vector<World::GridAgent>& by = w.grid_sorted;
+  cell.resize(static_cast<size_t>(n));
+  by.resize(static_cast<size_t>(n));
+  w.grid_start.assign(buckets + 1, 0);
+  std::vector<uint32_t>& start = w.grid_start;
+  std::vector<uint32_t>& bucket = w.grid_bucket;
+  bucket.resize(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) {
     const Kinematics& k = w.agents[static_cast<size_t>(i)].vehicle->kin();
     const int64_t cx = static_cast<int64_t>(std::floor(k.x_m / r)), cy = static_cast<int64_t>(std::floor(k.y_m / r));
-    cell[static_cast<size_t>(i)] = {cx, cy};
+    cell[static_cast<size_t>(i)] = {cx, cy, k.x_m, k.y_m, i};
     const size_t h = hash_cell(cx, cy);
-    w.grid_next[static_cast<size_t>(i)] = static_cast<int>(w.grid_head[h]);
-    w.grid_head[h] = i;
+    bucket[static_cast<size_t>(i)] = static_cast<uint32_t>(h);
+    ++start[h + 1];
   }
+  for (size_t h = 0; h < buckets; ++h) start[h + 1] += start[h];
+  {
+    std::vector<uint32_t>& fill = w.grid_fill;
+    fill.assign(start.begin(), start.end() - 1);
+    for (size_t i = 0; i < static_cast<size_t>(n); ++i) by[fill[bucket[i]]++] = cell[i];
+  }
+  std::vector<int>& scratch = w.grid_scratch;
   for (int i = 0; i < n; ++i) {
     AgentSim& a = w.agents[static_cast<size_t>(i)];
-    const Kinematics& ki = a.vehicle->kin();
-    a.neighbours.clear();
-    const auto [cx, cy] = cell[static_cast<size_t>(i)];
+    const World::GridAgent me = cell[static_cast<size_t>(i)];
+    std::vector<int>& nb = a.neighbours;
+    nb.clear();
+    size_t runs[10];
+    int n_runs = 0;
     for (int64_t dx = -1; dx <= 1; ++dx)
-      for (int64_t dy = -1; dy <= 1; ++dy)
-        for (int64_t j = w.grid_head[hash_cell(cx + dx, cy + dy)]; j >= 0; j = w.grid_next[static_cast<size_t>(j)]) {
-          if (j == i || cell[static_cast<size_t>(j)] != std::make_pair(cx + dx, cy + dy)) continue;
-          const Kinematics& kj = w.agents[static_cast<size_t>(j)].vehicle->kin();
-          if (distance_m(ki.x_m - kj.x_m, ki.y_m - kj.y_m) <= r) a.neighbours.push_back(static_cast<int>(j));
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        const int64_t cx = me.cx + dx, cy = me.cy + dy;
+        const size_t h = hash_cell(cx, cy);
+        const size_t from = nb.size();
+        for (uint32_t q = start[h]; q < start[h + 1]; ++q) {
+          const World::GridAgent& o = by[q];
+          if (o.id == i || o.cx != cx || o.cy != cy) continue;
+          if (distance_m(me.x_m - o.x_m, me.y_m - o.y_m) <= r) nb.push_back(o.id);
         }
-    std::sort(a.neighbours.begin(), a.neighbours.end());
-    w.neighbour_count[static_cast<size_t>(i)] = static_cast<int>(a.neighbours.size()) + 1;
+        if (nb.size() > from) runs[n_runs++] = from;
+      }
+    runs[n_runs] = nb.size();
+    // Merge the ascending runs pairwise until one is left.
+    while (n_runs > 1) {
+      scratch.resize(nb.size());
+      int m = 0;
+      for (int q = 0; q < n_runs; q += 2) {
+        const size_t b0 = runs[q], b1 = runs[std::min(q + 1, n_runs)], b2 = runs[std::min(q + 2, n_runs)];
+        std::merge(nb.begin() + static_cast<std::ptrdiff_t>(b0), nb.begin() + static_cast<std::ptrdiff_t>(b1),
+                   nb.begin() + static_cast<std::ptrdiff_t>(b1), nb.begin() + static_cast<std::ptrdiff_t>(b2),
+                   scratch.begin() + static_cast<std::ptrdiff_t>(b0));
+        runs[m++] = b0;
+      }
+      runs[m] = nb.size();
+      n_runs = m;
+      nb.swap(scratch);
+    }
+    w.neighbour_count[static_cast<size_t>(i)] = static_cast<int>(nb.size()) + 1;
   }
 }
 

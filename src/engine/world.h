@@ -43,8 +43,16 @@ struct World {
   std::vector<int> bucket_start, bucket_fill, touched;
   std::vector<TwrRequest> bucketed;
   std::vector<int> neighbour_count;  // size of each agent's neighbourhood, itself included
-  std::vector<int64_t> grid_head;    // spatial hash for range-limited ranging
-  std::vector<int> grid_next;
+  // Spatial hash for range-limited ranging (refresh_neighbours): each agent's cell and position, the
+  // same laid out by bucket (grid_start[h] .. grid_start[h + 1]), and scratch.
+  struct GridAgent {
+    int64_t cx, cy;
+    double x_m, y_m;
+    int id;
+  };
+  std::vector<GridAgent> grid_agent, grid_sorted;
+  std::vector<uint32_t> grid_start, grid_bucket, grid_fill;
+  std::vector<int> grid_scratch;
   std::unique_ptr<Reference> reference;  // oracle=on: the oracle and the bound, fed between epochs
   std::unique_ptr<SmootherReference> smoother;  // reference=smoother: keeps the same tape, solves at the end
   std::unique_ptr<JointFilter> joint;    // scheme central: the one filter of the swarm, steering (src/beacons/central/)
