@@ -24,21 +24,34 @@ void AirMedium::hear(const AirFrame& f, std::vector<AirPort>& ports, Epoch& e) {
   const size_t n = ports.size();
   const Point2* at = pos_.data() + static_cast<size_t>(f.tick - f.tick / S.epoch_ticks * S.epoch_ticks) * n;
   const bool channel = S.channel != nullptr;
+  const std::vector<int>* nb = ports[static_cast<size_t>(f.sender)].neighbours;
+  // Room for every candidate, written through pointers and cut to those in range after.
+  const size_t base = e.rx.size(), most = nb ? nb->size() : n;
+  e.rx.resize(base + most);
+  e.rx_s.resize(base + most);
+  if (channel) e.rx_at.resize(base + most);
+  uint32_t* rx = e.rx.data() + base;
+  double* rx_s = e.rx_s.data() + base;
+  Point2* rx_at = channel ? e.rx_at.data() + base : nullptr;
+  size_t c = 0;
   auto consider = [&](int r) {
     if (r == f.sender) return;
     const Point2 p = at[static_cast<size_t>(r)];
     const double d = distance_m(p.x_m - f.x_m, p.y_m - f.y_m);
     if (range > 0 && d > range) return;
-    e.rx.push_back(static_cast<uint32_t>(r));
-    e.rx_s.push_back(f.start_s + d / kC);
-    if (channel) e.rx_at.push_back(p);
+    rx[c] = static_cast<uint32_t>(r);
+    rx_s[c] = f.start_s + d / kC;
+    if (rx_at) rx_at[c] = p;
+    ++c;
   };
-  const std::vector<int>* nb = ports[static_cast<size_t>(f.sender)].neighbours;
   if (nb) {
     for (int r : *nb) consider(r);
   } else {
     for (int r = 0; r < static_cast<int>(n); ++r) consider(r);
   }
+  e.rx.resize(base + c);
+  e.rx_s.resize(base + c);
+  if (channel) e.rx_at.resize(base + c);
 }
 
 void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
@@ -126,21 +139,23 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   // touched per reception.
   touched_.clear();
   tally_.assign(n, Tally{});
+  Tally* tally = tally_.data();
+  const uint32_t* first = dec.first.data();
+  const uint32_t* rx = dec.rx.data();
+  const uint8_t* overlap = dec.overlap.data();
+  // By the marks: own overlap (half duplex) 0, other overlap (collided) 1, none (clear) 2.
+  static constexpr uint8_t kOutcome[4] = {2, 0, 1, 0};
   for (uint32_t i = 0; i < dec.frames.size(); ++i) {
     const AirFrame& f = dec.frames[i];
     const int64_t deliver = std::max(f.tick + 2 * S.epoch_ticks, next_epoch);
-    for (uint32_t j = dec.first[i]; j < dec.first[i + 1]; ++j) {
-      const size_t r = dec.rx[j];
-      Tally& c = tally_[r];
-      const uint8_t overlap = dec.overlap[j];
-      if (overlap & kOwnOverlap) {
-        ++c.half_duplex;
-      } else if (overlap & kOtherOverlap) {
-        ++c.collided;
-      } else if (S.channel && S.channel->lost({f.x_m, f.y_m}, dec.rx_at[j], loss_[r])) {
-        ++c.lost;  // SPEC 3.6: lost with distance and obstruction, per frame and receiver
+    for (uint32_t j = first[i]; j < first[i + 1]; ++j) {
+      const size_t r = rx[j];
+      const uint8_t o = kOutcome[overlap[j] & 3u];
+      ++tally[r].by_outcome[o];
+      if (o != 2) continue;
+      if (S.channel && S.channel->lost({f.x_m, f.y_m}, dec.rx_at[j], loss_[r])) {
+        ++tally[r].lost;  // SPEC 3.6: lost with distance and obstruction, per frame and receiver
       } else {
-        ++c.received;
         std::vector<BcastRx>& in = ports[r].node->inbox;
         if (in.empty()) touched_.push_back(static_cast<int>(r));
         in.push_back({deliver, f.sender, dec.rx_s[j], &f});
@@ -148,13 +163,13 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
     }
   }
   for (size_t r = 0; r < n; ++r) {
-    const Tally& t = tally_[r];
-    if (t.half_duplex + t.collided + t.lost + t.received == 0) continue;
+    const Tally& t = tally[r];
+    if (t.by_outcome[0] + t.by_outcome[1] + t.by_outcome[2] == 0) continue;
     AgentResult& c = *ports[r].counts;
-    c.frames_half_duplex += t.half_duplex;
-    c.frames_collided += t.collided;
+    c.frames_half_duplex += t.by_outcome[0];
+    c.frames_collided += t.by_outcome[1];
     c.frames_lost += t.lost;
-    c.frames_received += t.received;
+    c.frames_received += t.by_outcome[2] - t.lost;
   }
   const auto by_tick = [](const BcastRx& a, const BcastRx& b) {
     return a.deliver_tick != b.deliver_tick ? a.deliver_tick < b.deliver_tick : a.sender < b.sender;

@@ -68,7 +68,8 @@ class AirMedium {
   };
   std::vector<Key> keys_;
   struct Tally {  // one epoch's outcomes at one receiver, added to its counters once the epoch is decided
-    int64_t half_duplex = 0, collided = 0, lost = 0, received = 0;
+    int64_t by_outcome[3] = {0, 0, 0};  // half duplex, collided, clear (received or lost)
+    int64_t lost = 0;
   };
   std::vector<Tally> tally_;
 };
