@@ -60,16 +60,37 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   Epoch& cur = ep_[static_cast<size_t>(k % 3)];
   Epoch& dec = ep_[static_cast<size_t>((k + 2) % 3)];  // k - 1: decided now
   Epoch& old = ep_[static_cast<size_t>((k + 1) % 3)];  // k - 2: a frame of it may reach into k - 1
-  // Frames of epoch k, in (start, sender) order (sorted by key, then copied once from the outboxes), and
-  // who hears each (positions at its tick, in epoch k).
+  // One pass over the agents' radios (their state is cold at 1,024 agents: fetched a few agents ahead):
+  // the frames' keys, the positions of the epoch's ticks into one array for all agents, last epoch's
+  // inboxes emptied. Then the frames of epoch k in (start, sender) order (sorted by key, copied once
+  // from the outboxes), and who hears each (positions at its tick, in epoch k).
   keys_.clear();
-  tick_used_.assign(epoch_ticks, 0);
+  pos_.resize(epoch_ticks * n);
+  constexpr size_t kAhead = 8;
+  const auto fetch = [](const void* p, size_t bytes) {
+    for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(static_cast<const char*>(p) + o);
+  };
   for (size_t r = 0; r < n; ++r) {
-    const std::vector<AirFrame>& out = ports[r].node->outbox;
-    for (size_t q = 0; q < out.size(); ++q) {
-      keys_.push_back({out[q].start_s, out[q].sender, static_cast<uint32_t>(r), static_cast<uint32_t>(q)});
-      tick_used_[static_cast<size_t>(out[q].tick - out[q].tick / S.epoch_ticks * S.epoch_ticks)] = 1;
+    if (r + kAhead < n) {  // the radio, its counters and the records' vector first; their contents next
+      const AirPort& a = ports[r + kAhead];
+      fetch(a.node, sizeof(BroadcastNode));
+      fetch(a.pubs, sizeof(*a.pubs));
+      __builtin_prefetch(a.counts);
     }
+    if (r + kAhead / 2 < n) {
+      const AirPort& a = ports[r + kAhead / 2];
+      fetch(a.pubs->data(), a.pubs->size() * sizeof(AgentPub));
+      fetch(a.node->outbox.data(), a.node->outbox.size() * sizeof(AirFrame));
+    }
+    AirPort& p = ports[r];
+    const std::vector<AirFrame>& out = p.node->outbox;
+    for (size_t q = 0; q < out.size(); ++q)
+      keys_.push_back({out[q].start_s, out[q].sender, static_cast<uint32_t>(r), static_cast<uint32_t>(q)});
+    const std::vector<AgentPub>& pubs = *p.pubs;
+    for (size_t t = 0; t < pubs.size() && t < epoch_ticks; ++t) pos_[t * n + r] = {pubs[t].true_x_m, pubs[t].true_y_m};
+    p.counts->frames_sent += static_cast<int64_t>(out.size());
+    p.node->inbox.clear();
+    p.node->inbox_next = 0;
   }
   std::sort(keys_.begin(), keys_.end(), [](const Key& a, const Key& b) {
     return a.start_s != b.start_s ? a.start_s < b.start_s : a.sender < b.sender;
@@ -77,18 +98,7 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   cur.frames.clear();
   cur.frames.reserve(keys_.size());
   for (const Key& q : keys_) cur.frames.push_back(ports[q.agent].node->outbox[q.index]);
-  // The positions of the ticks with a frame, one array for all agents.
-  pos_.resize(epoch_ticks * n);
-  for (size_t r = 0; r < n; ++r) {  // one pass over the agents' radios: positions in, outboxes and last epoch's inboxes emptied
-    AirPort& p = ports[r];
-    const std::vector<AgentPub>& pubs = *p.pubs;
-    for (size_t t = 0; t < pubs.size() && t < epoch_ticks; ++t)
-      if (tick_used_[t]) pos_[t * n + r] = {pubs[t].true_x_m, pubs[t].true_y_m};
-    p.counts->frames_sent += static_cast<int64_t>(p.node->outbox.size());
-    p.node->outbox.clear();
-    p.node->inbox.clear();
-    p.node->inbox_next = 0;
-  }
+  for (const Key& q : keys_) ports[q.agent].node->outbox.clear();
   cur.first.clear();
   cur.rx.clear();
   cur.rx_s.clear();
@@ -137,7 +147,6 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   const int64_t next_epoch = (k + 1) * S.epoch_ticks;
   // Counted in tally_ first (one array) and added to the agents' counters once, not one agent's counters
   // touched per reception.
-  touched_.clear();
   tally_.assign(n, Tally{});
   Tally* tally = tally_.data();
   const uint32_t* first = dec.first.data();
@@ -145,24 +154,38 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   const uint8_t* overlap = dec.overlap.data();
   // By the marks: own overlap (half duplex) 0, other overlap (collided) 1, none (clear) 2.
   static constexpr uint8_t kOutcome[4] = {2, 0, 1, 0};
+  received_.clear();
   for (uint32_t i = 0; i < dec.frames.size(); ++i) {
     const AirFrame& f = dec.frames[i];
-    const int64_t deliver = std::max(f.tick + 2 * S.epoch_ticks, next_epoch);
     for (uint32_t j = first[i]; j < first[i + 1]; ++j) {
       const size_t r = rx[j];
       const uint8_t o = kOutcome[overlap[j] & 3u];
       ++tally[r].by_outcome[o];
       if (o != 2) continue;
-      if (S.channel && S.channel->lost({f.x_m, f.y_m}, dec.rx_at[j], loss_[r])) {
+      if (S.channel && S.channel->lost({f.x_m, f.y_m}, dec.rx_at[j], loss_[r]))
         ++tally[r].lost;  // SPEC 3.6: lost with distance and obstruction, per frame and receiver
-      } else {
-        std::vector<BcastRx>& in = ports[r].node->inbox;
-        if (in.empty()) touched_.push_back(static_cast<int>(r));
-        in.push_back({deliver, f.sender, dec.rx_s[j], &f});
-      }
+      else
+        received_.push_back({static_cast<uint32_t>(r), i, j});
     }
   }
+  // The received frames grouped by receiver (in the order above within each), then each receiver's
+  // inbox filled at once, the agents in id order (their radios fetched a few agents ahead), and its
+  // counters given the epoch's tallies.
+  inbox_at_.resize(n + 1);
+  inbox_at_[0] = 0;
+  for (size_t r = 0; r < n; ++r)
+    inbox_at_[r + 1] = inbox_at_[r] + static_cast<uint32_t>(tally[r].by_outcome[2] - tally[r].lost);
+  staged_.resize(received_.size());
+  for (const Received& q : received_) {
+    const AirFrame& f = dec.frames[q.frame];
+    staged_[inbox_at_[q.receiver]++] = {std::max(f.tick + 2 * S.epoch_ticks, next_epoch), f.sender, dec.rx_s[q.rx], &f};
+  }
+  const auto by_tick = [](const BcastRx& a, const BcastRx& b) {
+    return a.deliver_tick != b.deliver_tick ? a.deliver_tick < b.deliver_tick : a.sender < b.sender;
+  };
+  uint32_t from = 0;  // inbox_at_[r] is now where receiver r's frames end
   for (size_t r = 0; r < n; ++r) {
+    if (r + 8 < n) __builtin_prefetch(ports[r + 8].node);
     const Tally& t = tally[r];
     if (t.by_outcome[0] + t.by_outcome[1] + t.by_outcome[2] == 0) continue;
     AgentResult& c = *ports[r].counts;
@@ -170,13 +193,22 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
     c.frames_collided += t.by_outcome[1];
     c.frames_lost += t.lost;
     c.frames_received += t.by_outcome[2] - t.lost;
-  }
-  const auto by_tick = [](const BcastRx& a, const BcastRx& b) {
-    return a.deliver_tick != b.deliver_tick ? a.deliver_tick < b.deliver_tick : a.sender < b.sender;
-  };
-  for (int r : touched_) {
-    auto& in = ports[static_cast<size_t>(r)].node->inbox;
-    if (!std::is_sorted(in.begin(), in.end(), by_tick)) std::stable_sort(in.begin(), in.end(), by_tick);
+    const uint32_t to = inbox_at_[r];
+    if (to == from) continue;
+    std::vector<BcastRx>& in = ports[r].node->inbox;
+    in.assign(staged_.begin() + from, staged_.begin() + to);
+    from = to;
+    if (std::is_sorted(in.begin(), in.end(), by_tick)) continue;
+    if (in.size() > 64) {
+      std::stable_sort(in.begin(), in.end(), by_tick);
+      continue;
+    }
+    for (size_t q = 1; q < in.size(); ++q) {  // nearly sorted and short: insertion, which keeps ties in place
+      const BcastRx v = in[q];
+      size_t u = q;
+      for (; u > 0 && by_tick(v, in[u - 1]); --u) in[u] = in[u - 1];
+      in[u] = v;
+    }
   }
 }
 

@@ -55,12 +55,16 @@ class AirMedium {
   std::array<Epoch, 3> ep_;
   OverlapSweep sweep_;
   std::vector<SweepFrame> order_;  // the sweep's frames in (start, sender) order
-  std::vector<int> touched_;  // receivers with something in their inbox
+  struct Received {  // a reception of the decided epoch that reaches its receiver's inbox
+    uint32_t receiver, frame, rx;
+  };
+  std::vector<Received> received_;
+  std::vector<uint32_t> inbox_at_;  // per receiver, where its frames go in staged_
+  std::vector<BcastRx> staged_;     // the received frames grouped by receiver
   std::vector<Rng> loss_;  // per receiver (channel on)
-  // The agents' true positions at the ticks of the current epoch with a frame: pos_[tick * n + agent]
-  // (one array read by every frame's receivers instead of each agent's AgentPub records).
+  // The agents' true positions at the ticks of the current epoch: pos_[tick * n + agent] (one array read
+  // by every frame's receivers instead of each agent's AgentPub records).
   std::vector<Point2> pos_;
-  std::vector<uint8_t> tick_used_;
   struct Key {  // a frame of the current epoch: its sweep key and where it waits (agent, outbox index)
     double start_s;
     int sender;
