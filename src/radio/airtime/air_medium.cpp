@@ -103,9 +103,17 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   cur.rx.clear();
   cur.rx_s.clear();
   cur.rx_at.clear();
-  for (const AirFrame& f : cur.frames) {
+  const size_t nf = cur.frames.size();
+  for (size_t i = 0; i < nf; ++i) {
+    // The senders' neighbour lists are cold at 1,024 agents: the list's vector two frames ahead, its ids
+    // one frame ahead.
+    if (i + 2 < nf) __builtin_prefetch(ports[static_cast<size_t>(cur.frames[i + 2].sender)].neighbours);
+    if (i + 1 < nf) {
+      if (const std::vector<int>* nb = ports[static_cast<size_t>(cur.frames[i + 1].sender)].neighbours)
+        fetch(nb->data(), nb->size() * sizeof(int));
+    }
     cur.first.push_back(static_cast<uint32_t>(cur.rx.size()));
-    hear(f, ports, cur);
+    hear(cur.frames[i], ports, cur);
   }
   cur.first.push_back(static_cast<uint32_t>(cur.rx.size()));
   cur.overlap.assign(cur.rx.size(), 0);
