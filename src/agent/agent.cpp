@@ -166,6 +166,7 @@ void agent_act(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t, 
   if (s.ranging) {
     const Kinematics& kin = a.vehicle->kin();
     a.pubs.push_back({kin.x_m, kin.y_m, est.px(), est.py(), est.pxx(), est.pxy(), est.pyy()});
+    if (a.bcast.air_pos) a.bcast.air_pos[(a.pubs.size() - 1) * a.bcast.air_stride] = {kin.x_m, kin.y_m};
     if (s.broadcast) broadcast_act(s, a.bcast, t, kin.x_m, kin.y_m, est);
     int to = 0;
     bool due = !s.broadcast && a.twr.due(t, a.neighbours, in.ranging_all_peers, to);

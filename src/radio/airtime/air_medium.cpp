@@ -19,6 +19,16 @@ AirMedium::AirMedium(const Scenario& s) : S(s) {
   }
 }
 
+void AirMedium::feed(std::vector<AirPort>& ports) {
+  const size_t n = ports.size();
+  pos_.assign(static_cast<size_t>(S.epoch_ticks) * n, Point2{});
+  for (size_t r = 0; r < n; ++r) {
+    ports[r].node->air_pos = pos_.data() + r;
+    ports[r].node->air_stride = n;
+  }
+  fed_ = true;
+}
+
 void AirMedium::hear(const AirFrame& f, std::vector<AirPort>& ports, Epoch& e) {
   const double range = S.prefs.twr_range_m;
   const size_t n = ports.size();
@@ -65,8 +75,8 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   // inboxes emptied. Then the frames of epoch k in (start, sender) order (sorted by key, copied once
   // from the outboxes), and who hears each (positions at its tick, in epoch k).
   keys_.clear();
-  pos_.resize(epoch_ticks * n);
-  constexpr size_t kAhead = 8;
+  if (!fed_) pos_.resize(epoch_ticks * n);
+  constexpr size_t kAhead = 16;
   const auto fetch = [](const void* p, size_t bytes) {
     for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(static_cast<const char*>(p) + o);
   };
@@ -74,20 +84,22 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
     if (r + kAhead < n) {  // the radio, its counters and the records' vector first; their contents next
       const AirPort& a = ports[r + kAhead];
       fetch(a.node, sizeof(BroadcastNode));
-      fetch(a.pubs, sizeof(*a.pubs));
+      if (!fed_) fetch(a.pubs, sizeof(*a.pubs));
       __builtin_prefetch(a.counts);
     }
     if (r + kAhead / 2 < n) {
       const AirPort& a = ports[r + kAhead / 2];
-      fetch(a.pubs->data(), a.pubs->size() * sizeof(AgentPub));
+      if (!fed_) fetch(a.pubs->data(), a.pubs->size() * sizeof(AgentPub));
       fetch(a.node->outbox.data(), a.node->outbox.size() * sizeof(AirFrame));
     }
     AirPort& p = ports[r];
     const std::vector<AirFrame>& out = p.node->outbox;
     for (size_t q = 0; q < out.size(); ++q)
       keys_.push_back({out[q].start_s, out[q].sender, static_cast<uint32_t>(r), static_cast<uint32_t>(q)});
-    const std::vector<AgentPub>& pubs = *p.pubs;
-    for (size_t t = 0; t < pubs.size() && t < epoch_ticks; ++t) pos_[t * n + r] = {pubs[t].true_x_m, pubs[t].true_y_m};
+    if (!fed_) {
+      const std::vector<AgentPub>& pubs = *p.pubs;
+      for (size_t t = 0; t < pubs.size() && t < epoch_ticks; ++t) pos_[t * n + r] = {pubs[t].true_x_m, pubs[t].true_y_m};
+    }
     p.counts->frames_sent += static_cast<int64_t>(out.size());
     p.node->inbox.clear();
     p.node->inbox_next = 0;
@@ -177,7 +189,7 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
     }
   }
   // The received frames grouped by receiver (in the order above within each), then each receiver's
-  // inbox filled at once, the agents in id order (their radios fetched a few agents ahead), and its
+  // inbox filled at once, the agents in id order (their radios fetched some agents ahead), and its
   // counters given the epoch's tallies.
   inbox_at_.resize(n + 1);
   inbox_at_[0] = 0;
@@ -193,7 +205,11 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   };
   uint32_t from = 0;  // inbox_at_[r] is now where receiver r's frames end
   for (size_t r = 0; r < n; ++r) {
-    if (r + 8 < n) __builtin_prefetch(ports[r + 8].node);
+    if (r + 16 < n) {
+      fetch(ports[r + 16].node, sizeof(BroadcastNode));
+      __builtin_prefetch(ports[r + 16].counts);
+    }
+    if (r + 8 < n && ports[r + 8].node->inbox.capacity() > 0) __builtin_prefetch(ports[r + 8].node->inbox.data(), 1);
     const Tally& t = tally[r];
     if (t.by_outcome[0] + t.by_outcome[1] + t.by_outcome[2] == 0) continue;
     AgentResult& c = *ports[r].counts;

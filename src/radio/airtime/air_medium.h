@@ -34,6 +34,10 @@ class AirMedium {
   explicit AirMedium(const Scenario& s);
   /// After epoch k: frames of epoch k in, frames of epoch k - 1 decided and delivered.
   void epoch(int64_t k, std::vector<AirPort>& ports);
+  /// The agents of `ports` (all of them, the same at every call) write their true position at each tick
+  /// into the medium's array as they step (BroadcastNode::air_pos), instead of the medium gathering
+  /// them from their AgentPub records after the epoch: the same positions, without reading the records.
+  void feed(std::vector<AirPort>& ports);
 
  private:
   /// One epoch's frames in (start, sender) order; frame i reaches the receptions first[i] .. first[i + 1]
@@ -65,6 +69,7 @@ class AirMedium {
   // The agents' true positions at the ticks of the current epoch: pos_[tick * n + agent] (one array read
   // by every frame's receivers instead of each agent's AgentPub records).
   std::vector<Point2> pos_;
+  bool fed_ = false;  // the agents write pos_ themselves (feed)
   struct Key {  // a frame of the current epoch: its sweep key and where it waits (agent, outbox index)
     double start_s;
     int sender;

@@ -42,6 +42,10 @@ struct BroadcastNode {
   std::vector<BcastRx> inbox;             // decoded frames of the next epoch, (deliver_tick, sender) order
   size_t inbox_next = 0;
   int64_t refused = 0;                    // frames the protocol refused (by reason in sr->counts)
+  // Where the agent puts its true position at each tick of the epoch for the medium (AirMedium::feed):
+  // air_pos[tick_in_epoch * air_stride]; null: the medium reads its AgentPub records instead.
+  Point2* air_pos = nullptr;
+  size_t air_stride = 0;
 
   uint64_t ticks(double t_s) const;       // the DW1000 clock (40 bits) at true time t_s
   uint32_t ms(double t_s) const;          // its millisecond count

@@ -80,6 +80,33 @@ TEST(Airtime, AFrameAcrossAnEpochBoundaryStillCollides) {
   EXPECT_TRUE(b.nodes[2].inbox.empty());
 }
 
+TEST(Airtime, FedPositionsAreWhatTheMediumReads) {
+  // Fed (AirMedium::feed): the medium reads the positions the agents wrote at each tick, not their
+  // AgentPub records. The same positions give the same outcome; agent 1 written 300 m further away
+  // than its records say hears agent 0's frame 1 us later (time of flight).
+  auto run = [](bool fed, double x1_m) {
+    Bench b;
+    airtime::AirMedium m(*b.s);
+    if (fed) {
+      m.feed(b.ports);
+      for (int i = 0; i < 3; ++i) {
+        const BroadcastNode& nd = b.nodes[static_cast<size_t>(i)];
+        EXPECT_EQ(nd.air_stride, 3u);
+        for (size_t t = 0; t < static_cast<size_t>(b.s->epoch_ticks); ++t)
+          nd.air_pos[t * nd.air_stride] = {i == 1 ? x1_m : 3.0 * i, 0.0};
+      }
+    }
+    b.send(0, 0.0010);
+    m.epoch(0, b.ports);
+    m.epoch(1, b.ports);
+    EXPECT_EQ(b.nodes[1].inbox.size(), 1u);
+    return b.nodes[1].inbox.empty() ? -1.0 : b.nodes[1].inbox[0].rx_s;
+  };
+  const double records = run(false, 0.0);
+  EXPECT_EQ(run(true, 3.0), records);
+  EXPECT_NEAR(run(true, 303.0) - records, 300.0 / 299792458.0, 1e-12);
+}
+
 TEST(Airtime, BroadcastRangesEveryPairAndIsDeterministicInEveryEngine) {
   auto run = [](const std::string& engine) {
     Params p = test::params({"agents=8", "duration_s=4", "coverage=full", "ranging_protocol=broadcast", "seed=3"});
