@@ -22,6 +22,16 @@
  * stamps, (Tf - Tp) / (Rf - Rp) - 1 = (a - b) / (Rb + Db); it is reported
  * with every range and a pair whose stamps imply more than
  * UWB_SR_MAX_DRIFT_PPM is refused (inconsistent stamps, not a crystal).
+ * The range's instant is Tr, B's own frame: to first order in the motion,
+ * ToF = [Db (tof_m + tof_F2) + Da (tof_F1 + tof_m)] / (2 (Da + Db)), whose
+ * legs fly at Tr - Db, Tr and Tr + Da, weighted to Tr exactly. By the time
+ * it is fused that instant is Rb (half a period or more) in the past, and
+ * F2 carries A's estimate at Tf. So the range comes with the two estimates
+ * of its instant: A's, interpolated between its frame before F2 and F2 at
+ * Rr (A's clock), and B's own, the one B's frame m carried. A filter at a
+ * later state fuses it against the anchor peer + (own estimate now - own
+ * estimate then) (uwb_sr_anchor_now): the range compared with the estimates
+ * of its own instant, the correction applied to the state now.
  * A does the same with B's next frame, so each received frame that carries
  * an entry for the receiver's own latest frame gives one range. F1 must have
  * reached B before B sent m; when A heard m only after sending another frame
@@ -143,7 +153,7 @@ typedef struct {
 
 /* One neighbour. Its id is kept apart, in uwb_sr_t.nb_id (a lookup by id reads
  * those 64 bytes, not the whole table); the fields are ordered so that an entry
- * has no padding beyond its last 8-byte word (64 B on the host and the M4). */
+ * has no padding beyond its last 8-byte word (72 B on the host and the M4). */
 typedef struct {
   uint8_t have_prev;     /* prev_* hold its latest frame */
   uint8_t fresh;         /* heard since our last frame: to be reported */
@@ -154,6 +164,7 @@ typedef struct {
   uint64_t prev_tx_ts;   /* its clock */
   uint64_t prev_rx_ts;   /* our clock */
   uint64_t older_tx_ts, older_rx_ts;
+  float prev_x_m, prev_y_m; /* the estimate its latest frame carried */
   uint32_t last_heard_ms;
   uint32_t last_included; /* our frame count when we last carried its entry (0: never) */
   float drift_ppm;       /* its clock relative to ours, from the last range */
@@ -174,6 +185,7 @@ typedef struct {
   struct {
     uint8_t seq;
     uint8_t valid;
+    float x_m, y_m; /* the estimate the frame carried */
     uint64_t tx_ts;
   } tx[UWB_SR_TX_HISTORY];
   uint16_t nb_id[UWB_SR_MAX_NEIGHBOURS]; /* nb[i]'s peer id; UWB_SR_NO_ID: slot i is free */
@@ -195,7 +207,20 @@ typedef struct {
   float range_m;
   float drift_ppm;       /* peer's clock relative to ours */
   uwb_sr_state_t peer;   /* the estimate and covariance the frame carried */
+  /* The two estimates of the range's instant (our frame's TX: header comment):
+   * the peer's, interpolated between its frame before this one and this one
+   * (this frame's when the stamps do not place the instant between them), and
+   * our own, the one our frame carried; and the time from that instant to this
+   * frame's reception (Rb, our clock). */
+  float at_peer_x_m, at_peer_y_m, at_self_x_m, at_self_y_m;
+  float age_s;
 } uwb_sr_range_t;
+
+/* The anchor for fusing r against our estimate now (self_x_m, self_y_m):
+ * the peer's estimate at the range's instant moved by how much our own
+ * estimate moved since, so that the filter's predicted range at its state
+ * now is the distance between the two estimates of the range's instant. */
+void uwb_sr_anchor_now(const uwb_sr_range_t *r, float self_x_m, float self_y_m, float *anchor_x_m, float *anchor_y_m);
 
 /* Parsed frame (uwb_sr_decode). */
 typedef struct {

@@ -82,7 +82,7 @@ void agent_sense(const Scenario& s, const EpochInput& in, AgentSim& a, int64_t t
   }
   if (s.broadcast) {
     const Kinematics& kin = a.vehicle->kin();
-    broadcast_input(s, a.bcast, a.id, t, kin.x_m, kin.y_m, a.twr_pending, a.totals.counts);
+    broadcast_input(s, a.bcast, a.id, t, kin.x_m, kin.y_m, a.estimate(), a.twr_pending, a.totals.counts);
   }
   if (!ekf) return;
   EstimatorInput& e = a.input;

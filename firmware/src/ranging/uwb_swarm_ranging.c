@@ -262,19 +262,26 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
   sr->tx[h].seq = f.seq;
   sr->tx[h].valid = 1u;
   sr->tx[h].tx_ts = f.tx_ts;
+  sr->tx[h].x_m = me->x_m;
+  sr->tx[h].y_m = me->y_m;
   sr->frames = frame_no;
   ++sr->seq;
   ++sr->counts.frames_built;
   return len;
 }
 
-static int tx_lookup(const uwb_sr_t *sr, uint8_t seq, uint64_t *tx_ts) {
+static int tx_lookup(const uwb_sr_t *sr, uint8_t seq, unsigned *slot) {
   for (unsigned i = 0; i < UWB_SR_TX_HISTORY; ++i)
     if (sr->tx[i].valid && sr->tx[i].seq == seq) {
-      *tx_ts = sr->tx[i].tx_ts;
+      *slot = i;
       return 1;
     }
   return 0;
+}
+
+void uwb_sr_anchor_now(const uwb_sr_range_t *r, float self_x_m, float self_y_m, float *anchor_x_m, float *anchor_y_m) {
+  *anchor_x_m = r->at_peer_x_m + (self_x_m - r->at_self_x_m);
+  *anchor_y_m = r->at_peer_y_m + (self_y_m - r->at_self_y_m);
 }
 
 int uwb_sr_dstwr(uint64_t tp, uint64_t rr, uint64_t tf, uint64_t rp, uint64_t tr, uint64_t rf,
@@ -388,8 +395,9 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
   int entry = -1;
   for (unsigned k = 0; k < f.n_rx && entry < 0; ++k) /* decode lets one entry per id through */
     if (f.rx[k].id == sr->my_id) entry = (int)k;
-  uint64_t tr = 0;
-  const int have_tr = entry >= 0 && tx_lookup(sr, f.rx[entry].seq, &tr);
+  unsigned tr_slot = 0;
+  const int have_tr = entry >= 0 && tx_lookup(sr, f.rx[entry].seq, &tr_slot);
+  const uint64_t tr = have_tr ? sr->tx[tr_slot].tx_ts : 0u;
   if (f.n_rx > 0u && sr->heard_with_entries < UINT16_MAX) ++sr->heard_with_entries;
   if (have_tr && sr->quoted < UINT16_MAX) ++sr->quoted;
   if (entry < 0) {
@@ -416,6 +424,20 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
       out->range_m = r;
       out->drift_ppm = drift;
       out->peer = f.state;
+      /* The peer at our frame's instant, Rr in its clock: between its latest
+       * frame before this one (F1, or in a late entry the frame after F1) and
+       * this one. Rr lies in that interval when the stamps are consistent. */
+      const uint64_t since = ticks_diff(f.rx[entry].rx_ts, n->prev_tx_ts), span = ticks_diff(f.tx_ts, n->prev_tx_ts);
+      out->at_peer_x_m = f.state.x_m;
+      out->at_peer_y_m = f.state.y_m;
+      if (span > 0u && since <= span) {
+        const float w = (float)since / (float)span;
+        out->at_peer_x_m = n->prev_x_m + w * (f.state.x_m - n->prev_x_m);
+        out->at_peer_y_m = n->prev_y_m + w * (f.state.y_m - n->prev_y_m);
+      }
+      out->at_self_x_m = sr->tx[tr_slot].x_m;
+      out->at_self_y_m = sr->tx[tr_slot].y_m;
+      out->age_s = (float)ticks_diff(rx_ts & UWB_DW_TICKS_MASK, tr) / (float)UWB_DW_TICKS_PER_S;
       n->drift_ppm = drift;
       ++sr->counts.ranges;
       result = 1;
@@ -430,6 +452,8 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
   n->prev_seq = f.seq;
   n->prev_tx_ts = f.tx_ts;
   n->prev_rx_ts = rx_ts & UWB_DW_TICKS_MASK;
+  n->prev_x_m = f.state.x_m;
+  n->prev_y_m = f.state.y_m;
   n->last_heard_ms = now_ms;
   return result;
 }

@@ -80,9 +80,10 @@ void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x
 }
 
 void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, double true_x_m, double true_y_m,
-                     std::vector<TwrDelivery>& pending, AgentResult& c) {
+                     const Ekf& est, std::vector<TwrDelivery>& pending, AgentResult& c) {
   if (b.inbox_next >= b.inbox.size() || b.inbox[b.inbox_next].deliver_tick != t) return;
   const uint32_t now_ms = b.ms(static_cast<double>(t) * s.dt_s);
+  const bool align = s.prefs.bcast_align == "on";
   while (b.inbox_next < b.inbox.size() && b.inbox[b.inbox_next].deliver_tick == t) {
     const BcastRx& f = b.inbox[b.inbox_next++];
     uwb_sr_range_t r{};
@@ -99,8 +100,15 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     const Point2 me{true_x_m, true_y_m}, peer{f.frame->x_m, f.frame->y_m};
     d.range_m = r.range_m + (s.channel ? s.channel->twr_error_m(me, peer, b.noise) : twr_noise_law(s.prefs).sample_m(b.noise));
     if (s.errors) d.range_m += s.errors->twr_bias_m(f.sender, id);
-    d.peer_x_m = r.peer.x_m;
-    d.peer_y_m = r.peer.y_m;
+    if (align) {  // the range against the two estimates of its instant (uwb_swarm_ranging.h)
+      float ax = 0, ay = 0;
+      uwb_sr_anchor_now(&r, static_cast<float>(est.px()), static_cast<float>(est.py()), &ax, &ay);
+      d.peer_x_m = ax;
+      d.peer_y_m = ay;
+    } else {  // the latest frame's estimate
+      d.peer_x_m = r.peer.x_m;
+      d.peer_y_m = r.peer.y_m;
+    }
     d.peer_pxx = r.peer.pxx_m2;
     d.peer_pxy = r.peer.pxy_m2;
     d.peer_pyy = r.peer.pyy_m2;

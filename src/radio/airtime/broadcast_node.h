@@ -56,8 +56,9 @@ void broadcast_init(const Scenario& s, int id, BroadcastNode& b);
 /// Tick t: builds and queues this agent's frame when its period is due (estimate and covariance of `ekf`).
 void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x_m, double true_y_m, const Ekf& ekf);
 
-/// Tick t: the frames delivered at t through the protocol; ranges into `pending` (counted in c).
+/// Tick t: the frames delivered at t through the protocol; ranges into `pending` (counted in c), each with
+/// its anchor for the filter's state now (`est`; bcast_align).
 void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, double true_x_m, double true_y_m,
-                     std::vector<TwrDelivery>& pending, AgentResult& c);
+                     const Ekf& est, std::vector<TwrDelivery>& pending, AgentResult& c);
 
 }  // namespace uwbsim

@@ -97,6 +97,64 @@ TEST(SwarmRanging, TwoDronesWithDriftingClocksRangeAtBothEnds) {
   EXPECT_GT(ss_error_m, 50.0);
 }
 
+// The range's instant is the receiver's own frame (uwb_swarm_ranging.h): two drones flying straight at
+// 0.5 m/s apart, estimates equal to their true positions. The range is the distance at B's frame, to the
+// DS-TWR's first order; the peer's estimate at that instant is A's, interpolated between its two frames;
+// B's own is the one its frame carried; and uwb_sr_anchor_now moves the anchor by B's motion since, so that
+// the predicted range at B's position now is the range's. Before this, the range was fused against A's
+// latest frame's estimate and B's position now: 14-16 mm off here (0.5 m/s over 33 ms, twice).
+TEST(SwarmRanging, RangeComesWithTheEstimatesOfItsInstant) {
+  std::vector<Node> n = swarm(2, nullptr);
+  auto at = [](double t, double x0, double vx) { return x0 + vx * t; };
+  std::vector<Got> got;
+  int checked = 0;
+  double worst_before = 0;
+  for (int k = 0; k < 20; ++k) {
+    const double ta = 0.050 * k, tb = ta + 0.0173;  // unequal reply delays: 17.3 / 32.7 ms
+    n[0].x = at(ta, 0.0, 0.5), n[0].y = at(ta, 0.0, 0.0);
+    n[1].x = at(ta, 4.0, 0.0), n[1].y = at(ta, 0.0, 0.5);  // B where it is at A's frame (for the flight time)
+    // A sends; B hears it and ranges (from A's second frame on), with B's last frame at tb - 0.050.
+    uint8_t buf[UWB_SR_MAX_FRAME_BYTES];
+    const uwb_sr_state_t me_a = state_of(n[0]);
+    const int len = uwb_sr_build(&n[0].sr, n[0].ticks(ta), n[0].ms(ta), &me_a, buf, sizeof buf);
+    ASSERT_GT(len, 0);
+    const double t_rx = ta + std::hypot(n[1].x - n[0].x, n[1].y - n[0].y) / kC;
+    uwb_sr_range_t r{};
+    const int rc = uwb_sr_receive(&n[1].sr, buf, static_cast<size_t>(len), n[1].ticks(t_rx), n[1].ms(t_rx), &r);
+    ASSERT_GE(rc, 0);
+    if (rc == 1) {
+      const double tr = tb - 0.050;  // B's frame the entry quotes: the range's instant
+      const double ax = at(tr, 0.0, 0.5), bx = 4.0, by = at(tr, 0.0, 0.5);
+      EXPECT_NEAR(r.range_m, std::hypot(bx - ax, by), 0.005) << k;
+      EXPECT_NEAR(r.at_peer_x_m, ax, 1e-4) << k;  // A interpolated to tr (it moves linearly)
+      EXPECT_NEAR(r.at_peer_y_m, 0.0, 1e-4) << k;
+      EXPECT_NEAR(r.at_self_x_m, bx, 1e-4) << k;
+      EXPECT_NEAR(r.at_self_y_m, by, 1e-4) << k;
+      EXPECT_NEAR(r.age_s, ta - tr, 1e-5) << k;
+      EXPECT_FLOAT_EQ(r.peer.x_m, static_cast<float>(n[0].x));  // what the frame carried, unchanged
+      // At B's position now (t_rx) the anchor makes the predicted range the range's distance.
+      const double b_now_y = at(t_rx, 0.0, 0.5);
+      float anc_x = 0, anc_y = 0;
+      uwb_sr_anchor_now(&r, 4.0f, static_cast<float>(b_now_y), &anc_x, &anc_y);
+      EXPECT_NEAR(std::hypot(4.0 - anc_x, b_now_y - anc_y), std::hypot(bx - ax, by), 0.005) << k;
+      worst_before = std::max(worst_before, std::fabs(std::hypot(4.0 - r.peer.x_m, b_now_y - r.peer.y_m) -
+                                                      std::hypot(bx - ax, by)));
+      ++checked;
+    }
+    // B sends at tb.
+    n[0].x = at(tb, 0.0, 0.5);
+    n[1].y = at(tb, 0.0, 0.5);
+    const uwb_sr_state_t me_b = state_of(n[1]);
+    const int lb = uwb_sr_build(&n[1].sr, n[1].ticks(tb), n[1].ms(tb), &me_b, buf, sizeof buf);
+    ASSERT_GT(lb, 0);
+    const double tb_rx = tb + std::hypot(n[1].x - n[0].x, n[1].y - n[0].y) / kC;
+    uwb_sr_range_t ra{};
+    ASSERT_GE(uwb_sr_receive(&n[0].sr, buf, static_cast<size_t>(lb), n[0].ticks(tb_rx), n[0].ms(tb_rx), &ra), 0);
+  }
+  EXPECT_GE(checked, 18);
+  EXPECT_GT(worst_before, 0.012) << "the latest frame's estimate and the position now: off by the motion";
+}
+
 TEST(SwarmRanging, DstwrIsExactForLongPeriodsAndRefusesInconsistentStamps) {
   // 1 s rounds (far beyond uwb_dstwr.h's 33 ms): exact integer evaluation, no overflow.
   const double tof_s = 10.0 / kC, ea = 30e-6, eb = -30e-6;

@@ -183,5 +183,26 @@ TEST(Airtime, RefusesWhatBroadcastCannotCarry) {
   EXPECT_NO_THROW(test::scenario({"agents=4", "ranging_protocol=broadcast", "scheme=cu"}));
 }
 
+// bcast_align (docs/ranging.md, "The range's instant"): the anchors the filter gets move, the radio does not.
+// The same bits in every engine, and off is not on (the trial changes what is fused, not what is received).
+TEST(Airtime, RangeInstantAlignmentMovesOnlyTheAnchors) {
+  auto run = [](const std::string& align, const std::string& engine) {
+    Params p = test::params({"agents=16", "duration_s=4", "coverage=limited", "ranging_protocol=broadcast", "seed=5",
+                             "scheme=cu", "bcast_align=" + align});
+    apply_override(p, "engine=" + engine, "test");
+    return test::run(p);
+  };
+  const RunResult off = run("off", "serial"), on = run("on", "serial"), on_threads = run("on", "threads");
+  EXPECT_EQ(on.trace_hash, on_threads.trace_hash);
+  EXPECT_NE(on.trace_hash, off.trace_hash);
+  EXPECT_EQ(on.pair_range_hz, off.pair_range_hz);
+  int64_t rx_on = 0, rx_off = 0, fused_on = 0, fused_off = 0;
+  for (const AgentResult& a : on.per_agent) rx_on += a.frames_received, fused_on += a.twr_applied + a.twr_rejected;
+  for (const AgentResult& a : off.per_agent) rx_off += a.frames_received, fused_off += a.twr_applied + a.twr_rejected;
+  EXPECT_EQ(rx_on, rx_off);
+  EXPECT_GT(fused_on, 0);
+  EXPECT_EQ(fused_on, fused_off);
+}
+
 }  // namespace
 }  // namespace uwbsim
