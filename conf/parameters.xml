@@ -120,8 +120,8 @@
   <bcast_jitter_ms>5</bcast_jitter_ms>
   <!-- broadcast: at most this many ranges per second into each agent's filter (a token bucket, round the neighbours: uwb_sr_fuse; the others are counted in ranges_unfused); 0 = every range [Hz] (0 .. 10000) -->
   <bcast_fuse_hz>10</bcast_fuse_hz>
-  <!-- broadcast: on: each range is fused against the estimates of its own instant (the receiver's frame's TX: the sender's interpolated between its two frames, the receiver's own then, uwb_sr_anchor_now); off: against the latest frame's estimate and the filter's state now, half a period and more later; a trial, off by default: docs/ranging.md, "The range's instant" (on | off) -->
-  <bcast_align>off</bcast_align>
+  <!-- broadcast: on: each range is fused against the estimates of its own instant (the receiver's frame's TX: the sender's interpolated between its two frames, the receiver's own then, uwb_sr_anchor_now); off: against the latest frame's estimate and the filter's state now, half a period and more later (docs/ranging.md, "The range's instant") (on | off) -->
+  <bcast_align>on</bcast_align>
   <!-- air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096) [symbols] (64 .. 4096) -->
   <airtime_preamble_symbols>128</airtime_preamble_symbols>
   <!-- air-time radio: DW1000 data rate (110, 850 or 6800) [kbps] (110 .. 6800) -->

@@ -42,8 +42,9 @@
  * back-off, guard UWB_BCAST_GUARD_US as in the simulator), kept in the radio's
  * clock so the 1 ms task tick never shifts the period. Every range a frame
  * gives goes through the same scheme step as a TDMA range (uwb_range_step
- * with the estimate and covariance the frame carried), at most cfg.rate_hz of
- * them per second (a bucket of one, as the simulator's bcast_fuse_hz; the
+ * with the estimate and covariance the frame carried, the anchor moved to the
+ * range's instant by uwb_sr_anchor_now), at most cfg.rate_hz of
+ * them per second (a bucket of UWB_SR_FUSE_BURST, as the simulator's bcast_fuse_hz; the
  * rest counted in cnt.unfused). The table, the rotation and every refusal are
  * the shared code's (uwb_sr_t.counts); refusals also count in the engine's
  * nForged / nReplay / nImplaus / nBadFrm. The frame counter is the engine's
@@ -185,7 +186,7 @@ typedef struct {
   uint32_t unexpected;     /* frames for us no exchange awaits (not checkable, dropped) */
   uint32_t ctr_exhausted;  /* frames not sent: the counter reservation is used up */
   /* broadcast */
-  uint32_t unfused;        /* ranges obtained but not fused: beyond rate_hz per second (bucket of one) */
+  uint32_t unfused;        /* ranges obtained but not fused: beyond rate_hz per second (uwb_sr_fuse) */
   uint32_t table_full;     /* frames of a new sender refused: neighbour table full (uwb_sr_t) */
   uint32_t other_protocol; /* frames of the other protocol (TDMA frames in broadcast, or the reverse): ignored */
 } uwb_peer_twr_counters_t;

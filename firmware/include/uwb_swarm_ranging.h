@@ -197,7 +197,7 @@ typedef struct {
   uint32_t aged_at_ms, age_left_ms;
   uint16_t heard_with_entries, quoted; /* since our last frame: frames carrying entries, and quoting a frame of ours */
   uint16_t last_heard_with_entries, last_quoted; /* the same over the period before our last frame */
-  float fuse_tokens;     /* uwb_sr_fuse's bucket (<= 1) and its last refill */
+  float fuse_tokens;     /* uwb_sr_fuse's bucket (<= UWB_SR_FUSE_BURST) and its last refill */
   uint32_t fuse_ms;
   uwb_sr_counts_t counts;
 } uwb_sr_t;
@@ -284,14 +284,22 @@ uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks,
 
 /* The fusion cap (the simulator's bcast_fuse_hz, deck B's uwbB.rateHz):
  * whether the range just produced for peer_id goes into the estimator. At
- * most rate_hz a second (a bucket of one), and round the neighbours: a peer
- * whose range was fused within the last (n - 1) / rate_hz s (n neighbours in
- * the table) waits for the others. Without the second rule the bucket locks
- * onto one peer: every neighbour sends once a period, so the first range
- * after each refill comes from the same neighbour period after period, and
- * the filter ranges along one direction to one peer's estimate over and over
- * (docs/ranging.md). rate_hz <= 0: every range. 1: fuse it; 0: do not. */
+ * most rate_hz a second (a bucket of UWB_SR_FUSE_BURST), and round the
+ * neighbours: a peer whose range was fused within the last n / rate_hz s (n
+ * neighbours in the table) waits for the others. Without the second rule the
+ * bucket locks onto one peer: every neighbour sends once a period, so the
+ * first range after each refill comes from the same neighbour period after
+ * period, and the filter ranges along one direction to one peer's estimate
+ * over and over (docs/ranging.md). With n / rate_hz the n neighbours together
+ * ask for rate_hz at most, so a deeper bucket cannot let the ones heard early
+ * in each period take every token (with (n - 1) / rate_hz they ask for more,
+ * and one of seven starved: test FusionCapGoesRoundTheNeighbours). rate_hz
+ * <= 0: every range. 1: fuse it; 0: do not. */
 int uwb_sr_fuse(uwb_sr_t *sr, uint16_t peer_id, uint32_t now_ms, float rate_hz);
+/* The bucket's depth. With one, a token that comes while no neighbour is due
+ * is lost: at 5 ranges a second per pair (N = 32) the filter got 7.4-7.9 of
+ * its 10 a second; with three, 9.7 (10.0 and 9.8 at N = 8 and 16). */
+#define UWB_SR_FUSE_BURST 3u
 
 /* The period of n_agents drones that all hear each other (the channel-load
  * rule, docs/ranging.md): the shortest that satisfies both

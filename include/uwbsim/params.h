@@ -91,7 +91,7 @@ struct Params {
   std::string bcast_backoff = "adaptive"; // broadcast: random (period + U[0, bcast_jitter_ms)) | adaptive (uwb_sr_next_tx)
   double bcast_jitter_ms = 5.0;           // broadcast: random back-off added to every period, uniform [0, this)
   double bcast_fuse_hz = 10.0;            // broadcast: ranges each filter fuses per second at most (0: every range)
-  std::string bcast_align = "off";        // broadcast: on = a range against the estimates of its own instant (uwb_sr_anchor_now)
+  std::string bcast_align = "on";         // broadcast: a range against the estimates of its own instant (uwb_sr_anchor_now)
   int airtime_preamble_symbols = 128;     // DW1000 preamble length (64|128|256|512|1024|1536|2048|4096)
   int airtime_data_kbps = 6800;           // DW1000 data rate (110|850|6800)
   // --- vehicle ---------------------------------------------------------------

@@ -303,8 +303,8 @@ std::vector<Entry> make_table() {
   choice("bcast_align", &Params::bcast_align, "on|off",
          "broadcast: on: each range is fused against the estimates of its own instant (the receiver's frame's TX: the "
          "sender's interpolated between its two frames, the receiver's own then, uwb_sr_anchor_now); off: against the "
-         "latest frame's estimate and the filter's state now, half a period and more later; a trial, off by default: "
-         "docs/ranging.md, \"The range's instant\"");
+         "latest frame's estimate and the filter's state now, half a period and more later (docs/ranging.md, "
+         "\"The range's instant\")");
   integer("airtime_preamble_symbols", &Params::airtime_preamble_symbols, "symbols", 64, 4096,
           "air-time radio: DW1000 preamble length (64, 128, 256, 512, 1024, 1536, 2048 or 4096)");
   integer("airtime_data_kbps", &Params::airtime_data_kbps, "kbps", 110, 6800, "air-time radio: DW1000 data rate (110, 850 or 6800)");

@@ -176,12 +176,12 @@ TEST_F(SwarmBroadcast, EstimatesExchangedAndFusionCapped) {
     fused++;
   }
   EXPECT_GE(fused, 25u);
-  EXPECT_LE(fused, 31u) << "3 s at 10 fused a second, one of burst";
-  // Round the neighbours (uwb_sr_fuse): none fused within 14 / 20 s of its last, so at most 5 in 3 s each,
+  EXPECT_LE(fused, 31u) << "3 s at 10 fused a second, and the token the bucket starts with";
+  // Round the neighbours (uwb_sr_fuse): none fused within 15 / 10 s of its last, so at most 2 in 3 s each,
   // and most of the 15 get some (a plain bucket would lock onto one).
   int peers = 0;
   for (int n : per_peer) {
-    EXPECT_LE(n, 5);
+    EXPECT_LE(n, 2);
     peers += n > 0;
   }
   EXPECT_GE(peers, 12);
@@ -198,7 +198,7 @@ TEST_F(SwarmBroadcast, EstimatesExchangedAndFusionCapped) {
       from_b++;
     }
     EXPECT_GT(from_b, 20) << i;
-    // 1,000 a second with one of burst: only two ranges within the same millisecond wait
+    // 1,000 a second: only ranges within the same millisecond beyond the bucket wait
     const uwb_peer_twr_t &t = (*swarm)[i].twr;
     EXPECT_EQ((*swarm)[i].fused.size() + t.cnt.unfused + t.cnt.scheme_skips, t.cnt.exchanges_ok) << i;
     EXPECT_LT(t.cnt.unfused, t.cnt.exchanges_ok / 20u) << i;

@@ -141,11 +141,11 @@ int uwb_sr_fuse(uwb_sr_t *sr, uint16_t peer_id, uint32_t now_ms, float rate_hz) 
     if (sr->nb_id[i] == peer_id) p = &sr->nb[i];
   if (p == NULL) return 0; /* not in the table: no range of it can be current */
   sr->fuse_tokens += rate_hz * (float)(uint32_t)(now_ms - sr->fuse_ms) * 1e-3f;
-  if (sr->fuse_tokens > 1.0f) sr->fuse_tokens = 1.0f;
+  if (sr->fuse_tokens > (float)UWB_SR_FUSE_BURST) sr->fuse_tokens = (float)UWB_SR_FUSE_BURST;
   sr->fuse_ms = now_ms;
   if (sr->fuse_tokens < 1.0f) return 0;
   const unsigned n = uwb_sr_neighbours(sr);
-  const float gap_ms = (float)(n > 1u ? n - 1u : 0u) * 1e3f / rate_hz;
+  const float gap_ms = (float)n * 1e3f / rate_hz;
   if (p->fused_ever && (float)(uint32_t)(now_ms - p->last_fused_ms) < gap_ms) return 0;
   sr->fuse_tokens -= 1.0f;
   p->fused_ever = 1u;

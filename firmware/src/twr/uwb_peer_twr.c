@@ -671,7 +671,7 @@ static void bcast_rx(uwb_peer_twr_t *t, const uint8_t *buf, size_t len, uint64_t
     t->peers[r.peer_id].ranges++;
   }
   t->cnt.exchanges_ok++;
-  /* rate_hz a second, one of burst, round the neighbours (the simulator's bcast_fuse_hz). */
+  /* rate_hz a second, a bucket of UWB_SR_FUSE_BURST, round the neighbours (the simulator's bcast_fuse_hz). */
   if (!uwb_sr_fuse(t->sr, r.peer_id, (uint32_t)(t->now_us / 1000u), t->cfg.rate_hz)) {
     t->cnt.unfused++;
     return;
@@ -689,6 +689,7 @@ static void bcast_rx(uwb_peer_twr_t *t, const uint8_t *buf, size_t len, uint64_t
   uwb_pos_estimate_t self;
   float z_m;
   const bool have_self = read_estimate(t, &self, &z_m);
+  if (have_self) uwb_sr_anchor_now(&r, self.x_m, self.y_m, &m.x_m, &m.y_m); /* the estimates of the range's instant */
   distanceMeasurement_t dist;
   uwb_range_meas_t meas;
   const uwb_step_result_t st = uwb_range_step((uwb_scheme_t)t->cfg.scheme, r.range_m, t->cfg.sigma_twr_m,

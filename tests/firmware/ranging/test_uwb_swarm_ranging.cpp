@@ -610,8 +610,8 @@ TEST(SwarmRanging, FusionCapGoesRoundTheNeighbours) {
     bucket_hi = std::max(bucket_hi, bucket[static_cast<size_t>(p)]);
   }
   EXPECT_EQ(fused[0], 0);
-  EXPECT_LE(total, 101) << "at most 10 a second over 10 s, one of burst";
-  EXPECT_GE(total, 80);
+  EXPECT_LE(total, 100 + static_cast<int>(UWB_SR_FUSE_BURST)) << "at most 10 a second over 10 s, and a full bucket at the start";
+  EXPECT_GE(total, 98) << "a token that comes while no neighbour is due waits in the bucket";
   EXPECT_LE(hi - lo, 2) << "every neighbour gets its share";
   EXPECT_GT(bucket_hi, 90) << "the plain bucket locks onto one neighbour (the fault the rule mends)";
   // rate 0: every range; a peer not in the table: none.

@@ -154,7 +154,7 @@ TEST(Airtime, FusionCapLimitsWhatReachesTheFilterNotWhatTheRadioGives) {
   EXPECT_EQ(all.pair_range_hz, capped.pair_range_hz);  // the radio does not know what the filter takes
   for (const AgentResult& a : capped.per_agent) {
     const int64_t fused = a.twr_applied + a.twr_rejected + a.twr_skipped;
-    EXPECT_LE(fused, 5 * 4 + 1) << a.id;  // a bucket of one at 5 Hz over 4 s, round the neighbours (uwb_sr_fuse)
+    EXPECT_LE(fused, 5 * 4 + static_cast<int64_t>(UWB_SR_FUSE_BURST)) << a.id;  // 5 Hz over 4 s and a full bucket (uwb_sr_fuse)
     EXPECT_GE(fused, 5 * 4 - 4) << a.id;
     EXPECT_GE(a.ranges_obtained - (fused + a.ranges_unfused), 0) << a.id;  // a last one may wait for an EKF tick
     EXPECT_LE(a.ranges_obtained - (fused + a.ranges_unfused), 1) << a.id;
