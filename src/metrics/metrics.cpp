@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "uwbsim/error.h"
 
@@ -22,15 +23,21 @@ void report_divergence(const Scenario& s, int agent, int64_t tick, double x_m, d
   bool finite = true;
   for (double d : v) finite = finite && std::isfinite(d);
   const Params& p = s.prefs;
-  char b[512];
+  const bool pd = pxx > 0 && pyy > 0 && pxx * pyy - pxy * pxy > 0;
+  // A finite state with a covariance that is not positive definite is as often the estimator's numerics
+  // (the drone's float filter in limited coverage, docs/results.md) as the gains: the message names both.
+  const std::string cause = (!finite || pd) ? "the closed loop is unstable"
+                                            : "the covariance of estimator=" + p.estimator +
+                                                  " went wrong (its numerics), or the closed loop is unstable";
+  char b[640];
   std::snprintf(b, sizeof b,
                 "the run diverged: agent %d at t = %.3f s has %s (true position (%.3g, %.3g) m, estimate (%.3g, %.3g) m); "
-                "the closed loop is unstable with att_kp=%g att_kd=%g att_ki=%g pos_kp=%g pos_kd=%g pos_ki=%g",
+                "%s with att_kp=%g att_kd=%g att_ki=%g pos_kp=%g pos_kd=%g pos_ki=%g",
                 agent, static_cast<double>(tick) / p.sim_hz,
                 !finite ? "a state that is not a finite number"
-                : (pxx > 0 && pyy > 0 && pxx * pyy - pxy * pxy > 0) ? "left any hall (beyond 100 km)"
-                                                                      : "a covariance that is not positive definite",
-                x_m, y_m, est_x_m, est_y_m, p.att_kp, p.att_kd, p.att_ki, p.pos_kp, p.pos_kd, p.pos_ki);
+                : pd    ? "left any hall (beyond 100 km)"
+                        : "a covariance that is not positive definite",
+                x_m, y_m, est_x_m, est_y_m, cause.c_str(), p.att_kp, p.att_kd, p.att_ki, p.pos_kp, p.pos_kd, p.pos_ki);
   throw RunDiverged(b);
 }
 
