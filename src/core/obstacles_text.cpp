@@ -25,7 +25,9 @@ double number(const std::string& text, const std::string& where, const std::stri
   return v;
 }
 
-std::string fmt(double v) {
+}  // namespace
+
+std::string number_text(double v) {
   char buf[40];
   for (int prec = 1; prec <= 17; ++prec) {
     std::snprintf(buf, sizeof buf, "%.*g", prec, v);
@@ -34,7 +36,15 @@ std::string fmt(double v) {
   return buf;
 }
 
-}  // namespace
+double parse_height_m(const std::string& text, const std::string& where, const std::string& key,
+                      const std::string& expected) {
+  const std::string v = trim(text);
+  char* end = nullptr;
+  errno = 0;
+  const double x = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || errno == ERANGE) throw InputError(where, key, "'" + v + "' is not a number", expected);
+  return x;  // inf and nan pass: set_heights names them
+}
 
 std::vector<Point2> parse_ring(const std::string& text, const std::string& where, const std::string& key) {
   std::vector<Point2> ring;
@@ -52,8 +62,8 @@ std::vector<Point2> parse_ring(const std::string& text, const std::string& where
                      "a closed polygon: at least 3 vertices and the first repeated at the end");
   const Point2 f = ring.front(), l = ring.back();
   if (f.x_m != l.x_m || f.y_m != l.y_m)
-    throw InputError(where, key, "open polygon (last vertex " + fmt(l.x_m) + "," + fmt(l.y_m) + " is not the first " +
-                                     fmt(f.x_m) + "," + fmt(f.y_m) + ")",
+    throw InputError(where, key, "open polygon (last vertex " + number_text(l.x_m) + "," + number_text(l.y_m) + " is not the first " +
+                                     number_text(f.x_m) + "," + number_text(f.y_m) + ")",
                      "a closed polygon: the first vertex repeated at the end");
   double area2 = 0.0;  // shoelace
   for (size_t k = 0; k + 1 < ring.size(); ++k) area2 += ring[k].x_m * ring[k + 1].y_m - ring[k + 1].x_m * ring[k].y_m;
@@ -99,10 +109,10 @@ std::string obstacles_text(const std::vector<Obstacle>& obstacles) {
 
 void set_heights(Obstacle& o, double z_bottom_m, double z_top_m, const std::string& where, const std::string& key) {
   if (!std::isfinite(z_bottom_m) || !std::isfinite(z_top_m))
-    throw InputError(where, key, "height range " + fmt(z_bottom_m) + ".." + fmt(z_top_m) + " is not finite",
+    throw InputError(where, key, "height range " + number_text(z_bottom_m) + ".." + number_text(z_top_m) + " is not finite",
                      "finite z_bottom < z_top in metres, or no height range (unbounded)");
   if (!(z_top_m > z_bottom_m))
-    throw InputError(where, key, "z_top " + fmt(z_top_m) + " is not above z_bottom " + fmt(z_bottom_m),
+    throw InputError(where, key, "z_top " + number_text(z_top_m) + " is not above z_bottom " + number_text(z_bottom_m),
                      "z_bottom < z_top in metres");
   o.z_bottom_m = z_bottom_m;
   o.z_top_m = z_top_m;
@@ -113,22 +123,16 @@ void parse_heights(Obstacle& o, const std::string& text, const std::string& wher
   const size_t c = t.find(',');
   if (c == std::string::npos)
     throw InputError(where, key, "height range '" + t + "' is not 'z_bottom,z_top'", "'... @ z_bottom,z_top' in metres");
-  auto num = [&](const std::string& v) {
-    char* end = nullptr;
-    errno = 0;
-    const double x = std::strtod(v.c_str(), &end);
-    if (v.empty() || *end != '\0' || errno == ERANGE)
-      throw InputError(where, key, "'" + v + "' is not a number", "'... @ z_bottom,z_top' in metres");
-    return x;
-  };
-  set_heights(o, num(trim(t.substr(0, c))), num(trim(t.substr(c + 1))), where, key);
+  const std::string expected = "'... @ z_bottom,z_top' in metres";
+  set_heights(o, parse_height_m(t.substr(0, c), where, key, expected), parse_height_m(t.substr(c + 1), where, key, expected),
+              where, key);
 }
 
-std::string heights_text(const Obstacle& o) { return fmt(o.z_bottom_m) + "," + fmt(o.z_top_m); }
+std::string heights_text(const Obstacle& o) { return number_text(o.z_bottom_m) + "," + number_text(o.z_top_m); }
 
 std::string ring_text(const std::vector<Point2>& ring) {
   std::string s;
-  for (size_t k = 0; k < ring.size(); ++k) s += (k ? "; " : "") + fmt(ring[k].x_m) + "," + fmt(ring[k].y_m);
+  for (size_t k = 0; k < ring.size(); ++k) s += (k ? "; " : "") + number_text(ring[k].x_m) + "," + number_text(ring[k].y_m);
   return s;
 }
 

@@ -16,6 +16,13 @@ std::vector<Point2> parse_ring(const std::string& text, const std::string& where
 /// A ring as text, each number the shortest that reads back the same.
 std::string ring_text(const std::vector<Point2>& ring);
 
+/// A number as text, the shortest that reads back the same.
+std::string number_text(double v);
+/// One height (m) of an obstacle's range: a number, inf and nan included (set_heights refuses those);
+/// InputError(where, key, ..., expected) when the text is not a number at all.
+double parse_height_m(const std::string& text, const std::string& where, const std::string& key,
+                      const std::string& expected);
+
 /// Sets o's height range (issue 19: a vertical prism from z_bottom to z_top, metres). Throws
 /// InputError(where, key) unless both are finite and z_top > z_bottom.
 void set_heights(Obstacle& o, double z_bottom_m, double z_top_m, const std::string& where, const std::string& key);

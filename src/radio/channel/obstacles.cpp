@@ -3,7 +3,6 @@
 #include "radio/channel/obstacles.h"
 
 #include <cmath>
-#include <cstdlib>
 
 #include "core/text.h"
 #include "uwbsim/error.h"
@@ -33,14 +32,8 @@ std::vector<Obstacle> parse_obstacles(const pugi::xml_node& node, const std::fun
       if (!zb || !zt)
         throw InputError(where, zb ? "z_top" : "z_bottom", "only one end of the height range given",
                          "both z_bottom=\"m\" and z_top=\"m\", or neither (unbounded)");
-      auto num = [&](const pugi::xml_attribute& a) {
-        const std::string v = trim(a.value());
-        char* end = nullptr;
-        const double x = std::strtod(v.c_str(), &end);
-        if (v.empty() || *end != '\0') throw InputError(where, a.name(), "'" + v + "' is not a number", "a height in metres");
-        return x;
-      };
-      const double b = num(zb), t = num(zt);
+      const double b = parse_height_m(zb.value(), where, "z_bottom", "a height in metres"),
+                   t = parse_height_m(zt.value(), where, "z_top", "a height in metres");
       set_heights(o, b, t, where, std::isfinite(b) ? "z_top" : "z_bottom");
     }
     o.where = where;
@@ -68,11 +61,7 @@ std::string obstacles_xml(const std::vector<Obstacle>& obstacles, const std::str
   std::string s;
   for (const Obstacle& o : obstacles) {
     s += indent + "<obstacle material=\"" + attr(o.material) + "\"";
-    if (o.bounded()) {
-      const std::string h = heights_text(o);
-      const size_t c = h.find(',');
-      s += " z_bottom=\"" + h.substr(0, c) + "\" z_top=\"" + h.substr(c + 1) + "\"";
-    }
+    if (o.bounded()) s += " z_bottom=\"" + number_text(o.z_bottom_m) + "\" z_top=\"" + number_text(o.z_top_m) + "\"";
     s += ">";
     s += ring_text(o.ring);
     s += "</obstacle>\n";
