@@ -64,6 +64,7 @@ struct Scenario {
   double airtime_s = 0;    // air time of a full broadcast frame (src/radio/airtime/airtime.h)
   int bcast_period_ms = 0; // the period: bcast_period_ms, or uwb_sr_period_ms of the swarm when that is 0
   double bcast_guard_s = 0;  // the adaptive back-off's guard: two air times (deck B adds its TX lead)
+  bool bcast_align = false;  // bcast_align = on: ranges fused against the estimates of their instant
 
   double dt_s = 0;
   int64_t total_ticks = 0;

@@ -117,6 +117,7 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
   }
   s->broadcast = s->ranging && q.ranging_protocol == "broadcast";
   if (s->broadcast) {
+    s->bcast_align = q.bcast_align == "on";
     // The pairwise scheme's joint update needs its bound four-frame exchange with one peer (REQ_A, REQ_B, the
     // responder's Report): a broadcast heard by many cannot carry it (docs/ranging.md); central is one filter.
     if (s->scheme->cross_covariance || s->scheme->joint)

@@ -83,7 +83,6 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
                      const Ekf& est, std::vector<TwrDelivery>& pending, AgentResult& c) {
   if (b.inbox_next >= b.inbox.size() || b.inbox[b.inbox_next].deliver_tick != t) return;
   const uint32_t now_ms = b.ms(static_cast<double>(t) * s.dt_s);
-  const bool align = s.prefs.bcast_align == "on";
   while (b.inbox_next < b.inbox.size() && b.inbox[b.inbox_next].deliver_tick == t) {
     const BcastRx& f = b.inbox[b.inbox_next++];
     uwb_sr_range_t r{};
@@ -100,7 +99,7 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     const Point2 me{true_x_m, true_y_m}, peer{f.frame->x_m, f.frame->y_m};
     d.range_m = r.range_m + (s.channel ? s.channel->twr_error_m(me, peer, b.noise) : twr_noise_law(s.prefs).sample_m(b.noise));
     if (s.errors) d.range_m += s.errors->twr_bias_m(f.sender, id);
-    if (align) {  // the range against the two estimates of its instant (uwb_swarm_ranging.h)
+    if (s.bcast_align) {  // the range against the two estimates of its instant (uwb_swarm_ranging.h)
       float ax = 0, ay = 0;
       uwb_sr_anchor_now(&r, static_cast<float>(est.px()), static_cast<float>(est.py()), &ax, &ay);
       d.peer_x_m = ax;
