@@ -296,7 +296,7 @@ std::unique_ptr<World> make_world(const Scenario& s, bool logging) {
   if (s.broadcast) {
     w->air = std::make_unique<airtime::AirMedium>(s);
     for (AgentSim& a : w->agents)
-      w->ports.push_back({&a.bcast, &a.pubs, w->input.ranging_all_peers ? nullptr : &a.neighbours, &a.totals.counts});
+      w->ports.push_back({&a.bcast, w->input.ranging_all_peers ? nullptr : &a.neighbours, &a.totals.counts});
     w->air->feed(w->ports);
   }
   w->tdma.assign(static_cast<size_t>(s.n_anchors()), TdmaState{});

@@ -1,6 +1,7 @@
 #include "air_medium.h"
 
 #include <algorithm>
+#include <stdexcept>
 #include <utility>
 
 #include "../channel/channel.h"
@@ -26,7 +27,6 @@ void AirMedium::feed(std::vector<AirPort>& ports) {
     ports[r].node->air_pos = pos_.data() + r;
     ports[r].node->air_stride = n;
   }
-  fed_ = true;
 }
 
 void AirMedium::hear(const AirFrame& f, std::vector<AirPort>& ports, Epoch& e) {
@@ -71,35 +71,29 @@ void AirMedium::epoch(int64_t k, std::vector<AirPort>& ports) {
   Epoch& dec = ep_[static_cast<size_t>((k + 2) % 3)];  // k - 1: decided now
   Epoch& old = ep_[static_cast<size_t>((k + 1) % 3)];  // k - 2: a frame of it may reach into k - 1
   // One pass over the agents' radios (their state is cold at 1,024 agents: fetched a few agents ahead):
-  // the frames' keys, the positions of the epoch's ticks into one array for all agents, last epoch's
-  // inboxes emptied. Then the frames of epoch k in (start, sender) order (sorted by key, copied once
+  // the frames' keys, last epoch's inboxes emptied (the positions of the epoch's ticks are in pos_ already:
+  // feed). Then the frames of epoch k in (start, sender) order (sorted by key, copied once
   // from the outboxes), and who hears each (positions at its tick, in epoch k).
   keys_.clear();
-  if (!fed_) pos_.resize(epoch_ticks * n);
+  if (pos_.size() != epoch_ticks * n) throw std::logic_error("AirMedium::epoch before feed");
   constexpr size_t kAhead = 16;
   const auto fetch = [](const void* p, size_t bytes) {
     for (size_t o = 0; o < bytes; o += 64) __builtin_prefetch(static_cast<const char*>(p) + o);
   };
   for (size_t r = 0; r < n; ++r) {
-    if (r + kAhead < n) {  // the radio, its counters and the records' vector first; their contents next
+    if (r + kAhead < n) {  // the radio and its counters first; its outbox next
       const AirPort& a = ports[r + kAhead];
       fetch(a.node, sizeof(BroadcastNode));
-      if (!fed_) fetch(a.pubs, sizeof(*a.pubs));
       __builtin_prefetch(a.counts);
     }
     if (r + kAhead / 2 < n) {
       const AirPort& a = ports[r + kAhead / 2];
-      if (!fed_) fetch(a.pubs->data(), a.pubs->size() * sizeof(AgentPub));
       fetch(a.node->outbox.data(), a.node->outbox.size() * sizeof(AirFrame));
     }
     AirPort& p = ports[r];
     const std::vector<AirFrame>& out = p.node->outbox;
     for (size_t q = 0; q < out.size(); ++q)
       keys_.push_back({out[q].start_s, out[q].sender, static_cast<uint32_t>(r), static_cast<uint32_t>(q)});
-    if (!fed_) {
-      const std::vector<AgentPub>& pubs = *p.pubs;
-      for (size_t t = 0; t < pubs.size() && t < epoch_ticks; ++t) pos_[t * n + r] = {pubs[t].true_x_m, pubs[t].true_y_m};
-    }
     p.counts->frames_sent += static_cast<int64_t>(out.size());
     p.node->inbox.clear();
     p.node->inbox_next = 0;

@@ -20,11 +20,10 @@
 
 namespace uwbsim::airtime {
 
-/// What the medium needs of each agent: its radio, its true position at every tick of the current epoch,
-/// the agents within range (null: everyone), and its counters.
+/// What the medium needs of each agent: its radio (where the agent writes its true position at every
+/// tick of the current epoch: feed), the agents within range (null: everyone), and its counters.
 struct AirPort {
   BroadcastNode* node;
-  const std::vector<AgentPub>* pubs;  // one per tick of the current epoch: tick mod epoch_ticks
   const std::vector<int>* neighbours;
   AgentResult* counts;
 };
@@ -35,8 +34,8 @@ class AirMedium {
   /// After epoch k: frames of epoch k in, frames of epoch k - 1 decided and delivered.
   void epoch(int64_t k, std::vector<AirPort>& ports);
   /// The agents of `ports` (all of them, the same at every call) write their true position at each tick
-  /// into the medium's array as they step (BroadcastNode::air_pos), instead of the medium gathering
-  /// them from their AgentPub records after the epoch: the same positions, without reading the records.
+  /// into the medium's array as they step (BroadcastNode::air_pos), so the medium reads no agent's
+  /// records after the epoch. Once, before the first epoch.
   void feed(std::vector<AirPort>& ports);
 
  private:
@@ -66,10 +65,9 @@ class AirMedium {
   std::vector<uint32_t> inbox_at_;  // per receiver, where its frames go in staged_
   std::vector<BcastRx> staged_;     // the received frames grouped by receiver
   std::vector<Rng> loss_;  // per receiver (channel on)
-  // The agents' true positions at the ticks of the current epoch: pos_[tick * n + agent] (one array read
-  // by every frame's receivers instead of each agent's AgentPub records).
+  // The agents' true positions at the ticks of the current epoch: pos_[tick * n + agent], written by the
+  // agents as they step (feed), read by every frame's receivers.
   std::vector<Point2> pos_;
-  bool fed_ = false;  // the agents write pos_ themselves (feed)
   struct Key {  // a frame of the current epoch: its sweep key and where it waits (agent, outbox index)
     double start_s;
     int sender;

@@ -43,7 +43,7 @@ struct BroadcastNode {
   size_t inbox_next = 0;
   int64_t refused = 0;                    // frames the protocol refused (by reason in sr->counts)
   // Where the agent puts its true position at each tick of the epoch for the medium (AirMedium::feed):
-  // air_pos[tick_in_epoch * air_stride]; null: the medium reads its AgentPub records instead.
+  // air_pos[tick_in_epoch * air_stride] (null: no medium, not broadcasting).
   Point2* air_pos = nullptr;
   size_t air_stride = 0;
 

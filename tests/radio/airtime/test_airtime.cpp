@@ -24,13 +24,22 @@ struct Bench {
   std::shared_ptr<const Scenario> s = test::scenario({"agents=3", "ranging_protocol=broadcast", "peer_auth=off"});
   std::vector<BroadcastNode> nodes = std::vector<BroadcastNode>(3);
   std::vector<AgentResult> counts = std::vector<AgentResult>(3);
-  std::vector<std::vector<AgentPub>> pubs = std::vector<std::vector<AgentPub>>(3);  // at rest, 3 m apart
   std::vector<airtime::AirPort> ports;
   Bench() {
     for (int i = 0; i < 3; ++i) {
       broadcast_init(*s, i, nodes[static_cast<size_t>(i)]);
-      pubs[static_cast<size_t>(i)].assign(static_cast<size_t>(s->epoch_ticks), AgentPub{3.0 * i, 0, 3.0 * i, 0, 0, 0, 0});
-      ports.push_back({&nodes[static_cast<size_t>(i)], &pubs[static_cast<size_t>(i)], nullptr, &counts[static_cast<size_t>(i)]});
+      ports.push_back({&nodes[static_cast<size_t>(i)], nullptr, &counts[static_cast<size_t>(i)]});
+    }
+  }
+  // The medium fed (AirMedium::feed) and every agent at rest at x = 3 i m (agent 1 at x1_m), written at
+  // every tick of the epoch as the agents do when they step.
+  void place(airtime::AirMedium& m, double x1_m = 3.0) {
+    m.feed(ports);
+    for (int i = 0; i < 3; ++i) {
+      const BroadcastNode& nd = nodes[static_cast<size_t>(i)];
+      EXPECT_EQ(nd.air_stride, 3u);
+      for (size_t t = 0; t < static_cast<size_t>(s->epoch_ticks); ++t)
+        nd.air_pos[t * nd.air_stride] = {i == 1 ? x1_m : 3.0 * i, 0.0};
     }
   }
   void send(int who, double start_s) {
@@ -48,6 +57,7 @@ struct Bench {
 TEST(Airtime, OverlappingFramesAreLostAtEveryReceiverThatHearsBoth) {
   Bench b;
   airtime::AirMedium m(*b.s);
+  b.place(m);
   b.send(0, 0.0010);
   b.send(1, 0.0010 + 0.5 * b.s->airtime_s);  // overlaps 0's frame
   b.send(2, 0.0050);                          // alone
@@ -70,6 +80,7 @@ TEST(Airtime, OverlappingFramesAreLostAtEveryReceiverThatHearsBoth) {
 TEST(Airtime, AFrameAcrossAnEpochBoundaryStillCollides) {
   Bench b;
   airtime::AirMedium m(*b.s);
+  b.place(m);
   const double e_s = b.s->epoch_ticks * b.s->dt_s;
   b.send(0, e_s - 0.2 * b.s->airtime_s);  // the last instant of epoch 0
   m.epoch(0, b.ports);
@@ -81,30 +92,21 @@ TEST(Airtime, AFrameAcrossAnEpochBoundaryStillCollides) {
 }
 
 TEST(Airtime, FedPositionsAreWhatTheMediumReads) {
-  // Fed (AirMedium::feed): the medium reads the positions the agents wrote at each tick, not their
-  // AgentPub records. The same positions give the same outcome; agent 1 written 300 m further away
-  // than its records say hears agent 0's frame 1 us later (time of flight).
-  auto run = [](bool fed, double x1_m) {
+  // Fed (AirMedium::feed): the medium reads the positions the agents wrote at each tick. Agent 1 at
+  // 3 m hears agent 0's frame after 3 m of flight; written 300 m further away, 1 us later.
+  auto run = [](double x1_m) {
     Bench b;
     airtime::AirMedium m(*b.s);
-    if (fed) {
-      m.feed(b.ports);
-      for (int i = 0; i < 3; ++i) {
-        const BroadcastNode& nd = b.nodes[static_cast<size_t>(i)];
-        EXPECT_EQ(nd.air_stride, 3u);
-        for (size_t t = 0; t < static_cast<size_t>(b.s->epoch_ticks); ++t)
-          nd.air_pos[t * nd.air_stride] = {i == 1 ? x1_m : 3.0 * i, 0.0};
-      }
-    }
+    b.place(m, x1_m);
     b.send(0, 0.0010);
     m.epoch(0, b.ports);
     m.epoch(1, b.ports);
     EXPECT_EQ(b.nodes[1].inbox.size(), 1u);
     return b.nodes[1].inbox.empty() ? -1.0 : b.nodes[1].inbox[0].rx_s;
   };
-  const double records = run(false, 0.0);
-  EXPECT_EQ(run(true, 3.0), records);
-  EXPECT_NEAR(run(true, 303.0) - records, 300.0 / 299792458.0, 1e-12);
+  const double records = 0.0010 + 3.0 / 299792458.0;  // what agent 1 at rest 3 m away must read
+  EXPECT_EQ(run(3.0), records);
+  EXPECT_NEAR(run(303.0) - records, 300.0 / 299792458.0, 1e-12);
 }
 
 TEST(Airtime, BroadcastRangesEveryPairAndIsDeterministicInEveryEngine) {
