@@ -65,6 +65,26 @@ uwb_scheme_status_t uwb_scheme_range_meas(uwb_scheme_t scheme, uwb_real range_m,
                                           const uwb_pos_estimate_t *self, const uwb_pos_estimate_t *peer,
                                           uwb_range_meas_t *out);
 
+/* Split covariance intersection of a filter with one peer range (scheme "ci"
+ * of the simulator, docs/ranging.md; Julier & Uhlmann 2001, Li & Nashashibi
+ * 2013). The range's error has a fresh part, the TWR noise of variance
+ * var_fresh (independent of both estimates), and a part of unknown
+ * correlation with the filter's error, the peer's S(P_j) = var_peer; the
+ * filter's whole error is treated as of unknown correlation. For any
+ * 0 < omega <= 1 the fused information
+ *   P+^-1 = omega P^-1 + h h^T / (var_fresh + var_peer / (1 - omega))
+ * bounds the true error covariance whatever the correlation (omega = 1 only
+ * when var_peer = 0: the plain Kalman update). In Kalman form: the update of P
+ * with variance r = omega (var_fresh + var_peer / (1 - omega)), then
+ * P <- P / omega. Returns the omega that minimises the trace of the
+ * posterior's 2x2 position block,
+ *   T(omega) = (t - g / (s + omega (var_fresh + var_peer / (1 - omega)))) / omega,
+ * from t = tr(P_pos), g = |P_pos h|^2, s = h^T P_pos h (h the unit range
+ * direction); 0 (do not fuse) when no omega lowers T below t or an input is
+ * not finite (var_fresh > 0, var_peer >= 0). Golden-section search over
+ * (0, 1), a fixed 48 steps. */
+uwb_real uwb_ci_omega(uwb_real trace_pos_m2, uwb_real g_m4, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real var_peer_m2);
+
 /* "off", "simple", "cu", "cicu"; "unknown" for values outside the enum. */
 const char *uwb_scheme_name(uwb_scheme_t s);
 

@@ -83,6 +83,9 @@ class Ekf {
     P_(0, 0) += beta_m2;
     P_(1, 1) += beta_m2;
   }
+  /// P <- factor P (factor >= 1): the covariance intersection's P / omega (scheme ci, mm_twr_ci). The consider
+  /// cross-covariance C is kept: [P, C; C^T, B] stays positive semi-definite when P only grows.
+  void inflate_covariance(double factor) { P_ *= factor; }
   /// Sets state and covariance: the view of an agent's block of the centralised filter (scheme central).
   void set(const Vec& x, const Mat& P) {
     x_ = x;

@@ -1,6 +1,8 @@
 // TWR measurement model (SPEC 4): h = |p - x_peer|, the peer's estimate as the anchor position.
+#include <algorithm>
 #include <cmath>
 
+#include "uwb_scheme.h"
 #include "uwbsim/geometry.h"
 #include "uwbsim/measurement.h"
 
@@ -17,6 +19,18 @@ std::optional<ScalarMeasurement> mm_twr(const Ekf::Vec& x, double peer_x_m, doub
   m.H(1) = dy / r;
   m.r = r_m2;
   return m;
+}
+
+std::optional<double> mm_twr_ci(const Ekf& ekf, ScalarMeasurement& m, double var_fresh_m2) {
+  const Ekf::Mat& P = ekf.P();
+  const double hx = m.H(0), hy = m.H(1);
+  const double phx = P(0, 0) * hx + P(0, 1) * hy, phy = P(1, 0) * hx + P(1, 1) * hy;  // P_pos h
+  const double var_peer_m2 = std::max(0.0, m.r - var_fresh_m2);
+  const double omega = uwb_ci_omega(P(0, 0) + P(1, 1), phx * phx + phy * phy, hx * phx + hy * phy, var_fresh_m2, var_peer_m2);
+  if (!(omega > 0.0)) return std::nullopt;
+  // P+^-1 = omega P^-1 + h h^T / (var_fresh + var_peer / (1 - omega)), in Kalman form (omega = 1: var_peer = 0)
+  m.r = omega * (var_fresh_m2 + (omega < 1.0 ? var_peer_m2 / (1.0 - omega) : 0.0));
+  return omega;
 }
 
 UpdateOutcome mm_twr_update(Ekf& ekf, double peer_x_m, double peer_y_m, double z_m, double r_m2, double gate_sigma) {
