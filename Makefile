@@ -31,7 +31,7 @@ FULL ?=
 all: build
 
 help:
-	@echo "make [CONTROLLER=..] [AGENT=..] [BEACON=simple|cu|cicu] [ANIMATION=ON|OFF] [LOG=ON|OFF]"
+	@echo "make [CONTROLLER=..] [AGENT=..] [BEACON=simple|cu|cicu|ci|pairwise|central] [ANIMATION=ON|OFF] [LOG=ON|OFF]"
 	@echo "make run        install missing packages, build, run the default scenario"
 	@echo "make test       install missing packages, build and run every test"
 	@echo "make test-sanitize   the tests under ASan+UBSan and under TSan"

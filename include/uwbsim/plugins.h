@@ -36,6 +36,7 @@ struct SchemePlugin {
   bool cross_covariance = false;  // tracks cross-covariance factors: two-way exchange, both ends update (SPEC 5.2)
   SchemeFn range_update;          // range + both estimates -> (z, R) for the receiver's scalar update
   bool joint = false;             // one filter over every agent (central): the swarm steps as one task
+  bool covariance_intersection = false;  // (z, R) fused as the filter's intersection with the range (ci, mm_twr_ci)
 };
 
 /// An estimator implementation (a folder under src/estimators/<name>/, `--set estimator=<name>`).

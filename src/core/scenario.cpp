@@ -123,7 +123,7 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
     if (s->scheme->cross_covariance || s->scheme->joint)
       throw InputError(p.where_of("ranging_protocol", where), "ranging_protocol",
                        "'broadcast' cannot carry scheme '" + q.scheme + "' (its joint update needs a one-to-one exchange: docs/ranging.md)",
-                       "ranging_protocol=tdma, or scheme simple|cu|cicu");
+                       "ranging_protocol=tdma, or scheme ci (consistent), simple, cu or cicu");
     if (q.adversary != "off")
       throw InputError(p.where_of("ranging_protocol", where), "ranging_protocol",
                        "'broadcast' has no adversary model yet (adversary=" + q.adversary + ")", "adversary=off, or ranging_protocol=tdma");

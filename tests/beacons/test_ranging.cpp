@@ -33,6 +33,36 @@ TEST(Ranging, FourAgentsBeatTheSingleAgentBaselineInLimitedCoverageForEverySchem
   }
 }
 
+double mean_nees(std::vector<std::string> sets, int seeds) {
+  double sum = 0;
+  for (int s = 1; s <= seeds; ++s) {
+    Params p = load_params_file("conf/parameters.xml");
+    for (const std::string& kv : sets) apply_override(p, kv, "test");
+    apply_override(p, "seed=" + std::to_string(s), "test");
+    apply_override(p, "engine=serial", "test");
+    sum += test::run(p).nees;
+  }
+  return sum / seeds;
+}
+
+// scheme=ci (docs/ranging.md, "A consistent scheme for broadcast"): its covariance bounds the error where CU's,
+// on the same ranges, does not (mean NEES of 2 degrees of freedom: at most 2 when the covariance is an upper
+// bound); and it still beats the single-agent baseline.
+TEST(Ranging, CovarianceIntersectionBoundsItsErrorOnBroadcastWhereCuDoesNot) {
+  const int seeds = 5;
+  const std::vector<std::string> bcast = {"agents=8", "coverage=limited", "ranging_protocol=broadcast"};
+  auto with = [&](const char* scheme) {
+    std::vector<std::string> v = bcast;
+    v.push_back(std::string("scheme=") + scheme);
+    return v;
+  };
+  const double ci = mean_nees(with("ci"), seeds), cu = mean_nees(with("cu"), seeds);
+  EXPECT_LT(ci, 2.0) << "CU: " << cu;
+  EXPECT_GT(cu, 2.78) << "the case does not discriminate";
+  const double base = median_rmse({"agents=1", "coverage=limited"}, seeds);
+  EXPECT_LT(median_rmse(with("ci"), seeds), 0.6 * base);
+}
+
 TEST(Ranging, EachAgentRangesAtItsRateRoundRobin) {
   RunResult r = test::run(test::params({"agents=4", "ranging_hz=10", "duration_s=20", "coverage=full"}));
   for (const AgentResult& a : r.per_agent) {

@@ -50,6 +50,10 @@ TEST(Engines, SameBitsForFourAgentsWithRanging) {
     expect_engines_agree({"agents=4", "duration_s=8", "ranging_hz=20", "seed=" + std::to_string(seed)});
 }
 
+TEST(Engines, SameBitsForTheCovarianceIntersectionOnBroadcast) {
+  expect_engines_agree({"agents=6", "duration_s=6", "scheme=ci", "ranging_protocol=broadcast", "coverage=limited", "seed=4"});
+}
+
 TEST(Engines, SameBitsForSixtyFourRangeLimitedAgents) {
   expect_engines_agree({"agents=64", "duration_s=2", "ranging_hz=10", "twr_range_m=8", "seed=5"});
 }

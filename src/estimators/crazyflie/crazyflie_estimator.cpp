@@ -29,6 +29,11 @@ void validate(const Scenario& s) {
   const std::string sch = s.scheme_name();
   uwb_scheme_t scheme;
   const bool pairwise = s.ranging && s.scheme->cross_covariance;
+  if (s.ranging && s.scheme->covariance_intersection)
+    throw InputError(where, "estimator", "'crazyflie' does not run scheme=" + sch +
+                     " (its covariance intersection inflates the whole covariance, and upstream's filter takes only"
+                     " measurements: docs/ranging.md)",
+                     "scheme=simple, cu, cicu or pairwise with estimator=crazyflie, or estimator=uwbsim");
   if (s.ranging && !pairwise && uwb_scheme_from_name(sch.c_str(), &scheme) != 0)
     throw InputError(where, "estimator", "'crazyflie' does not run scheme=" + sch +
                      " (the drone has no central filter: its filter is its own)",

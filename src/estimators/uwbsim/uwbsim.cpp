@@ -44,15 +44,25 @@ TwrOutcome filter_twr(const Scenario& s, Ekf& ekf, const TwrDelivery& d, RobustS
   const RangeInput ri{d.range_m - prior.mean_m, sigma_twr_m, ekf.px(), ekf.py(), ekf.pxx(), ekf.pxy(), ekf.pyy(),
                       d.peer_x_m, d.peer_y_m, d.peer_pxx, d.peer_pxy, d.peer_pyy};
   if (!s.scheme->range_update(ri, z, r)) return TwrOutcome::kSkipped;
+  auto m = mm_twr(ekf.x(), d.peer_x_m, d.peer_y_m, z, r);
+  double omega = 1.0;
+  if (m && s.scheme->covariance_intersection) {  // scheme ci: R in the intersection's Kalman form, P / omega after
+    // The TWR noise the filter is told is the range's fresh part; the NLOS prior's variance (a link's excess
+    // persists) counts with the peer's, of unknown correlation.
+    const auto w = mm_twr_ci(ekf, *m, s.prefs.ekf_sigma_twr_m * s.prefs.ekf_sigma_twr_m);
+    if (!w) return TwrOutcome::kSkipped;
+    omega = *w;
+    r = m->r;
+  }
   bool ok;
-  if (s.robust->mode == RobustMode::kOff) {
-    ok = mm_twr_update(ekf, d.peer_x_m, d.peer_y_m, z, r, s.prefs.gate_sigma) == UpdateOutcome::kApplied;
+  if (s.robust->mode == RobustMode::kOff) {  // mm_twr_update's two steps, so that ci can change R between them
+    ok = m && ekf.update(m->innovation, m->H, m->r, s.prefs.gate_sigma) == UpdateOutcome::kApplied;
   } else {
-    const auto m = mm_twr(ekf.x(), d.peer_x_m, d.peer_y_m, z, r);
     NlosPrior counted;  // the prior is already in z and r; only its flag is passed on, for the count
     counted.nlos = prior.nlos;
     ok = m && robust_update(ekf, *m, 0.0, *s.robust, st, c, counted) == UpdateOutcome::kApplied;
   }
+  if (ok && omega < 1.0) ekf.inflate_covariance(1.0 / omega);
   return ok ? TwrOutcome::kApplied : TwrOutcome::kRejected;
 }
 

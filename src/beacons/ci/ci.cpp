@@ -1,0 +1,17 @@
+// Split covariance intersection (docs/ranging.md, "A consistent scheme for broadcast"): CU's (z, R), fused as the
+// intersection of the filter with the range (uwb_ci_omega, mm_twr_ci), the TWR noise as the range's only part
+// known independent: consistent whatever the correlation between the two estimates, at the price of inflating P
+// by 1 / omega at every fused range.
+#include "../scheme_plugin.h"
+
+namespace uwbsim {
+void uwbsim_register_beacon_ci(PluginRegistry& r) {
+  SchemePlugin s;
+  s.name = "ci";
+  s.what = "dynamic anchor, split covariance intersection of the whole filter with the range (consistent for any correlation)";
+  s.peer_covariance = true;
+  s.covariance_intersection = true;
+  s.range_update = make_scheme_fn(UWB_SCHEME_CU);
+  r.schemes[s.name] = std::move(s);
+}
+}  // namespace uwbsim
