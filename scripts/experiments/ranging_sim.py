@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Issue 23 (docs/ranging.md): TDMA vs broadcast swarm ranging in the simulator.
 
-Two tables, every run on the serial engine, each grid point over --seeds seeds (1..S):
+Two tables, every run on the serial engine, each grid point over --seeds seeds (--first-seed .. + S - 1, default 1..S):
   * rates: full coverage, all agents in range, scheme cicu: pair_range_hz, frames_collided per
     agent-second, for N in --agents, both protocols (broadcast with --backoff modes);
   * schemes: limited coverage, every scheme (pairwise: TDMA only, see docs/ranging.md), N in --agents:
@@ -24,7 +24,7 @@ sys.path.insert(0, os.path.join(REPO, "scripts", "stats"))
 import intervals  # noqa: E402
 from scipy import stats as st  # noqa: E402
 
-SCHEMES = ["simple", "cu", "cicu", "pairwise"]
+SCHEMES = ["simple", "cu", "cicu", "ci", "pairwise"]
 
 
 def run(binary, sets):
@@ -56,17 +56,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--binary", default=os.path.join(REPO, "swarmulator"))
     ap.add_argument("--seeds", type=int, default=30)
+    ap.add_argument("--first-seed", type=int, default=1, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--agents", default="8,16,32")
     ap.add_argument("--duration", type=float, default=65.0)
     ap.add_argument("--backoff", default="adaptive,random")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--schemes", default=",".join(SCHEMES), help="the schemes table's schemes (default: all)")
     ap.add_argument("--only", choices=["rates", "schemes", "both"], default="both")
     ap.add_argument("--extra", action="append", default=[], help="KEY=VALUE for every run (e.g. bcast_fuse_hz=0)")
     ap.add_argument("--json", help="write every run's numbers here")
     ap.add_argument("--load", action="append", default=[], help="take runs from such a file instead of running them")
     a = ap.parse_args()
     ns = [int(x) for x in a.agents.split(",")]
-    seeds = range(1, a.seeds + 1)
+    seeds = range(a.first_seed, a.first_seed + a.seeds)
     base = [f"duration_s={a.duration}"] + a.extra
     jobs = {}
     protos = [("tdma", ["ranging_protocol=tdma"])] + [
@@ -79,7 +81,7 @@ def main():
     if a.only in ("schemes", "both"):
         for n in ns:
             for name, sets in protos[:2]:  # tdma and the default broadcast mode
-                for sch in SCHEMES:
+                for sch in a.schemes.split(","):
                     if sch == "pairwise" and name != "tdma":
                         continue
                     for s in seeds:
@@ -127,7 +129,7 @@ def main():
         print("|---|---|---|---|---|---|---|---|")
         bname = protos[1][0]
         for n in ns:
-            for sch in SCHEMES:
+            for sch in a.schemes.split(","):
                 for name, _ in protos[:2]:
                     if sch == "pairwise" and name != "tdma":
                         continue
