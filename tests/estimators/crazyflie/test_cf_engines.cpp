@@ -53,7 +53,7 @@ TEST(CrazyflieEngines, TheDronesFilterFlies) {
 }
 
 TEST(CrazyflieEngines, RefusesWhatItDoesNotRun) {
-  for (const char* bad : {"scheme=central", "robust=gate", "peer_check=on"}) {
+  for (const char* bad : {"scheme=central", "scheme=ci", "robust=gate", "peer_check=on"}) {
     const test::Proc r = test::run_binary(std::string("2 --quiet --set duration_s=1 --set estimator=crazyflie --set ") + bad);
     EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
     EXPECT_NE(r.out.find("'estimator'"), std::string::npos) << r.out;  // the seam's contract: the key named
