@@ -26,7 +26,8 @@ Usage (repository root): scripts/experiments/security_sim.py [--seeds 30] [--job
                          [--paired-floors] (with --ratio-only: also the geometric mean of the per-seed
                          ratios and the exchanges the honest agents spend, defended vs the floors)
                          [--only replay,forge] [--schemes pairwise] (those attacks and schemes, with the
-                         attack-free rows beside them; the acceptance and cost tables need --only to hold liar)
+                         attack-free rows beside them; the acceptance and cost tables need --only to hold liar, which brings
+                         the two floors' runs with it)
 """
 import argparse
 import concurrent.futures as cf
@@ -47,30 +48,30 @@ BASE = ["agents=8", "coverage=limited", "ranging_hz=10", "duration_s=65"]
 LIAR = 3
 LIAR_SETS = ["adversary=liar", "adversary_agents=3", "adversary_offset_m=5", "adversary_var_m2=1e-6"]
 ATTACKS = {  # name: (preferences, schemes it applies to, start_s[, the defences it runs with])
-    "none": ([], ["simple", "cu", "cicu", "pairwise", "central"], 0.0),
-    "liar": (LIAR_SETS, ["simple", "cu", "cicu", "pairwise"], 0.0),
+    "none": ([], ["simple", "cu", "cicu", "ci", "pairwise", "central"], 0.0),
+    "liar": (LIAR_SETS, ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
     # The liar excluded and never given a probe turn again (every slot to the honest peers): with the liar's
     # ranges never fused, what an exclusion defence keeps at best; beside "agent 3 silent", whose slots are lost.
-    "liar, no probes": (LIAR_SETS + ["peer_check_probe=1000000"], ["simple", "cu", "cicu", "pairwise"], 0.0, ["on"]),
+    "liar, no probes": (LIAR_SETS + ["peer_check_probe=1000000"], ["simple", "cu", "cicu", "ci", "pairwise"], 0.0, ["on"]),
     # The derived chi-square bound (src/adversary/peer_check.h), instead of the fixed one.
-    "none, chi2 rule": (["peer_check_rule=chi2"], ["simple", "cu", "cicu", "pairwise"], 0.0, ["on"]),
-    "liar, chi2 rule": (LIAR_SETS + ["peer_check_rule=chi2"], ["simple", "cu", "cicu", "pairwise"], 0.0, ["on"]),
+    "none, chi2 rule": (["peer_check_rule=chi2"], ["simple", "cu", "cicu", "ci", "pairwise"], 0.0, ["on"]),
+    "liar, chi2 rule": (LIAR_SETS + ["peer_check_rule=chi2"], ["simple", "cu", "cicu", "ci", "pairwise"], 0.0, ["on"]),
     "drifting liar": (["adversary=liar", "adversary_agents=3", "adversary_offset_m=0", "adversary_drift_mps=0.2",
-                       "adversary_start_s=20"], ["simple", "cu", "cicu", "pairwise"], 20.0),
+                       "adversary_start_s=20"], ["simple", "cu", "cicu", "ci", "pairwise"], 20.0),
     "range_offset": (["adversary=range_offset", "adversary_agents=3", "adversary_offset_m=1"],
-                     ["simple", "cu", "cicu", "pairwise", "central"], 0.0),
+                     ["simple", "cu", "cicu", "ci", "pairwise", "central"], 0.0),
     "jam": (["adversary=jam", "adversary_agents=3", "adversary_jam_loss=0.5"],
-            ["simple", "cu", "cicu", "pairwise", "central"], 0.0),
+            ["simple", "cu", "cicu", "ci", "pairwise", "central"], 0.0),
     # Agent 3 heard by nobody (every exchange with it lost): what the honest agents have once a liar is
     # excluded for good, the best any exclusion can do.
     "agent 3 silent": (["adversary=jam", "adversary_agents=3", "adversary_jam_loss=1"],
-                       ["simple", "cu", "cicu", "pairwise"], 0.0),
+                       ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
     # simple, cu, cicu: the v1 Final; pairwise: its v2 frames, Reports into the victims' live exchanges with
     # agent 3 and requests in its name (src/adversary/bystander.h).
     "replay": (["adversary=replay", "adversary_agents=3", "adversary_delay_s=2", "adversary_rate_hz=10"],
-               ["simple", "cu", "cicu", "pairwise"], 0.0),
+               ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
     "forge": (["adversary=forge", "adversary_agents=3", "adversary_offset_m=5", "adversary_rate_hz=10"],
-              ["simple", "cu", "cicu", "pairwise"], 0.0),
+              ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
 }
 # The runs --ratio-only makes: the acceptance's pair and the two floors.
 RATIO_RUNS = {("none", "off"), ("liar", "on"), ("liar, no probes", "on"), ("agent 3 silent", "off")}
@@ -203,6 +204,8 @@ def main():
         unknown = [x for x in names if x not in ATTACKS]
         if unknown:
             ap.error(f"--only: unknown attack(s) {unknown}; known: {list(ATTACKS)}")
+        if "liar" in names:  # the acceptance table divides by its floors: their runs come with it
+            names += ["liar, no probes", "agent 3 silent"]
         keep = [x.strip() for x in a.schemes.split(",") if x.strip()]
         for k in list(ATTACKS):
             if k != "none" and k not in names:
