@@ -76,14 +76,15 @@ uwb_scheme_status_t uwb_scheme_range_meas(uwb_scheme_t scheme, uwb_real range_m,
  * bounds the true error covariance whatever the correlation (omega = 1 only
  * when var_peer = 0: the plain Kalman update). In Kalman form: the update of P
  * with variance r = omega (var_fresh + var_peer / (1 - omega)), then
- * P <- P / omega. Returns the omega that minimises the trace of the
- * posterior's 2x2 position block,
- *   T(omega) = (t - g / (s + omega (var_fresh + var_peer / (1 - omega)))) / omega,
- * from t = tr(P_pos), g = |P_pos h|^2, s = h^T P_pos h (h the unit range
- * direction); 0 (do not fuse) when no omega lowers T below t or an input is
- * not finite (var_fresh > 0, var_peer >= 0). Golden-section search over
- * (0, 1), a fixed 48 steps. */
-uwb_real uwb_ci_omega(uwb_real trace_pos_m2, uwb_real g_m4, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real var_peer_m2);
+ * P <- P / omega. Returns the omega that minimises the determinant of the
+ * whole posterior covariance (Julier & Uhlmann's choice: it does not depend on
+ * the states' units), with r(omega) = var_fresh + var_peer / (1 - omega):
+ *   log det(P+) / det(P) = -(n - 1) log omega + log r - log(s + omega r),
+ * from the filter's n states and s = h^T P h (the range's variance seen by the
+ * filter); 0 (do not fuse) when no omega makes it negative or an input is not
+ * finite (n >= 1, s > 0, var_fresh > 0, var_peer >= 0); 1 when var_peer = 0.
+ * Golden-section search over (0, 1), a fixed 48 steps. */
+uwb_real uwb_ci_omega(int n_states, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real var_peer_m2);
 
 /* "off", "simple", "cu", "cicu"; "unknown" for values outside the enum. */
 const char *uwb_scheme_name(uwb_scheme_t s);

@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -64,8 +65,34 @@ TEST(MmTwrCi, IsTheInformationFormOfSplitCovarianceIntersection) {
   EXPECT_GT(fused, 100);
 }
 
-// Two filters whose position errors are fully correlated (the peer's is half ours, as earlier exchanges make
-// them alike): the range's innovation sees only half the error, so CU (R = sigma^2 + S(P_j), independent)
+// omega against a grid of det(P+) from the information form, with the filter's own 6x6 P.
+TEST(MmTwrCi, OmegaMinimisesTheDeterminantOfTheIntersection) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  int fused = 0;
+  for (int k = 0; k < 100; ++k) {
+    Ekf e;
+    Ekf::Vec x = Ekf::Vec::Zero();
+    const Ekf::Mat P = random_spd(rng);
+    e.set(x, P);
+    const double vf = 0.005 + 0.02 * std::abs(n01(rng)), vp = 0.05 * std::abs(n01(rng));
+    auto m = mm_twr(e.x(), 3 * n01(rng), 3 * n01(rng), 2.0, vf + vp);
+    ASSERT_TRUE(m);
+    ScalarMeasurement mc = *m;
+    const auto w = mm_twr_ci(e, mc, vf);
+    const Ekf::Mat Pi = P.inverse();
+    auto det_at = [&](double om) { return (om * Pi + m->H.transpose() * m->H / (vf + vp / (1 - om))).inverse().determinant(); };
+    double best = P.determinant();
+    for (int i = 1; i < 2000; ++i) best = std::min(best, det_at(i / 2000.0));
+    const double got = w ? det_at(*w) : P.determinant();
+    EXPECT_LE(got, best * (1 + 1e-6)) << k;
+    fused += w.has_value();
+  }
+  EXPECT_GT(fused, 50);
+}
+
+// Two filters whose position errors are fully correlated (the peer's is 0.3 of ours, as earlier exchanges make
+// them alike): the range's innovation sees only 0.7 of the error, so CU (R = sigma^2 + S(P_j), independent)
 // shrinks P more than the error and is over-confident; the intersection must bound the error whatever the
 // correlation: E[e+^T P+^-1 e+] <= 6. 20,000 draws: the mean's sampling error is ~0.03.
 TEST(MmTwrCi, BoundsTheErrorWhereCuIsOverConfident) {
@@ -80,7 +107,7 @@ TEST(MmTwrCi, BoundsTheErrorWhereCuIsOverConfident) {
   }();
   const Eigen::LLT<Ekf::Mat> chol(P);
   const double sigma2 = 0.01;  // the range's noise variance
-  const double alpha = 0.5;  // e_j = alpha e_pos, so cov(e_j) = alpha^2 P_pos = P_j exactly
+  const double alpha = 0.3;  // e_j = alpha e_pos, so cov(e_j) = alpha^2 P_pos = P_j exactly
   const Eigen::Matrix2d Pj = alpha * alpha * P.topLeftCorner<2, 2>();
   const Ekf::Vec truth = (Ekf::Vec() << 1.0, 2.0, 0.1, -0.1, 0.0, 0.0).finished();
   const double peer_x = 4.0, peer_y = -1.0;

@@ -246,54 +246,49 @@ TEST(UwbScheme, Names) {
   EXPECT_STREQ(uwb_scheme_status_name(UWB_SCHEME_SKIP_COINCIDENT), "skip_coincident");
 }
 
-// uwb_ci_omega: the trace of the split intersection's position block, T(omega), written out from the
-// information form P+^-1 = omega P^-1 + h h^T / (vf + vp / (1 - omega)) (Julier & Uhlmann 2001), not from the
-// function's formula.
-double CiTraceFromInformation(double pxx, double pxy, double pyy, double hx, double hy, double vf, double vp, double w) {
-  const double det = pxx * pyy - pxy * pxy;
-  const double r = vf + (w < 1 ? vp / (1 - w) : 0.0);
-  double ixx = w * pyy / det + hx * hx / r;
-  double ixy = -w * pxy / det + hx * hy / r;
-  double iyy = w * pxx / det + hy * hy / r;
-  const double idet = ixx * iyy - ixy * ixy;
-  return (iyy + ixx) / idet;  // tr of the inverse of [[ixx, ixy], [ixy, iyy]]
+// uwb_ci_omega: det(P+) / det(P) of the split intersection, from its information form
+// P+^-1 = omega P^-1 + h h^T / r (Julier & Uhlmann 2001) by the matrix determinant lemma in the filter's
+// whitened coordinates: 1 / (omega^(n-1) (omega + s / r)), r = vf + vp / (1 - omega); not the function's log form.
+double CiDetRatio(int n, double s, double vf, double vp, double w) {
+  const double r = vf + vp / (1 - w);
+  return 1.0 / (std::pow(w, n - 1) * (w + s / r));
 }
 
-TEST(UwbScheme, CiOmegaMinimisesThePositionTraceOfTheIntersection) {
+TEST(UwbScheme, CiOmegaMinimisesTheDeterminantOfTheIntersection) {
   std::mt19937_64 rng(77);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  int interior = 0;
+  int fused = 0;
   for (int k = 0; k < 2000; ++k) {
-    const double sx = 0.01 + 2 * u(rng), sy = 0.01 + 2 * u(rng), rho = 1.8 * u(rng) - 0.9;
-    const double pxx = sx * sx, pyy = sy * sy, pxy = rho * sx * sy;
-    const double th = 6.283185307179586 * u(rng), hx = std::cos(th), hy = std::sin(th);
-    const double vf = 0.001 + 0.1 * u(rng), vp = 0.5 * u(rng) * u(rng);
-    const double phx = pxx * hx + pxy * hy, phy = pxy * hx + pyy * hy;
-    const double w = uwb_ci_omega(pxx + pyy, phx * phx + phy * phy, hx * phx + hy * phy, vf, vp);
+    const int n = 2 + static_cast<int>(8 * u(rng));  // 2 .. 9 states
+    const double s = 1e-3 + 2 * u(rng) * u(rng), vf = 0.001 + 0.1 * u(rng), vp = 0.5 * u(rng) * u(rng);
+    const double w = uwb_ci_omega(n, s, vf, vp);
     ASSERT_GE(w, 0.0);
     ASSERT_LT(w, 1.0);  // vp > 0: omega = 1 would give the range no weight
-    double best = pxx + pyy;  // not fused
-    for (int i = 1; i < 20000; ++i) best = std::min(best, CiTraceFromInformation(pxx, pxy, pyy, hx, hy, vf, vp, i / 20000.0));
-    const double got = w > 0.0 ? CiTraceFromInformation(pxx, pxy, pyy, hx, hy, vf, vp, w) : pxx + pyy;
+    double best = 1.0;  // not fused
+    for (int i = 1; i < 20000; ++i) best = std::min(best, CiDetRatio(n, s, vf, vp, i / 20000.0));
+    const double got = w > 0.0 ? CiDetRatio(n, s, vf, vp, w) : 1.0;
     EXPECT_LE(got, best * (1 + 1e-9)) << "case " << k << ": omega " << w;
-    interior += w > 0.0;
+    if (w > 0.0) {
+      EXPECT_LT(got, 1.0) << k;  // fused only where it shrinks the covariance
+      ++fused;
+    }
   }
-  EXPECT_GT(interior, 1000);  // most cases fuse: the test is not of the do-not-fuse branch alone
+  EXPECT_GT(fused, 500);  // the test is not of the do-not-fuse branch alone
 }
 
 TEST(UwbScheme, CiOmegaIsZeroWhenTheRangeCannotHelp) {
-  EXPECT_EQ(uwb_ci_omega(0.2, 0.0, 0.0, 0.01, 0.01), 0.0);  // P h = 0: the range sees nothing the filter holds
-  EXPECT_EQ(uwb_ci_omega(0.2, 0.01, 0.1, 0.0, 0.01), 0.0);  // no fresh noise: not a range the split takes
-  EXPECT_EQ(uwb_ci_omega(0.2, 0.01, 0.1, 0.01, -1.0), 0.0);
-  EXPECT_EQ(uwb_ci_omega(std::nan(""), 0.01, 0.1, 0.01, 0.01), 0.0);
-  EXPECT_EQ(uwb_ci_omega(0.2, 0.01, 0.1, 0.01, std::numeric_limits<double>::infinity()), 0.0);
-  // A peer far less certain than the filter: no omega lowers the trace.
-  EXPECT_EQ(uwb_ci_omega(2e-4, 1e-8, 1e-4, 1e-4, 100.0), 0.0);
+  EXPECT_EQ(uwb_ci_omega(6, 0.0, 0.01, 0.01), 0.0);  // h^T P h = 0: the range sees nothing the filter holds
+  EXPECT_EQ(uwb_ci_omega(6, 0.1, 0.0, 0.01), 0.0);  // no fresh noise: not a range the split takes
+  EXPECT_EQ(uwb_ci_omega(6, 0.1, 0.01, -1.0), 0.0);
+  EXPECT_EQ(uwb_ci_omega(0, 0.1, 0.01, 0.01), 0.0);
+  EXPECT_EQ(uwb_ci_omega(6, std::nan(""), 0.01, 0.01), 0.0);
+  EXPECT_EQ(uwb_ci_omega(6, 0.1, 0.01, std::numeric_limits<double>::infinity()), 0.0);
+  // A peer far less certain than the filter: no omega shrinks det P.
+  EXPECT_EQ(uwb_ci_omega(6, 1e-4, 1e-4, 100.0), 0.0);
 }
 
 TEST(UwbScheme, CiWithAKnownPeerIsTheKalmanUpdate) {
-  // var_peer = 0 (a static anchor): omega = 1, and the Kalman form's r is var_fresh.
-  EXPECT_EQ(uwb_ci_omega(0.5, 0.09, 0.3, 0.01, 0.0), 1.0);
+  EXPECT_EQ(uwb_ci_omega(6, 0.3, 0.01, 0.0), 1.0);  // var_peer = 0 (a static anchor): omega = 1, r = var_fresh
 }
 
 // CU noise model: with the receiver at its estimate, the peer's true position

@@ -109,38 +109,46 @@ uwb_scheme_status_t uwb_scheme_range_meas(uwb_scheme_t scheme, uwb_real range_m,
   return UWB_SCHEME_OK;
 }
 
-/* T(omega) of uwb_ci_omega: the posterior position block's trace. */
-static uwb_real ci_trace(uwb_real t, uwb_real g, uwb_real s, uwb_real vf, uwb_real vp, uwb_real w) {
-  return (t - g / (s + w * (vf + vp / (UWB_ONE - w)))) / w;
+#ifdef UWB_REAL_IS_FLOAT
+#define UWB_LOG(x) logf(x)
+#else
+#define UWB_LOG(x) log(x)
+#endif
+
+/* log det(P+) / det(P) of uwb_ci_omega at omega. */
+static uwb_real ci_log_det_ratio(uwb_real n1, uwb_real s, uwb_real vf, uwb_real vp, uwb_real w) {
+  const uwb_real r = vf + vp / (UWB_ONE - w);
+  return -n1 * UWB_LOG(w) + UWB_LOG(r) - UWB_LOG(s + w * r);
 }
 
-uwb_real uwb_ci_omega(uwb_real trace_pos_m2, uwb_real g_m4, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real var_peer_m2) {
-  const uwb_real t = trace_pos_m2, g = g_m4, s = s_m2, vf = var_fresh_m2, vp = var_peer_m2;
-  if (!isfinite(t) || !isfinite(g) || !isfinite(s) || !isfinite(vf) || !isfinite(vp)) return UWB_ZERO;
-  if (!(t > UWB_ZERO) || !(g > UWB_ZERO) || !(s > UWB_ZERO) || !(vf > UWB_ZERO) || vp < UWB_ZERO) return UWB_ZERO;
-  if (vp == UWB_ZERO) return (t - g / (s + vf)) < t ? UWB_ONE : UWB_ZERO; /* a known peer: the Kalman update */
+uwb_real uwb_ci_omega(int n_states, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real var_peer_m2) {
+  const uwb_real s = s_m2, vf = var_fresh_m2, vp = var_peer_m2;
+  if (n_states < 1 || !isfinite(s) || !isfinite(vf) || !isfinite(vp)) return UWB_ZERO;
+  if (!(s > UWB_ZERO) || !(vf > UWB_ZERO) || vp < UWB_ZERO) return UWB_ZERO;
+  if (vp == UWB_ZERO) return UWB_ONE; /* a known peer: the Kalman update, which always shrinks det P */
+  const uwb_real n1 = (uwb_real)(n_states - 1);
   const uwb_real k = (uwb_real)0.6180339887498949; /* (sqrt 5 - 1) / 2 */
-  uwb_real lo = (uwb_real)1e-6, hi = UWB_ONE - (uwb_real)1e-9;
+  uwb_real lo = (uwb_real)1e-6, hi = UWB_ONE - (uwb_real)1e-6;
   uwb_real a = hi - k * (hi - lo), b = lo + k * (hi - lo);
-  uwb_real fa = ci_trace(t, g, s, vf, vp, a), fb = ci_trace(t, g, s, vf, vp, b);
+  uwb_real fa = ci_log_det_ratio(n1, s, vf, vp, a), fb = ci_log_det_ratio(n1, s, vf, vp, b);
   for (int i = 0; i < 48; ++i) {
     if (fa < fb) {
       hi = b;
       b = a;
       fb = fa;
       a = hi - k * (hi - lo);
-      fa = ci_trace(t, g, s, vf, vp, a);
+      fa = ci_log_det_ratio(n1, s, vf, vp, a);
     } else {
       lo = a;
       a = b;
       fa = fb;
       b = lo + k * (hi - lo);
-      fb = ci_trace(t, g, s, vf, vp, b);
+      fb = ci_log_det_ratio(n1, s, vf, vp, b);
     }
   }
   const uwb_real w = (lo + hi) / UWB_TWO;
-  const uwb_real tw = ci_trace(t, g, s, vf, vp, w);
-  return (isfinite(tw) && tw < t) ? w : UWB_ZERO;
+  const uwb_real f = ci_log_det_ratio(n1, s, vf, vp, w);
+  return (isfinite(f) && f < UWB_ZERO) ? w : UWB_ZERO;
 }
 
 static const char *const k_scheme_names[UWB_SCHEME_COUNT] = {"off", "simple", "cu", "cicu"};
