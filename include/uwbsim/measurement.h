@@ -61,8 +61,8 @@ double tdoa_widen_to(double innovation, double s, const Ekf::Row& H, double reco
 /// scheme=ci (split covariance intersection, uwb_ci_omega in firmware/include/uwb_scheme.h): turns m (a TWR row
 /// with m.r = var_fresh + S(P_j), var_fresh the TWR noise fresh to this range) into the Kalman form of the
 /// intersection of the filter (P) with the range: m.r becomes omega (var_fresh + S(P_j) / (1 - omega)); after
-/// the update is applied, P must be inflated by 1 / omega. Returns omega in (0, 1], or empty when no omega
-/// shrinks the position covariance (the range is not fused).
+/// the update is applied, P must be inflated by 1 / omega. Returns omega in (0, 1] (the one that minimises det P+),
+/// or empty when no omega shrinks det P (the range is not fused).
 std::optional<double> mm_twr_ci(const Ekf& ekf, ScalarMeasurement& m, double var_fresh_m2);
 
 /// Forms and applies a TWR update.
