@@ -118,7 +118,7 @@
   <bcast_backoff>adaptive</bcast_backoff>
   <!-- broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms [ms] (0 .. 1000) -->
   <bcast_jitter_ms>5</bcast_jitter_ms>
-  <!-- broadcast: at most this many ranges per second into each agent's filter (a token bucket, round the neighbours: uwb_sr_fuse; the others are counted in ranges_unfused); 0 = every range [Hz] (0 .. 10000) -->
+  <!-- broadcast: at most this many ranges per second into each agent's filter (a token bucket, round the neighbours: uwb_sr_fuse; the others are counted in ranges_unfused); 0 = every range, the setting for scheme ci (docs/ranging.md) [Hz] (0 .. 10000) -->
   <bcast_fuse_hz>10</bcast_fuse_hz>
   <!-- broadcast: on: each range is fused against the estimates of its own instant (the receiver's frame's TX: the sender's interpolated between its two frames, the receiver's own then, uwb_sr_anchor_now); off: against the latest frame's estimate and the filter's state now, half a period and more later (docs/ranging.md, "The range's instant") (on | off) -->
   <bcast_align>on</bcast_align>

@@ -299,7 +299,7 @@ std::vector<Entry> make_table() {
        "broadcast: random back-off, uniform in [0, this), added to every period (0: strictly periodic); below bcast_period_ms");
   real("bcast_fuse_hz", &Params::bcast_fuse_hz, "Hz", 0, 10000,
        "broadcast: at most this many ranges per second into each agent's filter (a token bucket, round the neighbours: "
-       "uwb_sr_fuse; the others are counted in ranges_unfused); 0 = every range");
+       "uwb_sr_fuse; the others are counted in ranges_unfused); 0 = every range, the setting for scheme ci (docs/ranging.md)");
   choice("bcast_align", &Params::bcast_align, "on|off",
          "broadcast: on: each range is fused against the estimates of its own instant (the receiver's frame's TX: the "
          "sender's interpolated between its two frames, the receiver's own then, uwb_sr_anchor_now); off: against the "
