@@ -94,7 +94,7 @@ extern "C" {
 #define UWB_SR_MAX_BODY_BYTES (UWB_SR_HEADER_BYTES + UWB_SR_MAX_SLOTS * UWB_SR_ENTRY_BYTES) /* 112 */
 #define UWB_SR_MAX_FRAME_BYTES (UWB_SR_MAX_BODY_BYTES + UWB_AUTH_TRAILER_BYTES)            /* 124 */
 #ifndef UWB_SR_MAX_NEIGHBOURS
-#define UWB_SR_MAX_NEIGHBOURS 32u
+#define UWB_SR_MAX_NEIGHBOURS 32u /* at most 32: uwb_sr_t.nb_fresh has a bit per slot */
 #endif
 #define UWB_SR_TX_HISTORY 4u      /* our own recent frames whose TX time a neighbour may quote */
 #define UWB_SR_NO_ID 0xFFFFu      /* never a drone's id */
@@ -151,12 +151,15 @@ typedef struct {
   float x_m, y_m, pxx_m2, pxy_m2, pyy_m2;
 } uwb_sr_state_t;
 
-/* One neighbour. Its id is kept apart, in uwb_sr_t.nb_id (a lookup by id reads
- * those 64 bytes, not the whole table); the fields are ordered so that an entry
- * has no padding beyond its last 8-byte word (72 B on the host and the M4). */
+/* One neighbour. Its id, the time it was last heard, when our frames last
+ * carried its entry and whether it is to be reported are kept apart, in
+ * uwb_sr_t.nb_id, nb_heard_ms, nb_included and nb_fresh: a lookup by id, the
+ * search for the entry silent longest (a new sender when the table is full),
+ * the ageing and the rotation read those compact arrays, not the whole table.
+ * The fields are ordered so that an entry has no padding (64 B on the host
+ * and the M4). */
 typedef struct {
   uint8_t have_prev;     /* prev_* hold its latest frame */
-  uint8_t fresh;         /* heard since our last frame: to be reported */
   uint8_t prev_seq;
   uint8_t have_older;    /* older_* hold the frame before (a range may need it: below) */
   uint8_t fused_ever;
@@ -165,8 +168,6 @@ typedef struct {
   uint64_t prev_rx_ts;   /* our clock */
   uint64_t older_tx_ts, older_rx_ts;
   float prev_x_m, prev_y_m; /* the estimate its latest frame carried */
-  uint32_t last_heard_ms;
-  uint32_t last_included; /* our frame count when we last carried its entry (0: never) */
   float drift_ppm;       /* its clock relative to ours, from the last range */
   uint32_t last_fused_ms; /* uwb_sr_fuse: when its last range went into the estimator */
   uwb_replay_t replay;
@@ -189,6 +190,9 @@ typedef struct {
     uint64_t tx_ts;
   } tx[UWB_SR_TX_HISTORY];
   uint16_t nb_id[UWB_SR_MAX_NEIGHBOURS]; /* nb[i]'s peer id; UWB_SR_NO_ID: slot i is free */
+  uint32_t nb_heard_ms[UWB_SR_MAX_NEIGHBOURS]; /* nb[i]'s last frame taken, local time (0: none yet) */
+  uint32_t nb_included[UWB_SR_MAX_NEIGHBOURS]; /* our frame count when we last carried nb[i]'s entry (0: never) */
+  uint32_t nb_fresh;     /* bit i: nb[i] heard since our last frame, to be reported */
   uwb_sr_neighbour_t nb[UWB_SR_MAX_NEIGHBOURS];
   /* Ageing without a scan per frame: every neighbour in the table has been
    * silent for at most age_ms - (age_left_ms - 1) at aged_at_ms (the time of

@@ -7,6 +7,9 @@
 
 #include "uwb_dstwr.h" /* the DW1000 tick constants only: this file links without src/twr */
 
+_Static_assert(UWB_SR_MAX_NEIGHBOURS <= 32u, "uwb_sr_t.nb_fresh holds a bit per table slot");
+_Static_assert(UWB_SR_NO_ID == 0xFFFFu, "slot_for finds a free slot as a zero lane of the ids inverted");
+
 static uint64_t ticks_diff(uint64_t later, uint64_t earlier) { return (later - earlier) & UWB_DW_TICKS_MASK; }
 
 static void put_u16(uint8_t *p, uint16_t v) {
@@ -58,15 +61,17 @@ int uwb_sr_encode(const uwb_sr_frame_t *f, uint8_t *buf, size_t cap) {
   return (int)len;
 }
 
-/* uwb_sr_decode into *out itself (uwb_sr_receive's frame is its own local):
- * on an error *out may hold part of the frame. */
-static int decode_into(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
+/* A frame's header into *f (all but the entries; f->n_rx their count) and
+ * the checks on its entries (each names a drone other than the sender, and
+ * no other entry names it), which are not copied: len or an error. *mine:
+ * the index of the entry naming `me`, -1 if none (UWB_SR_NO_ID: none, as no
+ * entry passes naming it). On an error *f may hold part of the header. */
+static int decode_checked(const uint8_t *buf, size_t len, uint16_t me, uwb_sr_frame_t *f, int *mine) {
   if (len < UWB_SR_HEADER_BYTES) return UWB_SR_ERR_LENGTH;
   if (buf[0] != UWB_SR_FRAME_TYPE) return UWB_SR_ERR_TYPE;
   const uint8_t n = buf[31];
   if (n > UWB_SR_MAX_SLOTS) return UWB_SR_ERR_FIELD;
   if (len != UWB_SR_HEADER_BYTES + (size_t)n * UWB_SR_ENTRY_BYTES) return UWB_SR_ERR_LENGTH;
-  uwb_sr_frame_t *const f = out;
   f->sender_id = get_u16(buf + 1);
   f->seq = buf[3];
   f->tx_ts = get_u40(buf + 4);
@@ -82,21 +87,35 @@ static int decode_into(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
   const float v[5] = {f->state.x_m, f->state.y_m, f->state.pxx_m2, f->state.pxy_m2, f->state.pyy_m2};
   for (unsigned i = 0; i < 5u; ++i)
     if (!isfinite(v[i])) return UWB_SR_ERR_FIELD;
+  const uint8_t *const entries = buf + UWB_SR_HEADER_BYTES;
+  int found = -1;
   uint32_t seen = 0; /* bit id % 32 of the ids so far: only an id whose bit is set can repeat one */
   for (unsigned k = 0; k < n; ++k) {
-    const uint8_t *e = buf + UWB_SR_HEADER_BYTES + k * UWB_SR_ENTRY_BYTES;
-    const uint16_t id = get_u16(e);
-    f->rx[k].id = id;
-    f->rx[k].seq = e[2];
-    f->rx[k].rx_ts = get_u40(e + 3);
+    const uint16_t id = get_u16(entries + k * UWB_SR_ENTRY_BYTES);
     if (id == UWB_SR_NO_ID || id == f->sender_id) return UWB_SR_ERR_FIELD;
     const uint32_t bit = (uint32_t)1 << (id & 31u);
     if (seen & bit)
       for (unsigned q = 0; q < k; ++q)
-        if (f->rx[q].id == id) return UWB_SR_ERR_FIELD; /* one entry per neighbour */
+        if (get_u16(entries + q * UWB_SR_ENTRY_BYTES) == id) return UWB_SR_ERR_FIELD; /* one entry per neighbour */
     seen |= bit;
+    if (id == me) found = (int)k;
   }
+  *mine = found;
   return (int)len;
+}
+
+/* uwb_sr_decode into *out itself: on an error *out may hold part of the frame. */
+static int decode_into(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
+  int mine;
+  const int rc = decode_checked(buf, len, UWB_SR_NO_ID, out, &mine);
+  if (rc < 0) return rc;
+  for (unsigned k = 0; k < out->n_rx; ++k) {
+    const uint8_t *e = buf + UWB_SR_HEADER_BYTES + k * UWB_SR_ENTRY_BYTES;
+    out->rx[k].id = get_u16(e);
+    out->rx[k].seq = e[2];
+    out->rx[k].rx_ts = get_u40(e + 3);
+  }
+  return rc;
 }
 
 int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out) {
@@ -172,7 +191,7 @@ static void age_table(uwb_sr_t *sr, uint32_t now_ms) {
   uint32_t left = (uint32_t)sr->age_ms + 1u; /* an empty table, or entries heard just now */
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
     if (sr->nb_id[i] == UWB_SR_NO_ID) continue;
-    const uint32_t silent = now_ms - sr->nb[i].last_heard_ms;
+    const uint32_t silent = now_ms - sr->nb_heard_ms[i];
     if (silent > sr->age_ms) {
       sr->nb_id[i] = UWB_SR_NO_ID;
       ++sr->counts.aged_out;
@@ -202,11 +221,15 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
   uint8_t cand[UWB_SR_MAX_NEIGHBOURS], picked[UWB_SR_MAX_SLOTS], picked_rank[UWB_SR_MAX_SLOTS];
   uint32_t picked_inc[UWB_SR_MAX_SLOTS];
   unsigned nc = 0, np = 0;
+  uint32_t cand_bits = 0;
   for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
-    if (sr->nb_id[i] != UWB_SR_NO_ID && sr->nb[i].fresh) cand[nc++] = (uint8_t)i;
+    if ((sr->nb_fresh >> i) & 1u && sr->nb_id[i] != UWB_SR_NO_ID) {
+      cand[nc++] = (uint8_t)i;
+      cand_bits |= (uint32_t)1 << i;
+    }
   for (unsigned c = 0; c < nc; ++c) {
     const unsigned i = cand[c];
-    const uint32_t inc = sr->nb[i].last_included;
+    const uint32_t inc = sr->nb_included[i];
     const uint8_t rank = (uint8_t)((i + UWB_SR_MAX_NEIGHBOURS - sr->cursor) % UWB_SR_MAX_NEIGHBOURS);
     unsigned j = np;
     if (np == UWB_SR_MAX_SLOTS) { /* full: it must come before the last kept, which it then replaces */
@@ -246,13 +269,13 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
     if (len < 0) return len;
   }
   /* Committed: the carried entries are served, every neighbour waits for its next frame. */
-  for (unsigned k = 0; k < np; ++k) sr->nb[picked[k]].last_included = frame_no;
+  for (unsigned k = 0; k < np; ++k) sr->nb_included[picked[k]] = frame_no;
   /* An entry is useful in our first frame after the neighbour's frame only:
    * the neighbour pairs it with the frame of ours it heard before its own,
    * and this one now comes after. Not carried now = not carried for it.
-   * (Every fresh entry in the table was a candidate; the fresh flag of a
+   * (Every fresh entry in the table was a candidate; the fresh bit of a
    * free slot is never read: slot_for clears the entry it hands out.) */
-  for (unsigned c = 0; c < nc; ++c) sr->nb[cand[c]].fresh = 0u;
+  sr->nb_fresh &= ~cand_bits;
   sr->last_heard_with_entries = sr->heard_with_entries;
   sr->last_quoted = sr->quoted;
   sr->heard_with_entries = 0u;
@@ -324,27 +347,50 @@ static int refuse(uwb_sr_t *sr, int err) {
   return err;
 }
 
-/* The table slot of `id`, or a new one (NULL: full): the first free slot,
- * else the entry silent for longest if that is more than two periods. */
-static uwb_sr_neighbour_t *slot_for(uwb_sr_t *sr, uint16_t id, uint32_t now_ms) {
-  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
-    if (sr->nb_id[i] == id) return &sr->nb[i];
-  int pick = -1;
-  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS && pick < 0; ++i)
-    if (sr->nb_id[i] == UWB_SR_NO_ID) pick = (int)i;
-  if (pick < 0) { /* full: every slot holds a neighbour */
-    for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
-      const uwb_sr_neighbour_t *n = &sr->nb[i];
-      if ((uint32_t)(now_ms - n->last_heard_ms) > 2u * sr->period_ms &&
-          (pick < 0 || (int32_t)(n->last_heard_ms - sr->nb[pick].last_heard_ms) < 0))
-        pick = (int)i;
-    }
-    if (pick < 0) return NULL;
+/* Whether one of the four 16-bit lanes of x is zero: (x - 0x0001..) & ~x &
+ * 0x8000.. is non-zero exactly then (without a zero lane no lane borrows,
+ * and a lane v >= 1 has the top bit in at most one of v - 1 and ~v). */
+static int has_zero_lane(uint64_t x) { return ((x - 0x0001000100010001u) & ~x & 0x8000800080008000u) != 0u; }
+
+/* The table slot of `id`, or a new one (-1: full): the first free slot,
+ * else the entry silent for longest if that is more than two periods. The
+ * ids are read four to a 64-bit word: a word naming neither id nor a free
+ * slot costs two tests, one that does is searched in slot order. */
+static int slot_for(uwb_sr_t *sr, uint16_t id, uint32_t now_ms) {
+  const uint64_t id_lanes = (uint64_t)id * 0x0001000100010001u;
+  int pick = -1; /* the first free slot (id is never UWB_SR_NO_ID: decode refuses it) */
+  unsigned i = 0;
+  for (; i + 4u <= UWB_SR_MAX_NEIGHBOURS; i += 4u) {
+    uint64_t w;
+    memcpy(&w, &sr->nb_id[i], sizeof w);
+    if (has_zero_lane(w ^ id_lanes))
+      for (unsigned k = i; k < i + 4u; ++k)
+        if (sr->nb_id[k] == id) return (int)k;
+    if (pick < 0 && has_zero_lane(~w)) /* UWB_SR_NO_ID is all ones */
+      for (unsigned k = i; k < i + 4u && pick < 0; ++k)
+        if (sr->nb_id[k] == UWB_SR_NO_ID) pick = (int)k;
   }
-  uwb_sr_neighbour_t *n = &sr->nb[pick];
-  memset(n, 0, sizeof *n); /* last_heard_ms 0 until the frame is taken (uwb_sr_receive) */
+  for (; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+    if (sr->nb_id[i] == id) return (int)i;
+    if (pick < 0 && sr->nb_id[i] == UWB_SR_NO_ID) pick = (int)i;
+  }
+  if (pick < 0) { /* full: every slot holds a neighbour */
+    uint32_t oldest = 0; /* nb_heard_ms[pick] */
+    for (unsigned j = 0; j < UWB_SR_MAX_NEIGHBOURS; ++j) {
+      const uint32_t heard = sr->nb_heard_ms[j];
+      if ((uint32_t)(now_ms - heard) > 2u * sr->period_ms && (pick < 0 || (int32_t)(heard - oldest) < 0)) {
+        pick = (int)j;
+        oldest = heard;
+      }
+    }
+    if (pick < 0) return -1;
+  }
+  memset(&sr->nb[pick], 0, sizeof sr->nb[pick]);
+  sr->nb_heard_ms[pick] = 0u; /* 0 until the frame is taken (uwb_sr_receive) */
+  sr->nb_included[pick] = 0u;
+  sr->nb_fresh &= ~((uint32_t)1 << pick);
   sr->nb_id[pick] = id;
-  return n;
+  return pick;
 }
 
 int uwb_sr_receive(uwb_sr_t *sr, const uint8_t *buf, size_t len, uint64_t rx_ts, uint32_t now_ms,
@@ -372,18 +418,20 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
     if (b < 0) return refuse(sr, b == UWB_AUTH_ERR_FORGED ? UWB_SR_ERR_FORGED : UWB_SR_ERR_LENGTH);
     body = (size_t)b;
   }
-  uwb_sr_frame_t f;
-  const int rc = decode_into(buf, body, &f);
+  uwb_sr_frame_t f; /* its header: of the entries only ours is read, below */
+  int entry = -1;
+  const int rc = decode_checked(buf, body, sr->my_id, &f, &entry);
   if (rc < 0) return refuse(sr, rc);
   if (f.sender_id == sr->my_id) return refuse(sr, UWB_SR_ERR_SELF);
   if (uwb_plausible_state(&sr->plausible, f.state.x_m, f.state.y_m, f.state.pxx_m2, f.state.pxy_m2,
                           f.state.pyy_m2) != 0)
     return refuse(sr, UWB_SR_ERR_IMPLAUSIBLE);
-  uwb_sr_neighbour_t *n = slot_for(sr, f.sender_id, now_ms);
-  if (n == NULL) return refuse(sr, UWB_SR_ERR_TABLE_FULL);
+  const int slot = slot_for(sr, f.sender_id, now_ms);
+  if (slot < 0) return refuse(sr, UWB_SR_ERR_TABLE_FULL);
+  uwb_sr_neighbour_t *n = &sr->nb[slot];
   if (sr->key) {
     if (uwb_replay_check(&n->replay, ctr) != 0) {
-      sr->age_left_ms = 0u; /* a new entry refused here keeps last_heard_ms 0: the ages are checked at the next call */
+      sr->age_left_ms = 0u; /* a new entry refused here keeps nb_heard_ms 0: the ages are checked at the next call */
       return refuse(sr, UWB_SR_ERR_REPLAYED);
     }
     uwb_replay_accept(&n->replay, ctr);
@@ -392,11 +440,15 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
   }
   ++sr->counts.rx_ok;
   int result = 0;
-  int entry = -1;
-  for (unsigned k = 0; k < f.n_rx && entry < 0; ++k) /* decode lets one entry per id through */
-    if (f.rx[k].id == sr->my_id) entry = (int)k;
+  uint8_t entry_seq = 0;   /* our entry (decode lets one entry per id through): the frame of ours it names */
+  uint64_t entry_rx = 0;   /* and when the sender heard it (its clock) */
+  if (entry >= 0) {
+    const uint8_t *e = buf + UWB_SR_HEADER_BYTES + (unsigned)entry * UWB_SR_ENTRY_BYTES;
+    entry_seq = e[2];
+    entry_rx = get_u40(e + 3);
+  }
   unsigned tr_slot = 0;
-  const int have_tr = entry >= 0 && tx_lookup(sr, f.rx[entry].seq, &tr_slot);
+  const int have_tr = entry >= 0 && tx_lookup(sr, entry_seq, &tr_slot);
   const uint64_t tr = have_tr ? sr->tx[tr_slot].tx_ts : 0u;
   if (f.n_rx > 0u && sr->heard_with_entries < UINT16_MAX) ++sr->heard_with_entries;
   if (have_tr && sr->quoted < UINT16_MAX) ++sr->quoted;
@@ -408,10 +460,10 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
     ++sr->counts.stale_tx;
   } else {
     float r = 0.0f, drift = 0.0f;
-    int d = uwb_sr_dstwr(n->prev_tx_ts, f.rx[entry].rx_ts, f.tx_ts, n->prev_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
+    int d = uwb_sr_dstwr(n->prev_tx_ts, entry_rx, f.tx_ts, n->prev_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
                          sr->antenna_delay_ticks, &r, &drift);
     if (d == -1 && n->have_older) /* a late entry: our frame went out after its previous one arrived */
-      d = uwb_sr_dstwr(n->older_tx_ts, f.rx[entry].rx_ts, f.tx_ts, n->older_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
+      d = uwb_sr_dstwr(n->older_tx_ts, entry_rx, f.tx_ts, n->older_rx_ts, tr, rx_ts & UWB_DW_TICKS_MASK,
                        sr->antenna_delay_ticks, &r, &drift);
     if (d == -1) {
       ++sr->counts.bad_order;
@@ -427,7 +479,7 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
       /* The peer at our frame's instant, Rr in its clock: between its latest
        * frame before this one (F1, or in a late entry the frame after F1) and
        * this one. Rr lies in that interval when the stamps are consistent. */
-      const uint64_t since = ticks_diff(f.rx[entry].rx_ts, n->prev_tx_ts), span = ticks_diff(f.tx_ts, n->prev_tx_ts);
+      const uint64_t since = ticks_diff(entry_rx, n->prev_tx_ts), span = ticks_diff(f.tx_ts, n->prev_tx_ts);
       out->at_peer_x_m = f.state.x_m;
       out->at_peer_y_m = f.state.y_m;
       if (span > 0u && since <= span) {
@@ -448,13 +500,13 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
   n->older_rx_ts = n->prev_rx_ts;
   n->have_prev = 1u;
   n->period_ms = f.period_ms;
-  n->fresh = 1u;
+  sr->nb_fresh |= (uint32_t)1 << slot;
   n->prev_seq = f.seq;
   n->prev_tx_ts = f.tx_ts;
   n->prev_rx_ts = rx_ts & UWB_DW_TICKS_MASK;
   n->prev_x_m = f.state.x_m;
   n->prev_y_m = f.state.y_m;
-  n->last_heard_ms = now_ms;
+  sr->nb_heard_ms[slot] = now_ms;
   return result;
 }
 
@@ -475,7 +527,9 @@ uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks,
     /* Its arrivals prev + k p; the first at or after the window start. */
     const uint64_t since = ticks_diff(w0, nb->prev_rx_ts);
     if (since > 4u * p) continue; /* unheard for long: no prediction */
-    uint64_t off = (p - since % p) % p; /* offset in the window of its next arrival */
+    uint64_t r = since; /* since % p: since <= 4 p, so at most four subtractions */
+    while (r >= p) r -= p;
+    uint64_t off = r == 0u ? 0u : p - r; /* (p - since % p) % p: offset in the window of its next arrival */
     for (; off < period && n < UWB_SR_MAX_NEIGHBOURS; off += p) {
       at[n++] = off;
       const uint64_t mid = period / 2u;

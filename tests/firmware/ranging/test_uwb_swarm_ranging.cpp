@@ -432,7 +432,7 @@ TEST(SwarmRanging, AgeingDropsEachNeighbourAtItsOwnAgeWhateverTheCalls) {
 }
 
 // A new sender whose first frame is refused as a replay (counter 0 under a valid tag) keeps its slot with
-// last_heard_ms = 0, so the next call finds it silent since 0 ms and drops it, as the per-call scan did.
+// nb_heard_ms = 0, so the next call finds it silent since 0 ms and drops it, as the per-call scan did.
 TEST(SwarmRanging, NewNeighbourRefusedAsReplayedAgesOutAtTheNextCall) {
   uwb_auth_key_t key;
   const uint8_t kb[16] = {3, 1, 4, 1, 5, 9, 2, 6, 5, 3, 5, 8, 9, 7, 9, 3};
@@ -630,4 +630,143 @@ TEST(SwarmRanging, DerivedPeriodIsTheChannelLoadRule) {
   EXPECT_EQ(uwb_sr_period_ms(1000, air, guard), UWB_SR_MAX_PERIOD_MS);
   // A slow data rate: the ALOHA term (six air times) exceeds the guard.
   EXPECT_EQ(uwb_sr_period_ms(16, 1200, UWB_SR_TX_LEAD_US + 2400), 116u);  // 16 x 7.2 ms = 115.2
+}
+
+// The table's slots against its rule, kept here by plain scans (the table reads its ids four to a word and
+// keeps the times apart): a known sender keeps its slot; a new one takes the first free slot, else the slot
+// silent longest if more than two periods, else it is refused; a neighbour silent for age_ms leaves. 80
+// senders, some heard every few ms and most rarely, with ids at the edges of a 16-bit lane (0, 1, 0x7FFF,
+// 0x8000, 0x8001, 0xFFFE) among them, so that slots are freed, taken and refused, in every lane of a word.
+TEST(SwarmRanging, TableSlotsFollowTheRuleWithManySenders) {
+  const uint16_t period = 50, age = 200, me = 0x1234;
+  uwb_sr_t rx;
+  ASSERT_EQ(uwb_sr_init(&rx, me, period, age, nullptr), 0);
+  std::vector<uint16_t> ids = {0, 1, 0x7FFF, 0x8000, 0x8001, 0xFFFE, 2, 0x7FFE};
+  for (uint16_t k = 0; ids.size() < 80; ++k) ids.push_back(static_cast<uint16_t>(40503u * (k + 1u) % 65533u + 2u));
+  std::vector<uwb_sr_t> tx(ids.size());
+  for (size_t s = 0; s < ids.size(); ++s) ASSERT_EQ(uwb_sr_init(&tx[s], ids[s], period, age, nullptr), 0);
+  uint16_t slot_id[UWB_SR_MAX_NEIGHBOURS];
+  uint32_t heard[UWB_SR_MAX_NEIGHBOURS] = {};
+  std::fill(std::begin(slot_id), std::end(slot_id), static_cast<uint16_t>(UWB_SR_NO_ID));
+  const uwb_sr_state_t st{1.0f, 2.0f, 0.1f, 0.0f, 0.1f};
+  uint8_t buf[UWB_SR_MAX_FRAME_BYTES];
+  uint32_t rng = 12345u;
+  auto next = [&rng]() { return rng = rng * 1664525u + 1013904223u; };
+  int refused = 0, evicted = 0, aged = 0;
+  uint32_t now = 1000;
+  auto age_out = [&]() {
+    for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
+      if (slot_id[i] != UWB_SR_NO_ID && now - heard[i] > age) slot_id[i] = UWB_SR_NO_ID, ++aged;
+  };
+  for (int step = 0; step < 6000; ++step) {
+    now += next() % 3u;
+    const uint32_t r = next();
+    // Half the frames from 20 senders; for a while only 10 talk, and the others age out.
+    const size_t s = step / 1000 == 3 ? (r >> 12) % 10u : (r >> 8) % 2u ? (r >> 12) % 20u : 20u + (r >> 12) % 60u;
+    uwb_sr_range_t out{};
+    if (step % 37 == 0) {  // our own frame now and then: ageing at a build, too
+      ASSERT_GT(uwb_sr_build(&rx, 9000000u + now, now, &st, buf, sizeof buf), 0);
+      age_out();
+    } else {
+      const int len = uwb_sr_build(&tx[s], 1000000u + 1000u * now, now, &st, buf, sizeof buf);
+      ASSERT_GT(len, 0);
+      const int rc = uwb_sr_receive(&rx, buf, static_cast<size_t>(len), 5000000u + 1000u * now, now, &out);
+      age_out();  // the rule: ageing, then the slot
+      int pick = -1;
+      for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS && pick < 0; ++i)
+        if (slot_id[i] == ids[s]) pick = static_cast<int>(i);
+      for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS && pick < 0; ++i)
+        if (slot_id[i] == UWB_SR_NO_ID) pick = static_cast<int>(i);
+      if (pick < 0) {
+        uint32_t longest = 2u * period;
+        for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
+          if (now - heard[i] > longest) longest = now - heard[i], pick = static_cast<int>(i);
+        evicted += pick >= 0;
+      }
+      if (pick < 0) {
+        EXPECT_EQ(rc, UWB_SR_ERR_TABLE_FULL) << "step " << step;
+        ++refused;
+      } else {
+        EXPECT_GE(rc, 0) << "step " << step;
+        slot_id[pick] = ids[s];
+        heard[pick] = now;
+      }
+    }
+    for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) ASSERT_EQ(rx.nb_id[i], slot_id[i]) << "step " << step << " slot " << i;
+  }
+  EXPECT_GT(refused, 100);
+  EXPECT_GT(evicted, 100);
+  EXPECT_GT(aged, 20);
+  EXPECT_EQ(rx.counts.err_table_full, static_cast<uint32_t>(refused));
+}
+
+// uwb_sr_next_tx against its rule computed plainly (two remainders per neighbour, std::sort, the first largest
+// gap; the firmware subtracts instead): random full tables whose neighbours announce periods from 7 to 100 ms (several arrivals in a window,
+// up to the 32 kept), at random phases, some arrivals equal, with a guard that always finds a conflict.
+TEST(SwarmRanging, AdaptiveBackoffTakesTheFirstLargestGapOfAFullTable) {
+  const uint64_t tpm = static_cast<uint64_t>(UWB_DW_TICKS_PER_S / 1000.0);
+  const uint16_t periods[] = {50, 50, 50, 25, 100, 7, 20, 49};
+  uint32_t rng = 777u;
+  auto next = [&rng]() { return rng = rng * 1664525u + 1013904223u; };
+  int moved = 0, several = 0, capped = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const uint16_t own = trial % 3 ? 50 : 20;
+    uwb_sr_t rx;
+    ASSERT_EQ(uwb_sr_init(&rx, 0, own, 4 * own, nullptr), 0);
+    const uwb_sr_state_t st{1.0f, 2.0f, 0.1f, 0.0f, 0.1f};
+    uint8_t buf[UWB_SR_MAX_FRAME_BYTES];
+    const uint64_t last = (uint64_t{1} << 40) - 3 * own * tpm + next() % 1000u;  // the window wraps the clock
+    const unsigned nbs = trial % 5 == 0 ? 5u : UWB_SR_MAX_NEIGHBOURS;
+    uint64_t prev_rx = 0;
+    for (unsigned s = 0; s < nbs; ++s) {
+      uwb_sr_t tx;
+      const uint16_t p = periods[(next() >> 8) % 8u];
+      ASSERT_EQ(uwb_sr_init(&tx, static_cast<uint16_t>(s + 1), p, 4 * p, nullptr), 0);
+      const int len = uwb_sr_build(&tx, 100, 0, &st, buf, sizeof buf);
+      ASSERT_GT(len, 0);
+      // Heard up to 5 of its periods before our frame (more than 4 from the window's start: no prediction),
+      // every fourth at the instant of the one before.
+      const uint64_t back = (s % 4 == 3 && s > 0) ? 0 : (next() % (5u * p * 1000u)) * (tpm / 1000u);
+      const uint64_t rx_ts = (s % 4 == 3 && s > 0) ? prev_rx : (last - back) & UWB_DW_TICKS_MASK;
+      prev_rx = rx_ts;
+      uwb_sr_range_t out{};
+      ASSERT_GE(uwb_sr_receive(&rx, buf, static_cast<size_t>(len), rx_ts, 10, &out), 0);
+    }
+    const uint64_t guard = own * tpm / 2u;
+    const uint32_t rnd = next();
+    // The rule.
+    const uint64_t period = own * tpm, proposal = (last + period) & UWB_DW_TICKS_MASK;
+    const uint64_t w0 = (proposal - period / 2u) & UWB_DW_TICKS_MASK;
+    std::vector<uint64_t> at;
+    bool conflict = false;
+    for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+      if (rx.nb_id[i] == UWB_SR_NO_ID || !rx.nb[i].have_prev) continue;
+      const uint64_t p = rx.nb[i].period_ms * tpm, since = (w0 - rx.nb[i].prev_rx_ts) & UWB_DW_TICKS_MASK;
+      if (since > 4u * p) continue;
+      int arrivals = 0;
+      for (uint64_t off = (p - since % p) % p; off < period && at.size() < UWB_SR_MAX_NEIGHBOURS; off += p) {
+        several += ++arrivals == 2;
+        at.push_back(off);
+        conflict = conflict || (off > period / 2u ? off - period / 2u : period / 2u - off) < guard;
+      }
+    }
+    capped += at.size() == UWB_SR_MAX_NEIGHBOURS;
+    std::sort(at.begin(), at.end());
+    uint64_t lo = 0, len = period;
+    if (!at.empty()) {
+      len = at[0];
+      for (size_t i = 0; i < at.size(); ++i) {
+        const uint64_t hi = i + 1 < at.size() ? at[i + 1] : period;
+        if (hi - at[i] > len) lo = at[i], len = hi - at[i];
+      }
+    }
+    const uint64_t pick = lo + len / 4u + static_cast<uint64_t>((static_cast<double>(rnd) / 4294967296.0) * static_cast<double>(len / 2u));
+    const uint64_t want = conflict ? (w0 + pick) & UWB_DW_TICKS_MASK : proposal;
+    EXPECT_EQ(uwb_sr_next_tx(&rx, last, guard, rnd), want) << "trial " << trial << ", " << at.size() << " arrivals";
+    EXPECT_EQ(rx.counts.moves, conflict ? 1u : 0u);
+    moved += conflict;
+  }
+  EXPECT_GT(moved, 250);
+  EXPECT_GT(several, 300);  // neighbours with more than one arrival in the window
+  EXPECT_GT(capped, 5);  // and windows with more arrivals than the 32 kept
 }
