@@ -8,7 +8,6 @@
 #include "uwb_dstwr.h" /* the DW1000 tick constants only: this file links without src/twr */
 
 _Static_assert(UWB_SR_MAX_NEIGHBOURS <= 32u, "uwb_sr_t.nb_fresh holds a bit per table slot");
-_Static_assert(UWB_SR_NO_ID == 0xFFFFu, "slot_for finds a free slot as a zero lane of the ids inverted");
 
 static uint64_t ticks_diff(uint64_t later, uint64_t earlier) { return (later - earlier) & UWB_DW_TICKS_MASK; }
 
@@ -347,33 +346,14 @@ static int refuse(uwb_sr_t *sr, int err) {
   return err;
 }
 
-/* Whether one of the four 16-bit lanes of x is zero: (x - 0x0001..) & ~x &
- * 0x8000.. is non-zero exactly then (without a zero lane no lane borrows,
- * and a lane v >= 1 has the top bit in at most one of v - 1 and ~v). */
-static int has_zero_lane(uint64_t x) { return ((x - 0x0001000100010001u) & ~x & 0x8000800080008000u) != 0u; }
-
 /* The table slot of `id`, or a new one (-1: full): the first free slot,
- * else the entry silent for longest if that is more than two periods. The
- * ids are read four to a 64-bit word: a word naming neither id nor a free
- * slot costs two tests, one that does is searched in slot order. */
+ * else the entry silent for longest if that is more than two periods. */
 static int slot_for(uwb_sr_t *sr, uint16_t id, uint32_t now_ms) {
-  const uint64_t id_lanes = (uint64_t)id * 0x0001000100010001u;
-  int pick = -1; /* the first free slot (id is never UWB_SR_NO_ID: decode refuses it) */
-  unsigned i = 0;
-  for (; i + 4u <= UWB_SR_MAX_NEIGHBOURS; i += 4u) {
-    uint64_t w;
-    memcpy(&w, &sr->nb_id[i], sizeof w);
-    if (has_zero_lane(w ^ id_lanes))
-      for (unsigned k = i; k < i + 4u; ++k)
-        if (sr->nb_id[k] == id) return (int)k;
-    if (pick < 0 && has_zero_lane(~w)) /* UWB_SR_NO_ID is all ones */
-      for (unsigned k = i; k < i + 4u && pick < 0; ++k)
-        if (sr->nb_id[k] == UWB_SR_NO_ID) pick = (int)k;
-  }
-  for (; i < UWB_SR_MAX_NEIGHBOURS; ++i) {
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS; ++i)
     if (sr->nb_id[i] == id) return (int)i;
-    if (pick < 0 && sr->nb_id[i] == UWB_SR_NO_ID) pick = (int)i;
-  }
+  int pick = -1;
+  for (unsigned i = 0; i < UWB_SR_MAX_NEIGHBOURS && pick < 0; ++i)
+    if (sr->nb_id[i] == UWB_SR_NO_ID) pick = (int)i;
   if (pick < 0) { /* full: every slot holds a neighbour */
     uint32_t oldest = 0; /* nb_heard_ms[pick] */
     for (unsigned j = 0; j < UWB_SR_MAX_NEIGHBOURS; ++j) {

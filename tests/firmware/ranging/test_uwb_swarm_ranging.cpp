@@ -632,11 +632,11 @@ TEST(SwarmRanging, DerivedPeriodIsTheChannelLoadRule) {
   EXPECT_EQ(uwb_sr_period_ms(16, 1200, UWB_SR_TX_LEAD_US + 2400), 116u);  // 16 x 7.2 ms = 115.2
 }
 
-// The table's slots against its rule, kept here by plain scans (the table reads its ids four to a word and
-// keeps the times apart): a known sender keeps its slot; a new one takes the first free slot, else the slot
+// The table's slots against its rule, kept here with the times in the entries (the table keeps them in an
+// array of their own): a known sender keeps its slot; a new one takes the first free slot, else the slot
 // silent longest if more than two periods, else it is refused; a neighbour silent for age_ms leaves. 80
-// senders, some heard every few ms and most rarely, with ids at the edges of a 16-bit lane (0, 1, 0x7FFF,
-// 0x8000, 0x8001, 0xFFFE) among them, so that slots are freed, taken and refused, in every lane of a word.
+// senders, some heard every few ms and most rarely, ids 0 and 0xFFFE among them, so that slots are freed,
+// taken and refused.
 TEST(SwarmRanging, TableSlotsFollowTheRuleWithManySenders) {
   const uint16_t period = 50, age = 200, me = 0x1234;
   uwb_sr_t rx;
