@@ -156,8 +156,8 @@ typedef struct {
  * uwb_sr_t.nb_id, nb_heard_ms, nb_included and nb_fresh: a lookup by id, the
  * search for the entry silent longest (a new sender when the table is full),
  * the ageing and the rotation read those compact arrays, not the whole table.
- * The fields are ordered so that an entry has no padding (64 B on the host
- * and the M4). */
+ * The fields are ordered so that an entry pads only two bytes, after
+ * period_ms (64 B on the host and the M4). */
 typedef struct {
   uint8_t have_prev;     /* prev_* hold its latest frame */
   uint8_t prev_seq;
