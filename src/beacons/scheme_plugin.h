@@ -21,14 +21,18 @@ inline SchemeFn make_scheme_fn(uwb_scheme_t scheme) {
   };
 }
 
-/// Registers one of the shared C schemes; `peer_covariance`: its peer message carries the 2x2 covariance.
-inline void register_scheme(PluginRegistry& r, uwb_scheme_t scheme, bool peer_covariance, const char* what) {
+/// Registers one of the shared C schemes' (z, R), under its own name or under `name` (a plug-in that fuses them
+/// differently, e.g. ci); `peer_covariance`: its peer message carries the 2x2 covariance. Returns the entry.
+inline SchemePlugin& register_scheme(PluginRegistry& r, uwb_scheme_t scheme, bool peer_covariance, const char* what,
+                                     const char* name = nullptr) {
   SchemePlugin s;
-  s.name = uwb_scheme_name(scheme);
+  s.name = name ? name : uwb_scheme_name(scheme);
   s.what = what;
   s.peer_covariance = peer_covariance;
   s.range_update = make_scheme_fn(scheme);
-  r.schemes[s.name] = std::move(s);
+  SchemePlugin& slot = r.schemes[s.name];
+  slot = std::move(s);
+  return slot;
 }
 
 }  // namespace uwbsim

@@ -6,12 +6,10 @@
 
 namespace uwbsim {
 void uwbsim_register_beacon_ci(PluginRegistry& r) {
-  SchemePlugin s;
-  s.name = "ci";
-  s.what = "dynamic anchor, split covariance intersection of the whole filter with the range (consistent for any correlation)";
-  s.peer_covariance = true;
-  s.covariance_intersection = true;
-  s.range_update = make_scheme_fn(UWB_SCHEME_CU);
-  r.schemes[s.name] = std::move(s);
+  register_scheme(r, UWB_SCHEME_CU, /*peer_covariance=*/true,
+                  "dynamic anchor, split covariance intersection of the whole filter with the range (consistent for any "
+                  "correlation)",
+                  "ci")
+      .covariance_intersection = true;
 }
 }  // namespace uwbsim
