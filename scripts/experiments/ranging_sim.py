@@ -68,6 +68,7 @@ def main():
     ap.add_argument("--load", action="append", default=[], help="take runs from such a file instead of running them")
     a = ap.parse_args()
     ns = [int(x) for x in a.agents.split(",")]
+    schemes = a.schemes.split(",")
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     base = [f"duration_s={a.duration}"] + a.extra
     jobs = {}
@@ -81,7 +82,7 @@ def main():
     if a.only in ("schemes", "both"):
         for n in ns:
             for name, sets in protos[:2]:  # tdma and the default broadcast mode
-                for sch in a.schemes.split(","):
+                for sch in schemes:
                     if sch == "pairwise" and name != "tdma":
                         continue
                     for s in seeds:
@@ -129,7 +130,7 @@ def main():
         print("|---|---|---|---|---|---|---|---|")
         bname = protos[1][0]
         for n in ns:
-            for sch in a.schemes.split(","):
+            for sch in schemes:
                 for name, _ in protos[:2]:
                     if sch == "pairwise" and name != "tdma":
                         continue

@@ -47,31 +47,34 @@ REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 BASE = ["agents=8", "coverage=limited", "ranging_hz=10", "duration_s=65"]
 LIAR = 3
 LIAR_SETS = ["adversary=liar", "adversary_agents=3", "adversary_offset_m=5", "adversary_var_m2=1e-6"]
+# The schemes whose receiver fuses a peer's claimed estimate (a liar's target), and with the joint filter.
+PEER_SCHEMES = ["simple", "cu", "cicu", "ci", "pairwise"]
+ALL_SCHEMES = PEER_SCHEMES + ["central"]
 ATTACKS = {  # name: (preferences, schemes it applies to, start_s[, the defences it runs with])
-    "none": ([], ["simple", "cu", "cicu", "ci", "pairwise", "central"], 0.0),
-    "liar": (LIAR_SETS, ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
+    "none": ([], ALL_SCHEMES, 0.0),
+    "liar": (LIAR_SETS, PEER_SCHEMES, 0.0),
     # The liar excluded and never given a probe turn again (every slot to the honest peers): with the liar's
     # ranges never fused, what an exclusion defence keeps at best; beside "agent 3 silent", whose slots are lost.
-    "liar, no probes": (LIAR_SETS + ["peer_check_probe=1000000"], ["simple", "cu", "cicu", "ci", "pairwise"], 0.0, ["on"]),
+    "liar, no probes": (LIAR_SETS + ["peer_check_probe=1000000"], PEER_SCHEMES, 0.0, ["on"]),
     # The derived chi-square bound (src/adversary/peer_check.h), instead of the fixed one.
-    "none, chi2 rule": (["peer_check_rule=chi2"], ["simple", "cu", "cicu", "ci", "pairwise"], 0.0, ["on"]),
-    "liar, chi2 rule": (LIAR_SETS + ["peer_check_rule=chi2"], ["simple", "cu", "cicu", "ci", "pairwise"], 0.0, ["on"]),
+    "none, chi2 rule": (["peer_check_rule=chi2"], PEER_SCHEMES, 0.0, ["on"]),
+    "liar, chi2 rule": (LIAR_SETS + ["peer_check_rule=chi2"], PEER_SCHEMES, 0.0, ["on"]),
     "drifting liar": (["adversary=liar", "adversary_agents=3", "adversary_offset_m=0", "adversary_drift_mps=0.2",
-                       "adversary_start_s=20"], ["simple", "cu", "cicu", "ci", "pairwise"], 20.0),
+                       "adversary_start_s=20"], PEER_SCHEMES, 20.0),
     "range_offset": (["adversary=range_offset", "adversary_agents=3", "adversary_offset_m=1"],
-                     ["simple", "cu", "cicu", "ci", "pairwise", "central"], 0.0),
+                     ALL_SCHEMES, 0.0),
     "jam": (["adversary=jam", "adversary_agents=3", "adversary_jam_loss=0.5"],
-            ["simple", "cu", "cicu", "ci", "pairwise", "central"], 0.0),
+            ALL_SCHEMES, 0.0),
     # Agent 3 heard by nobody (every exchange with it lost): what the honest agents have once a liar is
     # excluded for good, the best any exclusion can do.
     "agent 3 silent": (["adversary=jam", "adversary_agents=3", "adversary_jam_loss=1"],
-                       ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
-    # simple, cu, cicu: the v1 Final; pairwise: its v2 frames, Reports into the victims' live exchanges with
+                       PEER_SCHEMES, 0.0),
+    # simple, cu, cicu, ci: the v1 Final; pairwise: its v2 frames, Reports into the victims' live exchanges with
     # agent 3 and requests in its name (src/adversary/bystander.h).
     "replay": (["adversary=replay", "adversary_agents=3", "adversary_delay_s=2", "adversary_rate_hz=10"],
-               ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
+               PEER_SCHEMES, 0.0),
     "forge": (["adversary=forge", "adversary_agents=3", "adversary_offset_m=5", "adversary_rate_hz=10"],
-              ["simple", "cu", "cicu", "ci", "pairwise"], 0.0),
+              PEER_SCHEMES, 0.0),
 }
 # The runs --ratio-only makes: the acceptance's pair and the two floors.
 RATIO_RUNS = {("none", "off"), ("liar", "on"), ("liar, no probes", "on"), ("agent 3 silent", "off")}
