@@ -1,7 +1,9 @@
 <?xml version="1.0"?>
 <!-- Greenhouse scenario (issue 3): a large no-coverage crop field north of the
-     anchored corridor. Agents 0-2 (relays) hover at the field's border where the
-     static anchors are heard; agent 3 (the worker) flies along crop rows 7-9 m
+     anchored corridor. Agents 0-2 (relays) hover 2 m outside the field, at the edge
+     of the anchors' y span (y = 3 m), where the static anchors are heard and hold them
+     under the measured persistent errors (docs/errors.md, "The large greenhouse");
+     agent 3 (the worker) flies along crop rows 7-9 m
      inside the field. All four range with each other, so the relays carry the
      anchor network to the worker. Run: ./swarmulator --conf conf/greenhouse.xml
      Preferences not given here take the defaults of conf/parameters.xml's
@@ -30,7 +32,7 @@
        ./swarmulator --conf conf/greenhouse.xml --set channel=fitted [--set robust=cauchy]
        (docs/channel.md). Wooden shelves are the dataset's closest material to a rack of plants
        (an assumption: UTIL has no plants). The worker flies the gaps at y = 12 and 14 m, so its
-       ranges to the relays (y = 4.5 m) cross two or three rows. -->
+       ranges to the relays (y = 3 m) cross two or three rows. -->
   <obstacles>
     <obstacle material="wooden_shelf">-28,6.6; 28,6.6; 28,7.4; -28,7.4; -28,6.6</obstacle>
     <obstacle material="wooden_shelf">-28,9.6; 28,9.6; 28,10.4; -28,10.4; -28,9.6</obstacle>

@@ -110,5 +110,25 @@ TEST(Greenhouse, RelaysCarryTheAnchorsToTheWorker) {
   EXPECT_EQ(on.per_agent[3].tdoa_applied, 0);  // the worker never hears an anchor
 }
 
+// The relays' hover keeps a margin from the blind field larger than the position error the measured persistent
+// TDOA errors leave a hovering agent (0.3-0.6 m, docs/errors.md): alone, without ranging, they stay in coverage.
+// (At the field's border, y = 4.5 m, they left it in 8 of seeds 1-10 and dead-reckoned away: 36-509 m.)
+TEST(Greenhouse, RelaysHoldTheirHoverUnderTheMeasuredErrors) {
+  for (const char* seed : {"seed=1", "seed=2"}) {
+    RunResult r = test::run(greenhouse({"errors=measured", "ranging_hz=0", "duration_s=60", seed}));
+    ASSERT_EQ(r.groups[0].name, "relays");
+    EXPECT_LT(r.groups[0].rmse_m, 1.0) << seed;
+  }
+}
+
+// Under the measured errors the consistent scheme carries the blind worker (seeds 1-10 of 176 s: 0.25-0.46 m);
+// the thesis's over-confident schemes do not (docs/errors.md, "The large greenhouse").
+TEST(Greenhouse, TheConsistentSchemeCarriesTheWorkerUnderTheMeasuredErrors) {
+  RunResult r = test::run(greenhouse({"errors=measured", "scheme=ci", "duration_s=60", "seed=2"}));
+  ASSERT_EQ(r.groups[1].name, "worker");
+  EXPECT_LT(r.groups[1].rmse_m, 1.0);
+  EXPECT_LT(r.groups[0].rmse_m, 1.0);
+}
+
 }  // namespace
 }  // namespace uwbsim
