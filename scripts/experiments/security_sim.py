@@ -28,6 +28,8 @@ Usage (repository root): scripts/experiments/security_sim.py [--seeds 30] [--job
                          [--only replay,forge] [--schemes pairwise] (those attacks and schemes, with the
                          attack-free rows beside them; the acceptance and cost tables need --only to hold liar, which brings
                          the two floors' runs with it)
+                         [--protocol broadcast] (every run on broadcast swarm ranging: liar, range_offset and
+                         jam at the agents' radios; simple, CU, CI-CU and ci)
 """
 import argparse
 import concurrent.futures as cf
@@ -201,7 +203,16 @@ def main():
                          "the probe turns of the honest agents, defended vs the two floors")
     ap.add_argument("--only", default="", help="only these attacks (comma-separated names of ATTACKS; 'none' is added)")
     ap.add_argument("--schemes", default="", help="only these schemes (comma-separated)")
+    ap.add_argument("--protocol", choices=["tdma", "broadcast"], default="tdma",
+                    help="the ranging protocol of every run; broadcast has no bystander (no replay, forge), no pairwise"
+                         " or central, and no turns to give away ('liar, no probes' is then the liar's own run)")
     a = ap.parse_args()
+    if a.protocol == "broadcast":
+        BASE.append("ranging_protocol=broadcast")
+        for k in ("replay", "forge"):
+            del ATTACKS[k]
+        for k, (sets, schemes, start, *rest) in list(ATTACKS.items()):
+            ATTACKS[k] = (sets, [sc for sc in schemes if sc not in ("pairwise", "central")], start, *rest)
     if a.only or a.schemes:  # a subset: the attack-free rows stay for reference
         names = [x.strip() for x in a.only.split(",") if x.strip()] or list(ATTACKS)
         unknown = [x for x in names if x not in ATTACKS]
@@ -293,7 +304,7 @@ def main():
                       f" | {sum(1 for x, y in zip(on, sil) if x > y)}/{len(on)} | " + " / ".join(f"{x:.0f}" for x in app) +
                       f" | {exc[0]:.0f} / {exc[1]:.0f} |")
         return
-    print(f"# Security in the simulator: 8 agents, limited, 10 Hz, 65 s, {a.seeds} seeds, attacker agent {LIAR}\n")
+    print(f"# Security in the simulator: 8 agents, limited, 10 Hz, 65 s, {a.protocol}, {a.seeds} seeds, attacker agent {LIAR}\n")
     print("| attack | scheme | defence | honest median RMSE [m] (95 % CI) | honest mean NEES | detection s (median / max) |"
           " runs excluded <= 2 s | false exclusions (runs) | agent 3's ranges fused | forged / replayed dropped of injected |")
     print("|---|---|---|---|---|---|---|---|---|---|")

@@ -1,7 +1,8 @@
 // The adversary model (SPEC 5.4, issue 24, docs/security.md): what a faulty or hostile peer, a
 // bystander with a radio, or a physical-layer attacker does to the inter-agent exchange. Compiled
 // once from the preferences adversary* (immutable); the hooks below are called from the radio path
-// (src/radio/twr_measurement.cpp, src/beacons/pairwise/pairwise_link.cpp, src/engine/world.cpp) and change
+// (src/radio/twr_measurement.cpp, src/beacons/pairwise/pairwise_link.cpp, src/engine/world.cpp; on broadcast
+// swarm ranging liar, range_offset and jam in src/radio/airtime/broadcast_node.cpp) and change
 // nothing when adversary = off.
 //   liar          agents of adversary_agents report a false position (offset_m along angle_deg,
 //                 growing by drift_mps per second after start_s) and/or a false covariance

@@ -124,9 +124,12 @@ std::shared_ptr<const Scenario> compile_scenario(const Params& p, const std::str
       throw InputError(p.where_of("ranging_protocol", where), "ranging_protocol",
                        "'broadcast' cannot carry scheme '" + q.scheme + "' (its joint update needs a one-to-one exchange: docs/ranging.md)",
                        "ranging_protocol=tdma, or scheme ci (consistent), simple, cu or cicu");
-    if (q.adversary != "off")
+    // A liar, a range offset and a jammer act at the agents' own radios (broadcast_node.cpp); a bystander's
+    // replayed or forged frames would need their own air time on the medium, which it does not model.
+    if (q.adversary == "replay" || q.adversary == "forge")
       throw InputError(p.where_of("ranging_protocol", where), "ranging_protocol",
-                       "'broadcast' has no adversary model yet (adversary=" + q.adversary + ")", "adversary=off, or ranging_protocol=tdma");
+                       "'broadcast' has no bystander on its air-time radio (adversary=" + q.adversary + ")",
+                       "adversary=off, liar, range_offset or jam, or ranging_protocol=tdma");
     if (q.agents >= static_cast<int>(UWB_SR_NO_ID))
       throw InputError(p.where_of("agents", where), "agents", "more than the broadcast frame's 16-bit ids",
                        "agents < " + std::to_string(UWB_SR_NO_ID) + " with ranging_protocol=broadcast");

@@ -9,6 +9,7 @@
 
 #include "adversary/adversary.h"
 #include "adversary/peer_check.h"
+#include "estimators/tape.h"
 #include "radio/peer_link.h"
 #include "radio/twr_measurement.h"
 #include "test_util.h"
@@ -139,6 +140,97 @@ TEST(Adversary, JammerDropsItsShareOfTheAttackedExchanges) {
   EXPECT_GT(answered, 0);
   const double share = static_cast<double>(lost_attacked) / (200.0);  // 20 s x 10 Hz requests of agent 5
   EXPECT_NEAR(share, 0.5, 0.12);
+}
+
+// Broadcast swarm ranging (issue 23) under the adversaries that act at the agents' own radios
+// (src/radio/airtime/broadcast_node.cpp); a bystander's frames are not on its air-time radio.
+TEST(Adversary, OnBroadcastOnlyTheBystanderIsRefused) {
+  for (const char* m : {"replay", "forge"}) {
+    const std::string e = compile_error({"ranging_protocol=broadcast", "scheme=cu", std::string("adversary=") + m,
+                                         "adversary_agents=3"});
+    EXPECT_NE(e.find("bystander"), std::string::npos) << e;
+  }
+  for (const char* m : {"liar", "range_offset", "jam"})
+    EXPECT_EQ(compile_error({"ranging_protocol=broadcast", "scheme=cu", std::string("adversary=") + m,
+                             "adversary_agents=3"}),
+              "");
+}
+
+// Every broadcast range a receiver is given, beside the true distance between the two agents at that tick.
+struct BroadcastRanges : Observer {
+  struct Range {
+    int receiver, sender;
+    double range_m, true_m;
+  };
+  std::vector<Range> ranges;
+  bool wants_epochs() const override { return false; }
+  bool on_epoch(int64_t, const std::vector<AgentView>&, const std::vector<MeasurementEvent>&) override { return false; }
+  bool wants_tape() const override { return true; }
+  void on_tape(const std::vector<const std::vector<TapeStep>*>& t) override {
+    for (size_t k = 0; k < t[0]->size(); ++k)
+      for (size_t i = 0; i < t.size(); ++i)
+        for (const TwrDelivery& d : (*t[i])[k].input.twr) {
+          const Kinematics& a = (*t[i])[k].input.truth;
+          const Kinematics& b = (*t[static_cast<size_t>(d.sender)])[k].input.truth;
+          ranges.push_back({static_cast<int>(i), d.sender, d.range_m, std::hypot(a.x_m - b.x_m, a.y_m - b.y_m)});
+        }
+  }
+};
+
+TEST(Adversary, OnBroadcastARangeOffsetLengthensTheAttackedLinksOnly) {
+  BroadcastRanges obs;
+  RunOptions o;
+  o.observers.push_back(&obs);
+  test::run(scene("simple", {"ranging_protocol=broadcast", "sigma_twr_m=0", "duration_s=5", "adversary=range_offset",
+                             "adversary_agents=3", "adversary_offset_m=1.5"}),
+            o);
+  int attacked = 0, honest = 0;
+  double sum_attacked = 0, sum_honest = 0;
+  for (const BroadcastRanges::Range& r : obs.ranges) {
+    // The range is of the frames' instants, up to two periods and a delivery before this tick: the agents'
+    // motion since then moves it by centimetres, never by the offset.
+    const bool hit = r.sender == 3 || r.receiver == 3;
+    EXPECT_NEAR(r.range_m - r.true_m, hit ? 1.5 : 0.0, 0.25) << r.receiver << " from " << r.sender;
+    (hit ? sum_attacked : sum_honest) += r.range_m - r.true_m;
+    ++(hit ? attacked : honest);
+  }
+  ASSERT_GT(attacked, 20);
+  ASSERT_GT(honest, 100);
+  EXPECT_NEAR(sum_attacked / attacked, 1.5, 0.03);
+  EXPECT_NEAR(sum_honest / honest, 0.0, 0.03);
+}
+
+TEST(Adversary, OnBroadcastTheJammerDropsItsShareOfTheFrames) {
+  const RunResult r = test::run(scene("cu", {"ranging_protocol=broadcast", "adversary=jam", "adversary_agents=5",
+                                             "adversary_jam_loss=0.5"}));
+  const RunResult clear = test::run(scene("cu", {"ranging_protocol=broadcast"}));
+  int64_t lost_attacked = 0, lost_other = 0, clear_lost = 0;
+  for (const AgentResult& a : r.per_agent) (a.id == 5 ? lost_attacked : lost_other) += a.twr_no_reply_lost;
+  for (const AgentResult& a : clear.per_agent) clear_lost += a.twr_no_reply_lost;
+  EXPECT_EQ(clear_lost, 0);
+  // Agent 5 loses half of what it hears from its 7 peers; each of them half of agent 5's frames.
+  EXPECT_GT(lost_attacked, 0);
+  EXPECT_NEAR(static_cast<double>(lost_other) / static_cast<double>(lost_attacked), 1.0, 0.15);
+}
+
+TEST(Adversary, OnBroadcastALiarIsExcludedAtItsFirstRangeAndNoneOfItsRangesFused) {
+  for (const char* scheme : {"simple", "cu", "cicu"}) {
+    SCOPED_TRACE(scheme);
+    const RunResult honest = test::run(scene(scheme, {"ranging_protocol=broadcast"}));
+    const RunResult hurt = test::run(scene(scheme, {"ranging_protocol=broadcast", "adversary=liar", "adversary_agents=3",
+                                                    "adversary_var_m2=1e-6"}));
+    const RunResult defended = test::run(scene(scheme, {"ranging_protocol=broadcast", "adversary=liar",
+                                                        "adversary_agents=3", "adversary_var_m2=1e-6", "peer_check=on"}));
+    EXPECT_GT(honest_rmse(hurt, 3), 3 * honest_rmse(honest, 3));
+    EXPECT_LT(honest_rmse(defended, 3), 1.5 * honest_rmse(honest, 3));
+    for (const AgentResult& a : defended.per_agent) {
+      if (a.id == 3) continue;
+      ASSERT_FALSE(a.blocked_peers.empty()) << "agent " << a.id;
+      EXPECT_EQ(a.blocked_peers[0].peer, 3) << "agent " << a.id;
+      EXPECT_LE(a.blocked_peers[0].at_s, 2.0) << "agent " << a.id;
+      EXPECT_EQ(a.twr_fused_adversary, 0) << "agent " << a.id;
+    }
+  }
 }
 
 TEST(PeerCheck, NisOfARange) {
@@ -386,6 +478,9 @@ TEST(Adversary, EveryEngineGivesTheSameBits) {
       {"scheme=pairwise", "adversary=replay", "adversary_agents=2", "adversary_delay_s=1"},
       {"scheme=cicu", "adversary=jam", "adversary_agents=4"},
       {"scheme=central", "adversary=range_offset", "adversary_agents=4", "adversary_offset_m=0.8", "peer_check=on"},
+      {"scheme=cu", "ranging_protocol=broadcast", "adversary=liar", "adversary_agents=3", "peer_check=on"},
+      {"scheme=ci", "ranging_protocol=broadcast", "adversary=jam", "adversary_agents=2", "adversary_jam_loss=0.5"},
+      {"scheme=simple", "ranging_protocol=broadcast", "adversary=range_offset", "adversary_agents=5", "peer_check=on"},
   };
   for (const auto& c : cases) {
     Params p = scene("cicu", {"duration_s=8"});

@@ -6,6 +6,7 @@
 
 #include "uwb_dstwr.h"
 
+#include "../../adversary/adversary.h"
 #include "../../errors/persistent_errors.h"
 #include "../channel/channel.h"
 #include "../twr_noise.h"
@@ -15,6 +16,7 @@ namespace uwbsim {
 
 namespace {
 constexpr double kWrapS = 1099511627776.0 / UWB_DW_TICKS_PER_S;  // the DW1000 clock wraps every 17.2 s
+constexpr uint64_t kBcastJamEntity = 800000;  // the jammer's stream at each radio (Purpose::kAdversary)
 }  // namespace
 
 uint64_t BroadcastNode::ticks(double t_s) const {
@@ -35,6 +37,7 @@ void broadcast_init(const Scenario& s, int id, BroadcastNode& b) {
   b.offset_s = clock.uniform() * kWrapS;
   b.jitter = Rng(p.seed, e, Purpose::kBcastJitter);
   b.noise = Rng(p.seed, e, Purpose::kBcastNoise);
+  b.jam = Rng(p.seed, kBcastJamEntity + e, Purpose::kAdversary);
   b.sr = std::make_unique<uwb_sr_t>();
   const uint16_t period = static_cast<uint16_t>(s.bcast_period_ms);
   // A neighbour unheard for four periods is gone (its slot goes to a newcomer only then).
@@ -57,8 +60,10 @@ void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x
   f.tick = t;
   f.x_m = true_x_m;
   f.y_m = true_y_m;
-  const uwb_sr_state_t me{static_cast<float>(ekf.px()), static_cast<float>(ekf.py()), static_cast<float>(ekf.pxx()),
-                          static_cast<float>(ekf.pxy()), static_cast<float>(ekf.pyy())};
+  double x = ekf.px(), y = ekf.py(), pxx = ekf.pxx(), pxy = ekf.pxy(), pyy = ekf.pyy();
+  if (s.adversary->lies(static_cast<int>(b.sr->my_id), t)) s.adversary->lie(t, x, y, pxx, pxy, pyy);
+  const uwb_sr_state_t me{static_cast<float>(x), static_cast<float>(y), static_cast<float>(pxx), static_cast<float>(pxy),
+                          static_cast<float>(pyy)};
   const int len = uwb_sr_build(b.sr.get(), b.ticks(f.start_s), b.ms(t_s), &me, f.bytes.data(), f.bytes.size());
   if (len <= 0) throw std::logic_error("uwb_sr_build failed on a valid state");
   f.len = static_cast<uint8_t>(len);
@@ -85,6 +90,10 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
   const uint32_t now_ms = b.ms(static_cast<double>(t) * s.dt_s);
   while (b.inbox_next < b.inbox.size() && b.inbox[b.inbox_next].deliver_tick == t) {
     const BcastRx& f = b.inbox[b.inbox_next++];
+    if (s.adversary->jams(f.sender, id, t) && b.jam.uniform() < s.adversary->jam_loss) {
+      ++c.twr_no_reply_lost;  // jammed (the summary's twr_lost): the protocol never sees the frame
+      continue;
+    }
     uwb_sr_range_t r{};
     const int rc = uwb_sr_receive_opened(b.sr.get(), f.frame->bytes.data(), f.frame->len, &f.frame->opened,
                                          b.ticks(f.rx_s), now_ms, &r);
@@ -99,6 +108,7 @@ void broadcast_input(const Scenario& s, BroadcastNode& b, int id, int64_t t, dou
     const Point2 me{true_x_m, true_y_m}, peer{f.frame->x_m, f.frame->y_m};
     d.range_m = r.range_m + (s.channel ? s.channel->twr_error_m(me, peer, b.noise) : twr_noise_law(s.prefs).sample_m(b.noise));
     if (s.errors) d.range_m += s.errors->twr_bias_m(f.sender, id);
+    d.range_m = s.adversary->range_m(f.sender, id, t, d.range_m);  // what the DW1000 cannot see
     if (s.bcast_align) {  // the range against the two estimates of its instant (uwb_swarm_ranging.h)
       float ax = 0, ay = 0;
       uwb_sr_anchor_now(&r, static_cast<float>(est.px()), static_cast<float>(est.py()), &ax, &ay);

@@ -8,6 +8,9 @@
 // Range noise: the protocol's range from the stamps (true distances, both
 // clocks' drifts) plus N(0, sigma_twr^2), or the channel's LOS/NLOS error when
 // channel != off (SPEC 3.5, 3.6), plus issue 20's antenna-delay bias.
+// The adversary (issue 24, src/adversary/adversary.h) acts here as on TDMA's dynamic anchor: a liar's
+// frames carry its false estimate, a link with an attacked agent measures offset_m longer, a jammed one
+// loses its frames at the receiver with probability jam_loss (counted as twr_lost).
 #pragma once
 #include <array>
 #include <cstdint>
@@ -38,6 +41,7 @@ struct BroadcastNode {
   double drift = 0, offset_s = 0;  // local = (1 + drift) t + offset
   double next_tx_s = 0;
   Rng jitter, noise;
+  Rng jam;  // adversary=jam: its frames lost at this radio (the adversary's own stream)
   std::vector<airtime::AirFrame> outbox;  // this epoch's frames (written by the agent, taken by the medium)
   std::vector<BcastRx> inbox;             // decoded frames of the next epoch, (deliver_tick, sender) order
   size_t inbox_next = 0;
