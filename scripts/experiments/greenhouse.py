@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Greenhouse table (issue 3; docs/ranging.md, docs/errors.md): the worker's and the relays' RMSE with ranging on
 and off for each scheme, and the relays' alone, over S seeds: per case the median RMSE with its 95 % bootstrap
-interval over the seeds, the mean NEES, the worst seed's RMSE, the seeds where the worker is lost (over 3 m), and the runs that ended without a summary (a
-divergence stopped with exit 4, counted, not dropped silently). Runs ./swarmulator with --summary and reads the
-`groups` of the JSON.
+interval over the seeds, the mean NEES, the worst seed's RMSE, the seeds where the worker is lost (over 3 m),
+and the runs that ended without a summary (a divergence stopped with exit 4, counted, not dropped silently).
+Runs ./swarmulator with --summary and reads the `groups` of the JSON.
 
     scripts/experiments/greenhouse.py [--seeds 30] [--bin ./swarmulator] [--jobs 2] [--schemes simple,cu,cicu]
-                                      [--set KEY=VALUE ...]
+                                      [--set KEY=VALUE ...] [--swarm-only LABEL]
 """
 import argparse
 import concurrent.futures as cf
