@@ -223,6 +223,9 @@ TEST(Adversary, OnBroadcastALiarIsExcludedAtItsFirstRangeAndNoneOfItsRangesFused
                                                         "adversary_agents=3", "adversary_var_m2=1e-6", "peer_check=on"}));
     EXPECT_GT(honest_rmse(hurt, 3), 3 * honest_rmse(honest, 3));
     EXPECT_LT(honest_rmse(defended, 3), 1.5 * honest_rmse(honest, 3));
+    // The liar lies in what it sends, not to itself: its own ranges keep its estimate (1.4 m off when its
+    // frames' false position also reached its own range alignment).
+    EXPECT_LT(defended.per_agent[3].rmse_m, 3 * honest.per_agent[3].rmse_m);
     for (const AgentResult& a : defended.per_agent) {
       if (a.id == 3) continue;
       ASSERT_FALSE(a.blocked_peers.empty()) << "agent " << a.id;

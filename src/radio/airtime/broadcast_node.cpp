@@ -61,11 +61,18 @@ void broadcast_act(const Scenario& s, BroadcastNode& b, int64_t t, double true_x
   f.x_m = true_x_m;
   f.y_m = true_y_m;
   double x = ekf.px(), y = ekf.py(), pxx = ekf.pxx(), pxy = ekf.pxy(), pyy = ekf.pyy();
-  if (s.adversary->lies(static_cast<int>(b.sr->my_id), t)) s.adversary->lie(t, x, y, pxx, pxy, pyy);
+  const bool lying = s.adversary->lies(static_cast<int>(b.sr->my_id), t);
+  if (lying) s.adversary->lie(t, x, y, pxx, pxy, pyy);
   const uwb_sr_state_t me{static_cast<float>(x), static_cast<float>(y), static_cast<float>(pxx), static_cast<float>(pxy),
                           static_cast<float>(pyy)};
   const int len = uwb_sr_build(b.sr.get(), b.ticks(f.start_s), b.ms(t_s), &me, f.bytes.data(), f.bytes.size());
   if (len <= 0) throw std::logic_error("uwb_sr_build failed on a valid state");
+  if (lying) {  // a liar lies in what it sends, not to itself: its own ranges keep its estimate of that instant
+    uwb_sr_t& sr = *b.sr;
+    const unsigned h = (sr.frames - 1u) % UWB_SR_TX_HISTORY;  // the history slot uwb_sr_build just wrote
+    sr.tx[h].x_m = static_cast<float>(ekf.px());
+    sr.tx[h].y_m = static_cast<float>(ekf.py());
+  }
   f.len = static_cast<uint8_t>(len);
   // Every receiver holds the swarm key: the tag is checked once here, not once per receiver (the result
   // is the one uwb_sr_receive would compute at each of them; uwb_sr_receive_opened).
