@@ -22,6 +22,15 @@ Ekf::Mat random_spd(std::mt19937_64& rng) {
   return a * a.transpose() + 0.02 * Ekf::Mat::Identity();
 }
 
+// A range's noise: the part fresh to it (the TWR's) and the peer's along the line of sight.
+struct RangeNoise {
+  double fresh_m2, peer_m2;
+};
+RangeNoise draw_noise(std::mt19937_64& rng, std::normal_distribution<double>& n01) {
+  const double fresh = 0.005 + 0.02 * std::abs(n01(rng));
+  return {fresh, 0.05 * std::abs(n01(rng))};
+}
+
 // One ci fusion as the estimator does it (src/estimators/uwbsim/uwbsim.cpp): the Kalman form, then P / omega.
 bool fuse_ci(Ekf& e, double peer_x, double peer_y, double z, double r, double var_fresh, double* omega = nullptr) {
   auto m = mm_twr(e.x(), peer_x, peer_y, z, r);
@@ -45,7 +54,7 @@ TEST(MmTwrCi, IsTheInformationFormOfSplitCovarianceIntersection) {
     const Ekf::Mat P = random_spd(rng);
     e.set(x, P);
     const double px = x(0) + 3 * n01(rng), py = x(1) + 3 * n01(rng);
-    const double vf = 0.005 + 0.02 * std::abs(n01(rng)), vp = 0.05 * std::abs(n01(rng));
+    const auto [vf, vp] = draw_noise(rng, n01);
     const double d = std::hypot(x(0) - px, x(1) - py), z = d + 0.2 * n01(rng);
     double w = 1;
     if (!fuse_ci(e, px, py, z, vf + vp, vf, &w)) continue;
@@ -75,7 +84,7 @@ TEST(MmTwrCi, OmegaMinimisesTheDeterminantOfTheIntersection) {
     Ekf::Vec x = Ekf::Vec::Zero();
     const Ekf::Mat P = random_spd(rng);
     e.set(x, P);
-    const double vf = 0.005 + 0.02 * std::abs(n01(rng)), vp = 0.05 * std::abs(n01(rng));
+    const auto [vf, vp] = draw_noise(rng, n01);
     auto m = mm_twr(e.x(), 3 * n01(rng), 3 * n01(rng), 2.0, vf + vp);
     ASSERT_TRUE(m);
     ScalarMeasurement mc = *m;
