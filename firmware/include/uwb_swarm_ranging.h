@@ -278,9 +278,9 @@ int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out);
  * built at last_tx_ts. Every neighbour sends once per its announced period,
  * so its next arrival is predicted from its last. The next frame goes one
  * period on unless (a) a predicted arrival falls within guard_ticks of it, or
- * (b) our recent frames went unheard: at least 4 frames carrying entries since
- * our last, and none quoting a frame of ours (two frames that overlap never
- * hear each other, so only this silence tells). Then it moves to a point
+ * (b) our recent frames went unheard: a frame carrying entries heard in the
+ * period before our last, and none quoting a frame of ours (two frames that
+ * overlap never hear each other, so only this silence tells). Then it moves to a point
  * drawn with rnd (uniform 32 bits from the caller) in the middle half of the
  * largest gap between the predicted arrivals within the period centred on the
  * proposal (counted in counts.moves). Call right after uwb_sr_build. */

@@ -516,8 +516,10 @@ uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks,
       if ((off > mid ? off - mid : mid - off) < guard_ticks) conflict = 1;
     }
   }
-  /* The previous frame unheard although neighbours were talking. */
-  if (sr->last_heard_with_entries >= 4u && sr->last_quoted == 0u) conflict = 1;
+  /* The previous frame unheard although a neighbour was talking. One frame
+   * with entries is enough: at a colliding start (most receptions lost) four
+   * were rarely decoded within a period, and the swarm could stall for seconds. */
+  if (sr->last_heard_with_entries != 0u && sr->last_quoted == 0u) conflict = 1;
   if (!conflict) return proposal;
   for (unsigned i = 1; i < n; ++i) { /* insertion sort: at most the table's size */
     const uint64_t v = at[i];

@@ -395,6 +395,43 @@ TEST(SwarmRanging, AdaptiveBackoffMovesOnlyOffAPredictedOverlap) {
   EXPECT_EQ(m[0].sr.counts.moves, 0u);
 }
 
+// The silence trigger: our frames reach nobody (as when they collide) while a neighbour is heard talking.
+// One frame with entries in the period before our last is enough to move; until this the rule asked for
+// four, and at a start where most receptions collide (seed 19 of docs/ranging.md at N = 8: 72 % of them
+// for 3.5 s) four were rarely decoded within a period. The predicted arrivals alone give no conflict here.
+TEST(SwarmRanging, AdaptiveBackoffMovesWhenOneTalkingNeighbourLeavesUsUnquoted) {
+  const double P = 0.050, guard_s = 0.0007;
+  const uint64_t guard = static_cast<uint64_t>(guard_s * UWB_DW_TICKS_PER_S);
+  const uint64_t tpm = static_cast<uint64_t>(UWB_DW_TICKS_PER_S / 1000.0);
+  for (const bool ours_heard : {false, true}) {
+    std::vector<Node> n = swarm(3, nullptr);
+    for (Node& x : n) {
+      x.drift = 0;
+      x.offset_s = 1.0;
+    }
+    std::vector<Got> got;
+    const std::vector<bool> to_1{false, true, false};  // 0's frames: heard by 1 only, or by nobody
+    const std::vector<bool> to_none{false, false, false};
+    const std::vector<bool> to_0{true, false, false};  // 2's frames: heard by 0 only
+    for (int k = 0; k < 3; ++k) {
+      broadcast(n, 2, P * k + 0.005, got, &to_0);
+      broadcast(n, 1, P * k + 0.030, got);  // carries 2's entry, and 0's when it heard 0
+      broadcast(n, 0, P * k + P - 0.0001, got, ours_heard ? &to_1 : &to_none);
+    }
+    // In the period before 0's last frame it heard 2's frame (no entries: 2 heard nobody) and 1's (entries).
+    const uint64_t last = n[0].ticks(3 * P - 0.0001);
+    const uint64_t next = uwb_sr_next_tx(&n[0].sr, last, guard, 0x80000000u);
+    const uint64_t keep = (last + static_cast<uint64_t>(P * 1000) * tpm) & UWB_DW_TICKS_MASK;
+    if (ours_heard) {
+      EXPECT_EQ(next, keep);
+      EXPECT_EQ(n[0].sr.counts.moves, 0u);
+    } else {
+      EXPECT_NE(next, keep);
+      EXPECT_EQ(n[0].sr.counts.moves, 1u);
+    }
+  }
+}
+
 // Ageing scans the table only when an entry can have gone silent for age_ms (uwb_sr_t.age_left_ms): the
 // entries still leave exactly at the first call more than age_ms after their last frame, each by its own
 // age, and a clock that goes backwards (a wrapped difference) drops them as the per-call scan did.
