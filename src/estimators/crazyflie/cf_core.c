@@ -15,7 +15,7 @@
 #include "outlierFilterTdoa.h"
 #include "physicalConstants.h"
 
-#if !defined(ESTIMATOR_HAS_DISTANCE_RELATIVE) || !defined(ESTIMATOR_HAS_STATE_SCALAR)
+#if !defined(ESTIMATOR_HAS_DISTANCE_RELATIVE) || !defined(ESTIMATOR_HAS_STATE_SCALAR) || !defined(ESTIMATOR_HAS_DISTANCE_SCALED)
 #error "upstream's estimator.h without firmware/patches applied"
 #endif
 
@@ -123,6 +123,15 @@ void cf_agent_state_scalar(cf_agent_t *a, const float h[9], float error, float s
   m.stdDev = std_dev;
   arm_matrix_instance_f32 H = {1, KC_STATE_DIM, m.h};
   kalmanCoreScalarUpdate(&a->core, &H, m.error, m.stdDev);
+}
+
+void cf_agent_distance_scaled(cf_agent_t *a, const distanceMeasurement_t *m, float cov_scale) {
+  /* The patched updateQueuedMeasurements: the plain distance update, then P <- cov_scale P. */
+  distanceScaledMeasurement_t d;
+  d.distance = *m;
+  d.covScale = cov_scale;
+  kalmanCoreUpdateWithDistance(&a->core, &d.distance);
+  kalmanCoreScaleCovariance(&a->core, d.covScale);
 }
 
 void cf_agent_tof(cf_agent_t *a, const tofMeasurement_t *m) {

@@ -40,6 +40,9 @@ void cf_agent_distance(cf_agent_t *a, const distanceMeasurement_t *m);
 void cf_agent_distance_relative(cf_agent_t *a, const distanceMeasurement_t *m); /* anchor relative to the state */
 /* MeasurementTypeStateScalar (firmware/patches): one scalar update with row h over the 9 states. */
 void cf_agent_state_scalar(cf_agent_t *a, const float h[9], float error, float std_dev);
+/* MeasurementTypeDistanceScaled (firmware/patches, scheme ci): the distance, then the whole P scaled by
+ * cov_scale (kalmanCoreScaleCovariance: only a finite cov_scale > 1 scales). */
+void cf_agent_distance_scaled(cf_agent_t *a, const distanceMeasurement_t *m, float cov_scale);
 void cf_agent_tof(cf_agent_t *a, const tofMeasurement_t *m);
 void cf_agent_flow(cf_agent_t *a, const flowMeasurement_t *m);
 

@@ -43,6 +43,9 @@ class CfFilter {
   void distance(const distanceMeasurement_t& m) { cf_agent_distance(a_.get(), &m); }
   void distance_relative(const distanceMeasurement_t& m) { cf_agent_distance_relative(a_.get(), &m); }
   void state_scalar(const float h[9], float error, float std_dev) { cf_agent_state_scalar(a_.get(), h, error, std_dev); }
+  void distance_scaled(const distanceMeasurement_t& m, float cov_scale) {
+    cf_agent_distance_scaled(a_.get(), &m, cov_scale);
+  }
   void tof(const tofMeasurement_t& m) { cf_agent_tof(a_.get(), &m); }
   void flow(const flowMeasurement_t& m) { cf_agent_flow(a_.get(), &m); }
 

@@ -16,7 +16,7 @@ target_compile_options(cf_standalone_run PRIVATE -O0 -w)
 set_target_properties(cf_standalone_run PROPERTIES C_STANDARD 11 C_EXTENSIONS ON)
 target_link_libraries(cf_standalone_run PRIVATE m)
 
-add_executable(test_crazyflie_estimator test_cf_filter.cpp test_lift.cpp test_handoff.cpp test_cf_engines.cpp)
+add_executable(test_crazyflie_estimator test_cf_filter.cpp test_lift.cpp test_handoff.cpp test_cf_engines.cpp test_cf_ci.cpp)
 target_include_directories(test_crazyflie_estimator PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(test_crazyflie_estimator PRIVATE uwbsim_crazyflie uwbsim_core GTest::gtest_main)
 target_compile_definitions(test_crazyflie_estimator PRIVATE CF_STANDALONE_RUN="$<TARGET_FILE:cf_standalone_run>"
