@@ -103,9 +103,13 @@ extern "C" {
 #define UWB_DEFAULT_SIGMA_TWR_M 0.16f
 #define UWB_DEFAULT_RATE_HZ 10.0f
 /* uwbB.scheme values: 0..3 are uwb_scheme_t (off, simple, CU, CI-CU); 4 is
- * the pairwise scheme, which is not a per-range R rule but a joint update. */
+ * the pairwise scheme, which is not a per-range R rule but a joint update;
+ * 5 is split covariance intersection (uwb_range_step_ci: CU's range, then
+ * the whole covariance inflated; TDMA and broadcast, needs the patched
+ * estimator's enqueue_distance_scaled). */
 #define UWB_TWR_SCHEME_PAIRWISE 4u
-#define UWB_TWR_SCHEME_MAX UWB_TWR_SCHEME_PAIRWISE
+#define UWB_TWR_SCHEME_CI 5u
+#define UWB_TWR_SCHEME_MAX UWB_TWR_SCHEME_CI
 #define UWB_TWR_RX_BUF_BYTES 128u       /* longest frame accepted */
 #define UWB_REPORT_TIMEOUT_US 3000u    /* Final sent -> Report must have arrived */
 #define UWB_REPORT_TX_TIMEOUT_US 2000u /* Report programmed -> its sent interrupt */

@@ -78,9 +78,13 @@ typedef struct {
   /* ... and the own half as one scalar update of the 9 states (MeasurementTypeStateScalar:
    * row h, innovation, stdDev, applied as an increment); false if not queued. */
   bool (*enqueue_state_scalar)(void *ctx, const float h[UWB_PW_KF_N], float error, float std_dev);
+  /* Scheme ci (uwb_range_step_ci): the distance, then P <- cov_scale P in the same filter iteration
+   * (firmware/patches: MeasurementTypeDistanceScaled). NULL (an unpatched tree): scheme ci is refused. */
+  void (*enqueue_distance_scaled)(void *ctx, const distanceMeasurement_t *m, float cov_scale);
 } uwb_peer_twr_ops_t;
 #define UWB_PEER_TWR_OPS_HAS_ENQUEUE_PAIRWISE 1
 #define UWB_PEER_TWR_OPS_HAS_KALMAN 1
+#define UWB_PEER_TWR_OPS_HAS_DISTANCE_SCALED 1
 
 /* Pairwise bookkeeping of the engine (the scheme's own counters are in
  * agent.count: committed_as_responder / _requester, refused, lost, ...). */

@@ -23,7 +23,8 @@ typedef enum {
   UWB_STEP_NO_PEER_POS = 3,  /* peer's estimate flagged invalid */
   UWB_STEP_NO_PEER_COV = 4,  /* CU / CI-CU need the peer's covariance, not sent */
   UWB_STEP_SCHEME_SKIP = 5,  /* the scheme refused the inputs; see *scheme_status */
-  UWB_STEP_NOT_FINITE = 6    /* z or R not finite (e.g. sigma 2e37: R overflows a float): never fused */
+  UWB_STEP_NOT_FINITE = 6,   /* z or R not finite (e.g. sigma 2e37: R overflows a float): never fused */
+  UWB_STEP_CI_NO_OMEGA = 7   /* ci: no omega shrinks det P (uwb_ci_omega returned 0): not fused */
 } uwb_step_result_t;
 
 /* Never returns FUSED with a non-finite distance or stdDev, or stdDev <= 0.
@@ -34,6 +35,24 @@ uwb_step_result_t uwb_range_step(uwb_scheme_t scheme, float range_m, float sigma
                                  const uwb_pos_estimate_t *self, float self_z_m, const uwb_peer_msg_t *peer,
                                  distanceMeasurement_t *out, uwb_range_meas_t *meas_out,
                                  uwb_scheme_status_t *scheme_status);
+
+/* Split covariance intersection of the drone's filter with the range
+ * (uwbB.scheme 5, the simulator's scheme ci; docs/ranging.md, "A consistent
+ * scheme for broadcast"): CU's (z, R) of uwb_range_step, then
+ *   s = u^T P_pos u (u = (p_hat - x_j)/|p_hat - x_j|, upstream's row at the
+ *       read: the anchor's z is the own z, so the 9-state h P h^T is this),
+ *   omega = uwb_ci_omega(UWB_CI_N_STATES, s, sigma^2, R - sigma^2),
+ *   stdDev^2 = omega (sigma^2 + (R - sigma^2) / (1 - omega)),
+ *   *cov_scale = 1 / omega (the estimator scales its whole P by it after the
+ *   update: MeasurementTypeDistanceScaled, firmware/patches).
+ * The determinant is minimised over the nine states upstream's P has, because
+ * P / omega inflates all nine (firmware/README.md, "ci on the drone").
+ * CI_NO_OMEGA when no omega shrinks det P (counted as a skip); otherwise as
+ * uwb_range_step (FUSED: finite stdDev > 0, 1 <= *cov_scale finite). */
+#define UWB_CI_N_STATES 9
+uwb_step_result_t uwb_range_step_ci(float range_m, float sigma_twr_m, const uwb_pos_estimate_t *self, float self_z_m,
+                                    const uwb_peer_msg_t *peer, distanceMeasurement_t *out, uwb_range_meas_t *meas_out,
+                                    float *cov_scale);
 
 /* Pairwise hand-off: the own half of a joint range update (uwb_pw_respond /
  * uwb_pw_finish, computed on the 6-state prior of uwb_pw_prior_from_estimate)

@@ -66,6 +66,7 @@ INDIRECT_TARGETS = {
     # The engine's estimator hooks (uwb_peer_twr_ops_t; deck B's twrOpsB in uwb_deck_b.c).
     "uwb_peer_twr.c:get_estimate": ["uwb_deck_b.c:getEstimate"],
     "uwb_peer_twr.c:enqueue_distance": ["uwb_deck_b.c:enqueueDistance"],
+    "uwb_peer_twr.c:enqueue_distance_scaled": ["uwb_deck_b.c:enqueueDistanceScaled"],
     "uwb_peer_twr.c:enqueue_pairwise": ["uwb_deck_b.c:enqueuePairwise"],
     # ... called from the drone's side of the pairwise scheme (uwb_pw_link.c), with the engine's ops.
     "uwb_pw_link.c:get_estimate": ["uwb_deck_b.c:getEstimate"],

@@ -365,7 +365,8 @@ TEST_F(DeckB, TaskCreationFailureLeavesTheDeckUninitialised) {
 }
 
 // The factors are sized for UWB_PW_MAX_AGENTS: a larger swarm with scheme 4
-// is refused (ranging stops with the console message), other schemes run.
+// is refused (ranging stops with the console message), other schemes (ci too) run;
+// a scheme beyond UWB_TWR_SCHEME_MAX is refused.
 TEST_F(DeckB, PairwiseRefusedAboveItsSwarmSize) {
   Boot();
   RunTaskMs(100);
@@ -377,9 +378,12 @@ TEST_F(DeckB, PairwiseRefusedAboveItsSwarmSize) {
   ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_SCHEME_CICU), 0);
   RunTaskMs(100);
   EXPECT_NE(Log("phase"), UWB_TWR_DISABLED);
-  ASSERT_EQ(fake::SetParam("uwbB", "scheme", 5), 0);
+  ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_TWR_SCHEME_CI), 0);  // ci: no swarm-size limit
   RunTaskMs(100);
-  EXPECT_EQ(Log("phase"), UWB_TWR_DISABLED) << "no scheme 5";
+  EXPECT_NE(Log("phase"), UWB_TWR_DISABLED);
+  ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_TWR_SCHEME_MAX + 1), 0);
+  RunTaskMs(100);
+  EXPECT_EQ(Log("phase"), UWB_TWR_DISABLED) << "no scheme 6";
 }
 
 TEST_F(DeckB, DisabledInFlightThenReenabled) {

@@ -1,6 +1,7 @@
 // Deck B on a crazyflie-firmware tree without firmware/patches applied: the
 // weak estimatorKalmanGetPositionCovXY is absent, so the driver falls back to
-// kalman.varX / kalman.varY from the log table with no cross-term.
+// kalman.varX / kalman.varY from the log table with no cross-term; scheme 5
+// (ci), which needs the patch's covariance scale, is refused.
 #include <gtest/gtest.h>
 
 #include "fake_platform.hpp"
@@ -52,6 +53,12 @@ TEST(DeckBUnpatched, FallsBackToDiagonalVariances) {
   const auto &peer = swarm[0];
   ASSERT_GT(peer.twr.peers[1].ranges, 0u);
   ASSERT_FALSE(peer.fused.empty());
+  // scheme 5 (ci) needs the patched estimator's covariance scale: refused, ranging stops
+  EXPECT_NE(uwbDeckBEngine()->phase, UWB_TWR_DISABLED);
+  ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_TWR_SCHEME_CI), 0);
+  const uint64_t until = Air::Get().NowUs() + 300000u;
+  while (Air::Get().NowUs() < until) uwbDeckBTaskStep();
+  EXPECT_EQ(uwbDeckBEngine()->phase, UWB_TWR_DISABLED);
 }
 
 }  // namespace

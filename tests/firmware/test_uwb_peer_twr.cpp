@@ -225,6 +225,41 @@ TEST(UwbPeerTwr, FusedMeasurementFollowsSchemeAndCanBeSwitchedInFlight) {
   EXPECT_GT(s[0].fused.size(), fused_before);
 }
 
+// Scheme 5 (ci) on TDMA: the distance goes out with the covariance scale 1/omega; the agent whose own
+// estimate is far surer than its peer's finds no omega that shrinks det P and skips (counted).
+TEST(UwbPeerTwr, CiOnTdmaFusesWithACovarianceScaleOrSkips) {
+  Swarm s(2, UWB_SCHEME_CU, 10.0f, 2.0);
+  s[0].est.pxx_m2 = s[0].est.pyy_m2 = 0.5f;  // unsure: ranges to the sure peer are worth an inflation
+  s[1].est.pxx_m2 = s[1].est.pyy_m2 = 0.01f;
+  for (int i = 0; i < 2; i++) s[i].cfg.scheme = UWB_TWR_SCHEME_CI;
+  s.StartAll();
+  s.RunForMs(2000);
+  ASSERT_GT(s[0].fused.size(), 10u);
+  ASSERT_EQ(s[0].fused.size(), s[0].fused_cov_scale.size()) << "every ci range carries its scale";
+  const double vf = 0.16 * 0.16;
+  for (size_t k = 0; k < s[0].fused.size(); k++) {
+    const float scale = s[0].fused_cov_scale[k];
+    ASSERT_GT(scale, 1.0f);
+    const double w = 1.0 / scale;
+    const auto &d = s[0].fused[k];
+    EXPECT_EQ(d.anchorId, 1);
+    EXPECT_NEAR(d.stdDev * d.stdDev, w * (vf + 0.01 / (1.0 - w)), 1e-4);
+  }
+  EXPECT_TRUE(s[1].fused.empty()) << "no omega shrinks det P of the sure agent";
+  EXPECT_GT(s[1].twr.cnt.scheme_skips, 10u);
+  EXPECT_EQ(s[1].twr.cnt.not_finite, 0u);
+  EXPECT_GT(Ranges(s, 1, 0), 10u) << "skipped, not stopped";
+  // An estimator without the covariance-scale hook (an unpatched tree) cannot run ci: refused.
+  static const uwb_peer_twr_ops_t no_scale{&fake::SimAgent::GetEstimate, &fake::SimAgent::Enqueue,
+                                           &fake::SimAgent::EnqueuePairwise, nullptr, nullptr, nullptr};
+  dwDevice_t dev{};
+  dwInit(&dev, nullptr);
+  uwb_peer_twr_t t{};
+  uwb_peer_twr_init(&t, &dev, &no_scale, &s[0], &s[0].cfg, Air::Get().NowUs());
+  EXPECT_EQ(t.phase, UWB_TWR_DISABLED);
+  EXPECT_FALSE(uwb_peer_twr_set_config(&t, &s[0].cfg, Air::Get().NowUs()));
+}
+
 TEST(UwbPeerTwr, DisableInFlightSilencesTheRadioAndReenableResumes) {
   Swarm s(3, UWB_SCHEME_CU, 10.0f);
   s.StartAll();

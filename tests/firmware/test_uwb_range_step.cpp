@@ -51,6 +51,66 @@ TEST(UwbRangeStep, EachSchemeFeedsDistanceAndSqrtR) {
   EXPECT_NEAR(d.stdDev, std::sqrt(static_cast<float>(meas.r_m2)), 1e-6);
 }
 
+// Scheme ci (uwb_range_step_ci): CU's distance with the split intersection's noise and the covariance
+// scale 1 / omega, omega the minimiser of det P+ over the drone's nine states, s = u^T P_pos u.
+double CiLogDet(double n, double s, double vf, double vp, double w) {
+  const double r = vf + vp / (1.0 - w);
+  return -(n - 1.0) * std::log(w) + std::log(r) - std::log(s + w * r);
+}
+
+TEST(UwbRangeStep, CiFusesWithTheIntersectionsNoiseAndScale) {
+  auto peer = Peer();                                       // at (1, 0): u = (1, 0), S(P_j) = 0.09
+  const uwb_pos_estimate_t self{5.0f, 0.0f, 1.5f, 0.1f, 0.3f};  // s = 1.5
+  const float sigma = 0.16f;
+  distanceMeasurement_t d{};
+  uwb_range_meas_t meas{};
+  float scale = 0;
+  ASSERT_EQ(uwb_range_step_ci(4.2f, sigma, &self, 0.7f, &peer, &d, &meas, &scale), UWB_STEP_FUSED);
+  EXPECT_FLOAT_EQ(d.x, 1.0f);
+  EXPECT_FLOAT_EQ(d.y, 0.0f);
+  EXPECT_FLOAT_EQ(d.z, 0.7f);
+  EXPECT_EQ(d.anchorId, 4);
+  EXPECT_FLOAT_EQ(d.distance, 4.2f);  // CU's range
+  const double w = 1.0 / scale, vf = 0.16 * 0.16, vp = 0.09;
+  ASSERT_GT(w, 0.5);
+  ASSERT_LT(w, 1.0);
+  EXPECT_NEAR(d.stdDev * d.stdDev, w * (vf + vp / (1.0 - w)), 1e-4);
+  EXPECT_NEAR(meas.r_m2, w * (vf + vp / (1.0 - w)), 1e-4);
+  // omega minimises det P+ over the nine states: both neighbours are worse, and it shrinks det P
+  const double f = CiLogDet(UWB_CI_N_STATES, 1.5, vf, vp, w);
+  EXPECT_LT(f, 0.0);
+  EXPECT_LT(f, CiLogDet(UWB_CI_N_STATES, 1.5, vf, vp, w - 0.01));
+  EXPECT_LT(f, CiLogDet(UWB_CI_N_STATES, 1.5, vf, vp, w + 0.005));
+  EXPECT_NEAR(w, 0.948, 0.002);  // n = 9; the simulator's six states would give a smaller omega
+  // at s = 0.6 the own filter is sure enough: no omega shrinks det P over nine states
+  const uwb_pos_estimate_t sure{5.0f, 0.0f, 0.6f, 0.1f, 0.3f};
+  EXPECT_EQ(uwb_range_step_ci(4.2f, sigma, &sure, 0.7f, &peer, &d, &meas, &scale), UWB_STEP_CI_NO_OMEGA);
+  // a peer far less sure than we are (S(P_j) = 5 m^2): no omega shrinks det P
+  peer.pxx_m2 = 5.0f;
+  EXPECT_EQ(uwb_range_step_ci(4.2f, sigma, &self, 0.7f, &peer, &d, &meas, &scale), UWB_STEP_CI_NO_OMEGA);
+  // a known peer (S(P_j) = 0): the Kalman update, no inflation
+  peer.pxx_m2 = peer.pxy_m2 = peer.pyy_m2 = 0.0f;
+  ASSERT_EQ(uwb_range_step_ci(4.2f, sigma, &self, 0.7f, &peer, &d, &meas, &scale), UWB_STEP_FUSED);
+  EXPECT_FLOAT_EQ(scale, 1.0f);
+  EXPECT_NEAR(d.stdDev, sigma, 1e-6);
+}
+
+TEST(UwbRangeStep, CiRefusesWhatCuRefusesAndNeverFusesNonFinite) {
+  auto peer = Peer();
+  const uwb_pos_estimate_t self{5.0f, 0.0f, 0.6f, 0.1f, 0.3f};
+  distanceMeasurement_t d{};
+  uwb_range_meas_t meas{};
+  float scale = 0;
+  EXPECT_EQ(uwb_range_step_ci(4, 0.16f, nullptr, 0, &peer, &d, &meas, &scale), UWB_STEP_NO_OWN_EST);
+  auto no_cov = Peer(UWB_PEER_MSG_FLAG_POS_VALID);
+  EXPECT_EQ(uwb_range_step_ci(4, 0.16f, &self, 0, &no_cov, &d, &meas, &scale), UWB_STEP_NO_PEER_COV);
+  const uwb_pos_estimate_t coincident{1.0f, 0.0f, 0.6f, 0.0f, 0.6f};
+  EXPECT_EQ(uwb_range_step_ci(4, 0.16f, &coincident, 0, &peer, &d, &meas, &scale), UWB_STEP_SCHEME_SKIP);
+  const uwb_pos_estimate_t nan_cov{5.0f, 0.0f, NAN, 0.0f, 0.6f};  // s not finite: no omega
+  EXPECT_EQ(uwb_range_step_ci(4, 0.16f, &nan_cov, 0, &peer, &d, &meas, &scale), UWB_STEP_CI_NO_OMEGA);
+  EXPECT_EQ(scale, 0.0f) << "untouched when not fused";
+}
+
 TEST(UwbRangeStep, NotFusedCases) {
   distanceMeasurement_t d{};
   uwb_scheme_status_t st{};

@@ -264,9 +264,61 @@ TEST_F(SwarmBroadcast, ForgedAndReplayedFramesRefused) {
   EXPECT_EQ(Log("nImplaus"), 0);
 }
 
+// Scheme 5 (ci) on broadcast: deck B fuses each range as a distance with the split intersection's noise and
+// the covariance scale 1/omega (MeasurementTypeDistanceScaled); a neighbour whose estimate is far less sure
+// than deck B's own gives no omega that shrinks det P: skipped and counted in nSkip, never fused.
+TEST_F(SwarmBroadcast, CiFusesWithACovarianceScaleAndSkipsWhatOmegaRefuses) {
+  ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_TWR_SCHEME_CI), 0);
+  ASSERT_EQ(fake::SetParam("uwbB", "rateHz", 1000.0f), 0);  // no cap: every range through the scheme step
+  fakeKalman = fake_kalman_state_t{0.05f, -0.02f, 0.5f, 0.6f, 0.1f, 0.5f, 0};
+  constexpr int kUnsure = 5;  // engines 0..4 claim 2 m^2 per axis
+  for (int i = 0; i < kEngines; i++) {
+    fake::SimAgent &a = (*swarm)[i];
+    a.est.x_m = static_cast<float>(X(i));
+    a.est.y_m = static_cast<float>(Y(i));
+    a.est.pxx_m2 = a.est.pyy_m2 = i < kUnsure ? 2.0f : 0.02f;
+    a.est.pxy_m2 = 0.0f;
+  }
+  Boot();
+  RunTaskMs(2000);
+  const uwb_peer_twr_t *b = uwbDeckBEngine();
+  ASSERT_EQ(b->phase == UWB_TWR_LISTEN || b->phase == UWB_TWR_BCAST_TX, true) << "ci is allowed on broadcast";
+  size_t fused = 0;
+  std::vector<int> per_peer(kEngines, 0);
+  const double vf = 0.16 * 0.16;
+  for (const auto &m : Platform::Get().measurements) {
+    ASSERT_NE(m.type, MeasurementTypeDistance) << "ci never hands a plain distance";
+    if (m.type != MeasurementTypeDistanceScaled) continue;
+    const auto &d = m.data.distanceScaled.distance;
+    const float scale = m.data.distanceScaled.covScale;
+    ASSERT_LT(d.anchorId, kEngines);
+    per_peer[d.anchorId]++;
+    EXPECT_GE(d.anchorId, kUnsure) << "no omega for an unsure neighbour";
+    EXPECT_TRUE(std::isfinite(d.distance) && std::isfinite(d.stdDev) && std::isfinite(scale));
+    EXPECT_NEAR(d.distance, std::hypot(X(d.anchorId) - 0.0, Y(d.anchorId) - 0.0), 0.03);
+    EXPECT_FLOAT_EQ(d.x, (*swarm)[d.anchorId].est.x_m);
+    // 1 < 1/omega, and R = omega (sigma^2 + S(P_j) / (1 - omega)) with S(P_j) = 0.02 (isotropic)
+    ASSERT_GT(scale, 1.0f);
+    const double w = 1.0 / scale;
+    EXPECT_NEAR(d.stdDev * d.stdDev, w * (vf + 0.02 / (1.0 - w)), 2e-4 * d.stdDev * d.stdDev);
+    EXPECT_GT(d.stdDev * d.stdDev, vf) << "never more confident than the fresh noise alone";
+    fused++;
+  }
+  EXPECT_GT(fused, 200u);
+  for (int i = kUnsure; i < kEngines; i++) EXPECT_GT(per_peer[i], 10) << i;
+  EXPECT_GT(b->cnt.scheme_skips, 100u) << "the unsure neighbours' ranges";
+  EXPECT_EQ(static_cast<uint32_t>(Log("nSkip")), b->cnt.scheme_skips);
+  EXPECT_EQ(b->cnt.not_finite, 0u);
+  EXPECT_EQ(b->cnt.exchanges_ok, fused + b->cnt.unfused + b->cnt.scheme_skips);
+}
+
 TEST_F(SwarmBroadcast, PairwiseRefusedOnBroadcastAndTdmaStillDefault) {
   ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_TWR_SCHEME_PAIRWISE), 0);
   Boot();  // protocol 1 with scheme 4: refused, silent
+  RunTaskMs(300);
+  EXPECT_EQ(uwbDeckBEngine()->phase, UWB_TWR_DISABLED);
+  EXPECT_EQ(Log("nTx"), 0);
+  ASSERT_EQ(fake::SetParam("uwbB", "scheme", UWB_TWR_SCHEME_MAX + 1), 0);  // no such scheme: refused too
   RunTaskMs(300);
   EXPECT_EQ(uwbDeckBEngine()->phase, UWB_TWR_DISABLED);
   EXPECT_EQ(Log("nTx"), 0);

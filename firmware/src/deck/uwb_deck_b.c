@@ -280,10 +280,26 @@ static bool enqueueStateScalar(void *ctx, const float h[UWB_PW_KF_N], float erro
 #define DECK_B_KALMAN_OPS /* unpatched: the position-only prior and the distance hand-off */
 #endif
 
+#ifdef ESTIMATOR_HAS_DISTANCE_SCALED
+/* Scheme ci (firmware/patches): the distance, then the filter's whole
+ * covariance scaled by 1/omega in the same iteration. */
+static void enqueueDistanceScaled(void *ctx, const distanceMeasurement_t *d, float covScale) {
+  (void)ctx;
+  measurement_t m;
+  m.type = MeasurementTypeDistanceScaled;
+  m.data.distanceScaled.distance = *d;
+  m.data.distanceScaled.covScale = covScale;
+  estimatorEnqueue(&m);
+}
+#define DECK_B_CI_OPS .enqueue_distance_scaled = enqueueDistanceScaled,
+#else
+#define DECK_B_CI_OPS /* unpatched: scheme 5 (ci) is refused */
+#endif
+
 static const uwb_peer_twr_ops_t twrOpsB = {.get_estimate = getEstimate,
                                            .enqueue_distance = enqueueDistance,
                                            .enqueue_pairwise = enqueuePairwise,
-                                           DECK_B_KALMAN_OPS};
+                                           DECK_B_KALMAN_OPS DECK_B_CI_OPS};
 
 static uwb_peer_twr_config_t paramsToConfig(void) {
   const uwb_peer_twr_config_t c = {
@@ -618,7 +634,7 @@ PARAM_GROUP_STOP(deck)
 
 /**
  * Deck B: peer DS-TWR with the swarm on UWB channel 5, each range fused by
- * the scheme (off / simple / CU / CI-CU / pairwise). All persistent: set them with the
+ * the scheme (off / simple / CU / CI-CU / pairwise / ci). All persistent: set them with the
  * ground tool scripts/crazyflie/swarm_config.py, which also stores them.
  */
 PARAM_GROUP_START(uwbB)
@@ -627,7 +643,7 @@ PARAM_GROUP_START(uwbB)
  */
 PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, enable, &pEnable)
 /**
- * @brief Scheme: 0 off (range and log, do not fuse), 1 simple, 2 CU, 3 CI-CU (default), 4 pairwise (Luft 2018)
+ * @brief Scheme: 0 off (range and log, do not fuse), 1 simple, 2 CU, 3 CI-CU (default), 4 pairwise (Luft 2018), 5 ci (split covariance intersection)
  */
 PARAM_ADD(PARAM_UINT8 | PARAM_PERSISTENT, scheme, &pScheme)
 /**

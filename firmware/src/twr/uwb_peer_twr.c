@@ -80,9 +80,11 @@ static void abandon_late_tx(uwb_peer_twr_t *t) {
 static bool config_valid(const uwb_peer_twr_t *t, const uwb_peer_twr_config_t *c) {
   const bool bcast = c->protocol == UWB_PROTOCOL_BROADCAST;
   /* Pairwise is a joint update bound to one unicast exchange: TDMA only. */
+  /* ci inflates the estimator's covariance: only with the patched estimator's hook. */
   const bool scheme_ok = c->scheme <= (uint8_t)UWB_SCHEME_CICU ||
                          (!bcast && c->scheme == UWB_TWR_SCHEME_PAIRWISE && t->pw != NULL &&
-                          c->n_agents <= UWB_PW_MAX_AGENTS);
+                          c->n_agents <= UWB_PW_MAX_AGENTS) ||
+                         (c->scheme == UWB_TWR_SCHEME_CI && t->ops != NULL && t->ops->enqueue_distance_scaled != NULL);
   const bool protocol_ok = c->protocol == UWB_PROTOCOL_TDMA ||
                            (bcast && t->sr != NULL && c->period_ms >= UWB_SR_MIN_PERIOD_MS &&
                             c->period_ms <= UWB_SR_MAX_PERIOD_MS);
@@ -449,6 +451,31 @@ static bool read_estimate(uwb_peer_twr_t *t, uwb_pos_estimate_t *self, float *z_
   return t->ops != NULL && t->ops->get_estimate != NULL && t->ops->get_estimate(t->ops_ctx, self, z_m);
 }
 
+/* A range with the peer's estimate through the scheme step into the estimator
+ * (TDMA's Final and broadcast alike); ps (may be NULL) gets the peer's books. */
+static void fuse_range(uwb_peer_twr_t *t, uwb_peer_stats_t *ps, float range_m, const uwb_pos_estimate_t *self,
+                       float z_m, const uwb_peer_msg_t *m) {
+  distanceMeasurement_t dist;
+  uwb_range_meas_t meas;
+  float cov_scale = 1.0f;
+  const bool ci = t->cfg.scheme == UWB_TWR_SCHEME_CI;
+  const uwb_step_result_t r =
+      ci ? uwb_range_step_ci(range_m, t->cfg.sigma_twr_m, self, z_m, m, &dist, &meas, &cov_scale)
+         : uwb_range_step((uwb_scheme_t)t->cfg.scheme, range_m, t->cfg.sigma_twr_m, self, z_m, m, &dist, &meas, NULL);
+  if (r == UWB_STEP_FUSED) {
+    if (ps != NULL) {
+      ps->z_m = (float)meas.z_m;
+      ps->r_m2 = (float)meas.r_m2;
+      ps->fused++;
+    }
+    if (ci) t->ops->enqueue_distance_scaled(t->ops_ctx, &dist, cov_scale); /* config_valid: not NULL */
+    else if (t->ops->enqueue_distance != NULL) t->ops->enqueue_distance(t->ops_ctx, &dist);
+  } else if (r != UWB_STEP_SCHEME_OFF) {
+    if (r == UWB_STEP_NOT_FINITE) t->cnt.not_finite++;
+    t->cnt.scheme_skips++;
+  }
+}
+
 static void on_final(uwb_peer_twr_t *t, const uwb_peer_msg_t *m, uint64_t t_rx_ticks) {
   note_alive(t, m->sender_id);
   if (t->phase != UWB_TWR_WAIT_FINAL || m->dest_id != t->cfg.agent_id || m->sender_id != t->peer ||
@@ -470,21 +497,7 @@ static void on_final(uwb_peer_twr_t *t, const uwb_peer_msg_t *m, uint64_t t_rx_t
   uwb_pos_estimate_t self;
   float z_m;
   const bool have_self = read_estimate(t, &self, &z_m);
-  distanceMeasurement_t dist;
-  uwb_range_meas_t meas;
-  const uwb_step_result_t r = uwb_range_step((uwb_scheme_t)t->cfg.scheme, range_m, t->cfg.sigma_twr_m,
-                                             have_self ? &self : NULL, z_m, m, &dist, &meas, NULL);
-  if (r == UWB_STEP_FUSED) {
-    ps->z_m = (float)meas.z_m;
-    ps->r_m2 = (float)meas.r_m2;
-    ps->fused++;
-    if (t->ops->enqueue_distance != NULL) t->ops->enqueue_distance(t->ops_ctx, &dist);
-  } else if (r == UWB_STEP_NOT_FINITE) {
-    t->cnt.not_finite++;
-    t->cnt.scheme_skips++;
-  } else if (r != UWB_STEP_SCHEME_OFF) {
-    t->cnt.scheme_skips++;
-  }
+  fuse_range(t, ps, range_m, have_self ? &self : NULL, z_m, m);
   go_listen(t);
 }
 
@@ -690,23 +703,8 @@ static void bcast_rx(uwb_peer_twr_t *t, const uint8_t *buf, size_t len, uint64_t
   float z_m;
   const bool have_self = read_estimate(t, &self, &z_m);
   if (have_self) uwb_sr_anchor_now(&r, self.x_m, self.y_m, &m.x_m, &m.y_m); /* the estimates of the range's instant */
-  distanceMeasurement_t dist;
-  uwb_range_meas_t meas;
-  const uwb_step_result_t st = uwb_range_step((uwb_scheme_t)t->cfg.scheme, r.range_m, t->cfg.sigma_twr_m,
-                                              have_self ? &self : NULL, z_m, &m, &dist, &meas, NULL);
-  if (st == UWB_STEP_FUSED) {
-    if (r.peer_id < UWB_MAX_AGENTS) {
-      t->peers[r.peer_id].z_m = (float)meas.z_m;
-      t->peers[r.peer_id].r_m2 = (float)meas.r_m2;
-      t->peers[r.peer_id].fused++;
-    }
-    if (t->ops->enqueue_distance != NULL) t->ops->enqueue_distance(t->ops_ctx, &dist);
-  } else if (st == UWB_STEP_NOT_FINITE) {
-    t->cnt.not_finite++;
-    t->cnt.scheme_skips++;
-  } else if (st != UWB_STEP_SCHEME_OFF) {
-    t->cnt.scheme_skips++;
-  }
+  fuse_range(t, r.peer_id < UWB_MAX_AGENTS ? &t->peers[r.peer_id] : NULL, r.range_m, have_self ? &self : NULL, z_m,
+             &m);
 }
 
 /* ---- libdw1000 callbacks: the instance is the device's userdata ---- */

@@ -29,15 +29,12 @@ void validate(const Scenario& s) {
   const std::string sch = s.scheme_name();
   uwb_scheme_t scheme;
   const bool pairwise = s.ranging && s.scheme->cross_covariance;
-  if (s.ranging && s.scheme->covariance_intersection)
-    throw InputError(where, "estimator", "'crazyflie' does not run scheme=" + sch +
-                     " (its covariance intersection inflates the whole covariance, and upstream's filter takes only"
-                     " measurements: docs/ranging.md)",
-                     "scheme=simple, cu, cicu or pairwise with estimator=crazyflie, or estimator=uwbsim");
-  if (s.ranging && !pairwise && uwb_scheme_from_name(sch.c_str(), &scheme) != 0)
+  // scheme=ci: deck B's scheme 5 (uwb_range_step_ci into the patched MeasurementTypeDistanceScaled).
+  const bool ci = s.ranging && s.scheme->covariance_intersection;
+  if (s.ranging && !pairwise && !ci && uwb_scheme_from_name(sch.c_str(), &scheme) != 0)
     throw InputError(where, "estimator", "'crazyflie' does not run scheme=" + sch +
                      " (the drone has no central filter: its filter is its own)",
-                     "scheme=simple, cu, cicu or pairwise with estimator=crazyflie, or estimator=uwbsim");
+                     "scheme=simple, cu, cicu, ci or pairwise with estimator=crazyflie, or estimator=uwbsim");
   if (pairwise && s.n_agents() > static_cast<int>(UWB_PW_MAX_AGENTS))
     throw InputError(where, "estimator", "'crazyflie' with scheme=pairwise and " + std::to_string(s.n_agents()) +
                      " agents", "at most " + std::to_string(UWB_PW_MAX_AGENTS) +
@@ -341,6 +338,7 @@ int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c
   } else if (in.twr && !in.twr->empty()) {  // deck B: getEstimate, then uwb_range_step per range, as the image
     uwb_scheme_t scheme = UWB_SCHEME_OFF;
     uwb_scheme_from_name(s.scheme_name().c_str(), &scheme);
+    const bool ci = s.scheme->covariance_intersection;  // deck B's scheme 5
     for (const TwrDelivery& d : *in.twr) {
       const CfState now = f_.state();
       const uwb_pos_estimate_t self{now.S[0], now.S[1], now.P[0], now.P[1], now.P[10]};
@@ -352,15 +350,19 @@ int CrazyflieEstimator::step(const Scenario& s, const CfTick& in, AgentResult& c
       peer.flags = UWB_PEER_MSG_FLAG_POS_VALID | UWB_PEER_MSG_FLAG_COV_VALID;
       distanceMeasurement_t dist{};
       uwb_range_meas_t meas{};
-      const uwb_step_result_t r = uwb_range_step(scheme, static_cast<float>(d.range_m),
-                                                 static_cast<float>(p.ekf_sigma_twr_m), &self, now.S[2], &peer, &dist,
-                                                 &meas, nullptr);
+      float cov_scale = 1.0f;
+      const uwb_step_result_t r =
+          ci ? uwb_range_step_ci(static_cast<float>(d.range_m), static_cast<float>(p.ekf_sigma_twr_m), &self, now.S[2],
+                                 &peer, &dist, &meas, &cov_scale)
+             : uwb_range_step(scheme, static_cast<float>(d.range_m), static_cast<float>(p.ekf_sigma_twr_m), &self,
+                              now.S[2], &peer, &dist, &meas, nullptr);
       if (r != UWB_STEP_FUSED) {
         ++c.twr_skipped;
         if (events) events->push_back({in.tick, MeasurementEvent::kTwr, id_, d.sender, id_, d.range_m, 0.0, false});
         continue;
       }
-      f_.distance(dist);  // upstream's distance update has no gate
+      if (ci) f_.distance_scaled(dist, cov_scale);  // the distance, then P <- P / omega
+      else f_.distance(dist);                       // upstream's distance update has no gate
       ++c.twr_applied;
       last_peer = d.sender;
       if (events)

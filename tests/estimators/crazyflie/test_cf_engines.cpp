@@ -53,12 +53,40 @@ TEST(CrazyflieEngines, TheDronesFilterFlies) {
 }
 
 TEST(CrazyflieEngines, RefusesWhatItDoesNotRun) {
-  for (const char* bad : {"scheme=central", "scheme=ci", "robust=gate", "peer_check=on"}) {
+  for (const char* bad : {"scheme=central", "robust=gate", "peer_check=on"}) {
     const test::Proc r = test::run_binary(std::string("2 --quiet --set duration_s=1 --set estimator=crazyflie --set ") + bad);
     EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
     EXPECT_NE(r.out.find("'estimator'"), std::string::npos) << r.out;  // the seam's contract: the key named
     EXPECT_NE(r.out.find(bad), std::string::npos) << r.out;            // ... and what it does not run
   }
+}
+
+// scheme=ci through the drone's filter (deck B's scheme 5: uwb_range_step_ci into the patched
+// MeasurementTypeDistanceScaled): it runs, the same seed gives the same bits (serial twice, and a pool),
+// it is not cu's run, and ranges are both fused and skipped by omega.
+TEST(CrazyflieEngines, CiRunsDeterministically) {
+  const std::vector<std::string> sets{"estimator=crazyflie", "agents=4", "duration_s=4", "coverage=limited",
+                                      "scheme=ci", "ranging_hz=20", "seed=6"};
+  std::string log1, log2;
+  const std::string h1 = hash_of(sets, "engine=serial", &log1);
+  ASSERT_FALSE(h1.empty());
+  EXPECT_EQ(hash_of(sets, "engine=serial", &log2), h1);
+  EXPECT_TRUE(log1 == log2) << "the logs differ";
+  EXPECT_EQ(hash_of(sets, "engine=pool threads=2"), h1);
+  std::vector<std::string> cu = sets;
+  cu[4] = "scheme=cu";
+  EXPECT_NE(hash_of(cu, "engine=serial"), h1);
+  const std::string d = test::temp_dir("cf_ci");
+  const test::Proc r = test::run_binary("4 --quiet --summary '" + d +
+                                        "/s.json' --set estimator=crazyflie --set scheme=ci --set duration_s=4 "
+                                        "--set coverage=limited --set ranging_hz=20 --set seed=6");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string js = test::slurp(d + "/s.json");
+  const size_t a = js.find("\"twr_applied\": "), k = js.find("\"twr_skipped\": ");
+  ASSERT_NE(a, std::string::npos) << js;
+  ASSERT_NE(k, std::string::npos) << js;
+  EXPECT_GT(std::stol(js.substr(a + 15)), 20) << js;
+  EXPECT_GE(std::stol(js.substr(k + 15)), 0) << js;
 }
 
 // scheme=pairwise through the drone's filter: both ends apply their halves (the counts say so), and

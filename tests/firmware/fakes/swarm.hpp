@@ -113,8 +113,25 @@ struct SimAgent : Actor {
     a->on_pairwise(*rel, *abs);
     return true;
   }
+#if defined(UWB_PEER_TWR_OPS_HAS_DISTANCE_SCALED)
+  // Scheme ci: the distance and the covariance scale the estimator applies after it (1 / omega).
+  std::vector<float> fused_cov_scale;
+  static void EnqueueScaled(void *ctx, const distanceMeasurement_t *m, float cov_scale) {
+    auto *a = static_cast<SimAgent *>(ctx);
+    if (a->queue_full && a->queue_full()) {
+      a->queue_drops++;
+      return;
+    }
+    a->fused.push_back(*m);
+    a->fused_cov_scale.push_back(cov_scale);
+    if (a->on_fused) a->on_fused(*m);
+  }
+#endif
   static const uwb_peer_twr_ops_t *Ops() {
-#if defined(UWB_PEER_TWR_OPS_HAS_KALMAN)  // the fake filter is 2-D: no whole-filter snapshot, the distance hand-off
+#if defined(UWB_PEER_TWR_OPS_HAS_DISTANCE_SCALED)  // the fake filter is 2-D: no whole-filter snapshot
+    static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue, &SimAgent::EnqueuePairwise,
+                                        nullptr, nullptr, &SimAgent::EnqueueScaled};
+#elif defined(UWB_PEER_TWR_OPS_HAS_KALMAN)  // the fake filter is 2-D: no whole-filter snapshot, the distance hand-off
     static const uwb_peer_twr_ops_t ops{&SimAgent::GetEstimate, &SimAgent::Enqueue, &SimAgent::EnqueuePairwise,
                                         nullptr, nullptr};
 #elif defined(UWB_PEER_TWR_OPS_HAS_ENQUEUE_PAIRWISE)

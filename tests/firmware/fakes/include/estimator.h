@@ -13,15 +13,22 @@ typedef enum {
   MeasurementTypePosition,
   MeasurementTypePose,
   MeasurementTypeDistance,
-  MeasurementTypeDistanceRelative /* anchor relative to the state when applied */
+  MeasurementTypeDistanceRelative, /* anchor relative to the state when applied */
+  MeasurementTypeDistanceScaled    /* a distance, then P <- covScale P (scheme ci) */
 } MeasurementType;
 #ifndef FAKE_ESTIMATOR_UNPATCHED
 #define ESTIMATOR_HAS_DISTANCE_RELATIVE 1
+#define ESTIMATOR_HAS_DISTANCE_SCALED 1
 #endif
+typedef struct {
+  distanceMeasurement_t distance;
+  float covScale;
+} distanceScaledMeasurement_t;
 typedef struct {
   MeasurementType type;
   union {
     distanceMeasurement_t distance;
+    distanceScaledMeasurement_t distanceScaled;
   } data;
 } measurement_t;
 bool estimatorEnqueue(const measurement_t *measurement); /* false: dropped (queue full) */
