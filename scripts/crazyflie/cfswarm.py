@@ -13,7 +13,7 @@ import cflib.crtp
 from cflib.crazyflie import Crazyflie
 from cflib.crazyflie.syncCrazyflie import SyncCrazyflie
 
-SCHEMES = {'off': 0, 'simple': 1, 'cu': 2, 'cicu': 3, 'pairwise': 4}
+SCHEMES = {'off': 0, 'simple': 1, 'cu': 2, 'cicu': 3, 'pairwise': 4, 'ci': 5}
 # Deck B keeps the pairwise factors in static RAM for UWB_PW_MAX_AGENTS (default 8) agents.
 PAIRWISE_MAX_AGENTS = 8
 # uwbB.protocol (firmware/include/uwb_peer_twr.h, UWB_PROTOCOL_*).

@@ -16,7 +16,9 @@ forgets it at power-off: run this again after a reboot.
                     [--no-persist] [--check-only]
 
 --rate-hz is TDMA's ranging rate, and with --protocol broadcast the most ranges
-each drone fuses a second (its ranges come at the period's rate).
+each drone fuses a second (its ranges come at the period's rate). --scheme ci
+(uwbB.scheme 5, split covariance intersection) runs on both protocols and needs
+the patched image (firmware/patches); pairwise is TDMA only.
 
 Exit 0 configured and consistent, 1 a drone or the swarm is not, 2 bad input."""
 import argparse
@@ -61,7 +63,7 @@ def parse(argv):
             a.period_ms = integer('--period-ms', a.period_ms, cfswarm.PERIOD_MS_MIN, cfswarm.PERIOD_MS_MAX, 'ms')
         if a.scheme == 'pairwise':
             raise ToolError('--scheme pairwise with --protocol broadcast: pairwise is a joint update bound to one '
-                            'unicast exchange, TDMA only (docs/ranging.md); on broadcast use cicu')
+                            'unicast exchange, TDMA only (docs/ranging.md); on broadcast use ci (consistent) or cicu')
     if a.n_agents is not None:
         a.n_agents = integer('--n-agents', a.n_agents, 2, cfswarm.MAX_AGENTS, 'drones')
     if a.ids is not None:

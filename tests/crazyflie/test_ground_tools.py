@@ -140,6 +140,18 @@ class SwarmConfig(unittest.TestCase):
         self.assertIn('UWB_PW_MAX_AGENTS', err)
         self.assertTrue(all(d.param_writes == [] for d in many), 'a refused swarm gets no writes')
 
+    def test_ci_scheme_is_written_on_tdma_and_on_broadcast(self):
+        a, b = drones('ci_a', 'ci_b')
+        for proto, value in ((['--protocol', 'broadcast'], 1), ([], 0)):
+            rc, out, err = run(swarm_config.main, ['fake://ci_a', 'fake://ci_b', '--scheme', 'ci'] + proto)
+            self.assertEqual(rc, 0, err)
+            self.assertIn('swarm consistent', out)
+            for d in (a, b):
+                writes = dict(d.param_writes)
+                self.assertEqual(writes['uwbB.scheme'], 5)
+                self.assertEqual(writes['uwbB.protocol'], value)
+                self.assertEqual(d.persistent_store['uwbB.scheme'], 5)
+
     def test_broadcast_protocol_period_and_ids_are_written_and_stored(self):
         a, b, c = drones('bc_a', 'bc_b', 'bc_c')
         rc, out, err = run(swarm_config.main, ['fake://bc_a', 'fake://bc_b', 'fake://bc_c', '--protocol', 'broadcast',
@@ -189,6 +201,7 @@ class SwarmConfig(unittest.TestCase):
             (['--protocol', 'broadcast', '--period-ms', '5x'], "--period-ms '5x': expected an integer"),
             (['--period-ms', '50'], 'only with --protocol broadcast'),
             (['--protocol', 'broadcast', '--scheme', 'pairwise'], 'TDMA only'),
+            (['--scheme', 'cix'], 'invalid choice'),
             (['--protocol', 'aloha'], 'invalid choice'),
             (['--n-agents', '33'], '--n-agents 33: expected 2 .. 32'),
             (['--n-agents', '2'], '3 URIs but --n-agents 2'),
@@ -200,7 +213,7 @@ class SwarmConfig(unittest.TestCase):
         ]
         for extra, message in cases:
             with self.subTest(extra=extra):
-                rc, out, err = run(swarm_config.main, uris + extra) if extra[:2] != ['--protocol', 'aloha'] else \
+                rc, out, err = run(swarm_config.main, uris + extra) if message != 'invalid choice' else \
                     self._argparse_exit(uris + extra)
                 self.assertEqual(rc, 2, err)
                 self.assertIn(message, err)
