@@ -46,9 +46,9 @@ jobs=${JOBS:-$(nproc 2>/dev/null || echo 2)}
 # App flash raised again (from 32,768) for scheme ci on deck B (uwbB.scheme 5, split covariance
 # intersection): uwb_ci_omega and its log helper (544 B), the ci step uwb_range_step_ci (296 B), the
 # covariance-scale hand-off (40 B) and the shared fusion tail of TDMA and broadcast: measured on
-# db81930's tree 341,740 / 104,740 / 32,469 / 11,045, with ci 342,820 / 104,740 / 33,427 / 11,045
-# (+958 B app flash, 0 RAM; the patch's kalmanCoreScaleCovariance and newlib's logf are upstream's
-# share). No saving of that size was found: the CRC tables are not linked, uwb_ci_omega is the
+# db81930's tree 340,856 / 104,740 / 32,469 / 11,045, with ci 342,820 / 104,740 / 33,427 / 11,045
+# (+958 B app flash, 0 RAM; the other +1,006 B of image flash are upstream's share: the patch's
+# kalmanCoreScaleCovariance and newlib's logf). No saving of that size was found: the CRC tables are not linked, uwb_ci_omega is the
 # simulator's code too (its recorded ci results keep their bits), and 689 KB of the chip stay free.
 FLASH_BUDGET=${FLASH_BUDGET:-344064}        # 336 KiB of the 1008 KiB upstream gives the app
 RAM_BUDGET=${RAM_BUDGET:-106496}            # 104 KiB of 128 KiB: the rest is main stack / ISR headroom
