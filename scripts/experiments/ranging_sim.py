@@ -66,6 +66,8 @@ def main():
     ap.add_argument("--extra", action="append", default=[], help="KEY=VALUE for every run (e.g. bcast_fuse_hz=0)")
     ap.add_argument("--json", help="write every run's numbers here")
     ap.add_argument("--load", action="append", default=[], help="take runs from such a file instead of running them")
+    ap.add_argument("--versus", help="a --json file of the same grid from another build: adds a table of the paired "
+                                     "differences this - that over the same seeds (e.g. a fix against its parent)")
     a = ap.parse_args()
     ns = [int(x) for x in a.agents.split(",")]
     schemes = a.schemes.split(",")
@@ -146,6 +148,44 @@ def main():
                         diff = f"{d.fmt(4)} {intervals.ranking_verdict(d)}"
                     print(f"| {n} | {sch} | {name} | {hz:.2f} | {ri.fmt(4)} | {ei.fmt(2)} | {band} | {diff} |")
         print()
+    if a.versus:
+        versus(a.versus, res, jobs, a, ns, schemes, protos, seeds)
+
+
+def versus(path, res, jobs, a, ns, schemes, protos, seeds):
+    """This build's runs against another build's of the same grid, paired by seed."""
+    with open(path) as f:
+        other = {}
+        for k, v in json.load(f).items():
+            t, n, name, sch, s = k.split("|")
+            other[(t, int(n), name, sch, int(s))] = v
+    missing = [k for k in jobs if k not in other]
+    if missing:
+        sys.exit(f"{path}: {len(missing)} runs of this grid are not in it (e.g. {'|'.join(map(str, missing[0]))})")
+
+    def pair(key, stat, table, n, name, sch):
+        mine = [res[(table, n, name, sch, s)][key] for s in seeds]
+        theirs = [other[(table, n, name, sch, s)][key] for s in seeds]
+        changed = sum(x != y for x, y in zip(mine, theirs))
+        d = intervals.paired_difference(mine, theirs, stat=stat)
+        return f"{d.fmt(4)} {intervals.ranking_verdict(d)}", changed
+
+    print(f"### This build - {os.path.basename(path)} (paired over seeds {seeds[0]}..{seeds[-1]})\n")
+    print("| table | N | scheme | protocol | difference (95 % CI) | seeds that changed |")
+    print("|---|---|---|---|---|---|")
+    for n in ns:
+        if a.only in ("rates", "both"):
+            for name, _ in protos:
+                d, c = pair("pair_range_hz", "mean", "rates", n, name, "cicu")
+                print(f"| rates: pair_range_hz, mean | {n} | cicu | {name} | {d} | {c} |")
+        if a.only in ("schemes", "both"):
+            for sch in schemes:
+                for name, _ in protos[:2]:
+                    if sch == "pairwise" and name != "tdma":
+                        continue
+                    d, c = pair("rmse_m", "median", "schemes", n, name, sch)
+                    print(f"| schemes: RMSE m, median | {n} | {sch} | {name} | {d} | {c} |")
+    print()
 
 
 if __name__ == "__main__":
