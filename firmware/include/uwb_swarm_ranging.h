@@ -201,6 +201,8 @@ typedef struct {
   uint32_t aged_at_ms, age_left_ms;
   uint16_t heard_with_entries, quoted; /* since our last frame: frames carrying entries, and quoting a frame of ours */
   uint16_t last_heard_with_entries, last_quoted; /* the same over the period before our last frame */
+  uint16_t unquoted_with_room; /* frames with entries and a free slot since one quoted a frame of ours, or since we moved */
+  uint16_t room_settle;        /* our frames to build after a move before unquoted_with_room counts again */
   float fuse_tokens;     /* uwb_sr_fuse's bucket (<= UWB_SR_FUSE_BURST) and its last refill */
   uint32_t fuse_ms;
   uwb_sr_counts_t counts;
@@ -278,9 +280,12 @@ int uwb_sr_decode(const uint8_t *buf, size_t len, uwb_sr_frame_t *out);
  * built at last_tx_ts. Every neighbour sends once per its announced period,
  * so its next arrival is predicted from its last. The next frame goes one
  * period on unless (a) a predicted arrival falls within guard_ticks of it, or
- * (b) our recent frames went unheard: a frame carrying entries heard in the
- * period before our last, and none quoting a frame of ours (two frames that
- * overlap never hear each other, so only this silence tells). Then it moves to a point
+ * (b) our recent frames went unheard (two frames that overlap never hear each
+ * other, so only this silence tells): at least 4 frames carrying entries in
+ * the period before our last and none quoting a frame of ours, or 4 frames in
+ * a row, over any number of periods, with entries and a free slot but none of
+ * ours (a full frame may leave us out by rotation; after a move this run
+ * counts again only from our second frame on). Then it moves to a point
  * drawn with rnd (uniform 32 bits from the caller) in the middle half of the
  * largest gap between the predicted arrivals within the period centred on the
  * proposal (counted in counts.moves). Call right after uwb_sr_build. */

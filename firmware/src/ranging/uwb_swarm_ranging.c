@@ -279,6 +279,7 @@ int uwb_sr_build(uwb_sr_t *sr, uint64_t tx_ts, uint32_t now_ms, const uwb_sr_sta
   sr->last_quoted = sr->quoted;
   sr->heard_with_entries = 0u;
   sr->quoted = 0u;
+  if (sr->room_settle > 0u) --sr->room_settle;
   sr->cursor = (uint16_t)((last_pick + 1u) % UWB_SR_MAX_NEIGHBOURS);
   const unsigned h = sr->frames % UWB_SR_TX_HISTORY;
   sr->tx[h].seq = f.seq;
@@ -432,6 +433,10 @@ int uwb_sr_receive_opened(uwb_sr_t *sr, const uint8_t *buf, size_t len, const uw
   const uint64_t tr = have_tr ? sr->tx[tr_slot].tx_ts : 0u;
   if (f.n_rx > 0u && sr->heard_with_entries < UINT16_MAX) ++sr->heard_with_entries;
   if (have_tr && sr->quoted < UINT16_MAX) ++sr->quoted;
+  /* A frame with a free slot that quotes none of ours: its sender heard no frame of ours since its last. */
+  if (have_tr) sr->unquoted_with_room = 0u;
+  else if (f.n_rx > 0u && f.n_rx < UWB_SR_MAX_SLOTS && sr->room_settle == 0u && sr->unquoted_with_room < UINT16_MAX)
+    ++sr->unquoted_with_room;
   if (entry < 0) {
     ++sr->counts.no_entry;
   } else if (!n->have_prev) {
@@ -516,11 +521,18 @@ uint64_t uwb_sr_next_tx(uwb_sr_t *sr, uint64_t last_tx_ts, uint64_t guard_ticks,
       if ((off > mid ? off - mid : mid - off) < guard_ticks) conflict = 1;
     }
   }
-  /* The previous frame unheard although a neighbour was talking. One frame
-   * with entries is enough: at a colliding start (most receptions lost) four
-   * were rarely decoded within a period, and the swarm could stall for seconds. */
-  if (sr->last_heard_with_entries != 0u && sr->last_quoted == 0u) conflict = 1;
+  /* Our frames unheard although neighbours were talking: four frames with
+   * entries over the period before our last and none quoting us, or four
+   * frames with a free slot in a row that did not quote us, over any number
+   * of periods (at a colliding start few frames are decoded in a period).
+   * A full frame that leaves us out says nothing: the rotation may have. */
+  if ((sr->last_heard_with_entries >= 4u && sr->last_quoted == 0u) || sr->unquoted_with_room >= 4u) conflict = 1;
   if (!conflict) return proposal;
+  /* The new phase gets its own evidence: none until our next two frames are
+   * built (one period for the moved frame to go out, one for the frames that
+   * quote it to come back). */
+  sr->unquoted_with_room = 0u;
+  sr->room_settle = 2u;
   for (unsigned i = 1; i < n; ++i) { /* insertion sort: at most the table's size */
     const uint64_t v = at[i];
     unsigned j = i;

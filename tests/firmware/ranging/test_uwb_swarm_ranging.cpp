@@ -395,11 +395,13 @@ TEST(SwarmRanging, AdaptiveBackoffMovesOnlyOffAPredictedOverlap) {
   EXPECT_EQ(m[0].sr.counts.moves, 0u);
 }
 
-// The silence trigger: our frames reach nobody (as when they collide) while a neighbour is heard talking.
-// One frame with entries in the period before our last is enough to move; until this the rule asked for
-// four, and at a start where most receptions collide (seed 19 of docs/ranging.md at N = 8: 72 % of them
-// for 3.5 s) four were rarely decoded within a period. The predicted arrivals alone give no conflict here.
-TEST(SwarmRanging, AdaptiveBackoffMovesWhenOneTalkingNeighbourLeavesUsUnquoted) {
+// The silence trigger: our frames reach nobody (as when they collide) while the neighbours talk to each
+// other. Two neighbours: each period brings two frames with entries and a free slot that quote none of ours,
+// so the period-by-period rule (4 such frames in the period before our last) never fires; the run of such
+// frames does, at its fourth. That is the start-up stall of docs/ranging.md (seed 19 at N = 8: 72 % of the
+// receptions collided for 3.5 s): few frames decoded in any one period. When one neighbour hears us, its
+// frames quote ours and the run starts again: no move. The predicted arrivals alone give no conflict here.
+TEST(SwarmRanging, AdaptiveBackoffMovesAfterFourFramesWithRoomThatLeaveUsOut) {
   const double P = 0.050, guard_s = 0.0007;
   const uint64_t guard = static_cast<uint64_t>(guard_s * UWB_DW_TICKS_PER_S);
   const uint64_t tpm = static_cast<uint64_t>(UWB_DW_TICKS_PER_S / 1000.0);
@@ -412,13 +414,13 @@ TEST(SwarmRanging, AdaptiveBackoffMovesWhenOneTalkingNeighbourLeavesUsUnquoted) 
     std::vector<Got> got;
     const std::vector<bool> to_1{false, true, false};  // 0's frames: heard by 1 only, or by nobody
     const std::vector<bool> to_none{false, false, false};
-    const std::vector<bool> to_0{true, false, false};  // 2's frames: heard by 0 only
+    const std::vector<bool> to_0_and_1{true, true, false};  // 2's frames: heard by 0 and 1
     for (int k = 0; k < 3; ++k) {
-      broadcast(n, 2, P * k + 0.005, got, &to_0);
-      broadcast(n, 1, P * k + 0.030, got);  // carries 2's entry, and 0's when it heard 0
+      broadcast(n, 2, P * k + 0.005, got, &to_0_and_1);  // from k = 1 on carries 1's entry
+      broadcast(n, 1, P * k + 0.030, got);               // carries 2's entry, and 0's when it heard 0
       broadcast(n, 0, P * k + P - 0.0001, got, ours_heard ? &to_1 : &to_none);
     }
-    // In the period before 0's last frame it heard 2's frame (no entries: 2 heard nobody) and 1's (entries).
+    // 0 heard five frames with entries and room (1's three, 2's last two), two in each of its last periods.
     const uint64_t last = n[0].ticks(3 * P - 0.0001);
     const uint64_t next = uwb_sr_next_tx(&n[0].sr, last, guard, 0x80000000u);
     const uint64_t keep = (last + static_cast<uint64_t>(P * 1000) * tpm) & UWB_DW_TICKS_MASK;
@@ -428,6 +430,18 @@ TEST(SwarmRanging, AdaptiveBackoffMovesWhenOneTalkingNeighbourLeavesUsUnquoted) 
     } else {
       EXPECT_NE(next, keep);
       EXPECT_EQ(n[0].sr.counts.moves, 1u);
+      // The new phase gathers its own evidence, from our second frame after the move on.
+      EXPECT_EQ(n[0].sr.unquoted_with_room, 0u);
+      EXPECT_EQ(n[0].sr.room_settle, 2u);
+      broadcast(n, 2, 3 * P + 0.005, got, &to_0_and_1);
+      broadcast(n, 1, 3 * P + 0.030, got);
+      EXPECT_EQ(n[0].sr.unquoted_with_room, 0u);
+      broadcast(n, 0, 4 * P - 0.0001, got, &to_none);
+      EXPECT_EQ(n[0].sr.room_settle, 1u);
+      broadcast(n, 0, 5 * P - 0.0001, got, &to_none);
+      broadcast(n, 2, 5 * P + 0.005, got, &to_0_and_1);
+      EXPECT_EQ(n[0].sr.room_settle, 0u);
+      EXPECT_EQ(n[0].sr.unquoted_with_room, 1u);
     }
   }
 }

@@ -134,15 +134,16 @@ TEST(Airtime, BroadcastRangesEveryPairAndIsDeterministicInEveryEngine) {
   EXPECT_GT(twr, 0);
 }
 
-// The start-up stall of docs/ranging.md (seed 19, 8 agents): the frames met in collisions from the start and
-// the back-off's silence trigger asked for 4 decoded frames with entries per period, which a colliding start
-// rarely gives. Until it asked for one: 1.75 Hz per pair over the first 3 s, 5,388 receptions collided and 2,093 received.
+// The start-up stall of docs/ranging.md (seed 19, 8 agents): the frames met in collisions from the start, and
+// the back-off's silence trigger asked for 4 decoded frames with entries within one period, which a colliding
+// start rarely gives: 1.75 Hz per pair over the first 3 s, 5,388 receptions collided and 2,093 received. Now
+// a run of 4 frames with a free slot that leave ours out also moves a frame, over any number of periods.
 TEST(Airtime, ACollidingStartDoesNotStallTheSwarm) {
   const RunResult r = test::run(test::params({"agents=8", "duration_s=3", "coverage=full", "ranging_protocol=broadcast", "seed=19"}));
   int64_t collided = 0, received = 0;
   for (const AgentResult& a : r.per_agent) collided += a.frames_collided, received += a.frames_received;
-  EXPECT_GT(r.pair_range_hz, 40.0);  // measured 46.0 (seed 1: 47.0)
-  EXPECT_LT(collided, received / 10);  // measured 240 collided, 8,036 received
+  EXPECT_GT(r.pair_range_hz, 40.0);  // measured 46.7 (seed 1: 48.0)
+  EXPECT_LT(collided, received / 10);  // measured 228 collided, 8,099 received
 }
 
 TEST(Airtime, RandomBackoffCollidesMoreThanAdaptive) {
