@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Every scheme through the Crazyflie's own filter (issue 21 item 3, docs/results.md "The drone's own
 filter"): estimator=crazyflie (upstream's 9-state Kalman filter built from the fixture) beside
-estimator=uwbsim (the project's EKF) on the same seeds, for n agents x scheme (simple, cu, cicu) x
+estimator=uwbsim (the project's EKF) on the same seeds, for n agents x scheme (simple, cu, cicu; --schemes
+adds ci, deck B's scheme 5) x
 world (full coverage; limited coverage without and with the Flowdeck), 65 s, 10 Hz ranging.
 
 Per configuration and estimator: median RMSE over seeds with its 95 % BCa bootstrap interval, mean
@@ -11,7 +12,8 @@ definite; counted, never averaged), and the paired median difference crazyflie -
 the seeds where both finished, with its interval (scripts/stats/intervals.py).
 
 Usage (repository root): scripts/experiments/crazyflie_vs_uwbsim.py [--seeds 30] [--jobs 2]
-                         [--agents 1,4,8] [--swarmulator PATH] [--out FILE.json] [--md FILE.md]
+                         [--agents 1,4,8] [--schemes simple,cu,cicu] [--swarmulator PATH]
+                         [--out FILE.json] [--md FILE.md]
 """
 import argparse
 import concurrent.futures as cf
@@ -54,6 +56,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=30)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--agents", default="1,4,8")
+    ap.add_argument("--schemes", default="simple,cu,cicu", help="schemes for n > 1 (n = 1 runs simple only)")
     ap.add_argument("--swarmulator", default=os.path.join(here, "..", "..", "swarmulator"))
     ap.add_argument("--out", default="")
     ap.add_argument("--md", default="")
@@ -61,7 +64,7 @@ def main():
     agents = [int(x) for x in a.agents.split(",")]
     configs = []
     for n in agents:
-        for scheme in (["simple"] if n == 1 else ["simple", "cu", "cicu"]):
+        for scheme in (["simple"] if n == 1 else a.schemes.split(",")):
             for world in WORLDS:
                 configs.append((n, scheme, world))
     jobs = [(c, est, seed) for c in configs for est in ("uwbsim", "crazyflie") for seed in range(1, a.seeds + 1)]
