@@ -86,6 +86,14 @@ uwb_scheme_status_t uwb_scheme_range_meas(uwb_scheme_t scheme, uwb_real range_m,
  * Golden-section search over (0, 1), a fixed 48 steps. */
 uwb_real uwb_ci_omega(int n_states, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real var_peer_m2);
 
+/* The range's noise for split covariance intersection, shared by the simulator (mm_twr_ci) and deck B
+ * (uwb_range_step_ci): r_m2 in is CU's, var_fresh + var_peer (the peer's part, r_m2 - var_fresh, of
+ * unknown correlation; clamped at 0); omega = uwb_ci_omega(n_states, s_m2, var_fresh, var_peer), and
+ * r_m2 out = omega (var_fresh + var_peer / (1 - omega)), the Kalman form of
+ * P+^-1 = omega P^-1 + h h^T / (var_fresh + var_peer / (1 - omega)); the caller then scales P by
+ * 1 / omega. Returns omega; 0 (do not fuse, r_m2 untouched) as uwb_ci_omega. */
+uwb_real uwb_ci_range_var(int n_states, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real *r_m2);
+
 /* "off", "simple", "cu", "cicu"; "unknown" for values outside the enum. */
 const char *uwb_scheme_name(uwb_scheme_t s);
 

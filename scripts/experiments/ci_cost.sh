@@ -8,7 +8,7 @@
 # VPUSH/VPOP 1 + registers, other VFP 1), each function counted whole once per call (an upper bound
 # for functions with branches); no ARM simulator: counted from the disassembly, not run.
 #   deck B, per range: uwb_range_step_ci > uwb_range_step > uwb_scheme_range_meas (CU), then
-#     uwb_ci_omega: 2 + 48 + 1 calls of ci_log_det_ratio, each 3 logf (newlib: logf >
+#     uwb_directional_variance (s) and uwb_ci_range_var > uwb_ci_omega: 2 + 48 + 1 calls of ci_log_det_ratio, each 3 logf (newlib: logf >
 #     __ieee754_logf); uwb_ci_omega's own code counted whole 48 times (its loop: upper bound);
 #   the estimator, when it applies it: kalmanCoreScaleCovariance counted whole 45 times (its loop over
 #     the 45 entries of the symmetric P: upper bound; the distance update itself is upstream's, CU's).
@@ -24,7 +24,9 @@ arm-none-eabi-objdump -d "$elf" > "$tmp/cf2.dis"
 python3 - "$tmp/cf2.dis" <<'PY'
 import re, sys
 want = ['uwb_range_step_ci', 'uwb_range_step', 'uwb_scheme_range_meas', 'directional_variance_clamped',
-        'uwb_ci_omega', 'ci_log_det_ratio', 'logf', '__ieee754_logf', 'kalmanCoreScaleCovariance']
+        'uwb_directional_variance', 'uwb_ci_range_var', 'uwb_ci_omega', 'ci_log_det_ratio', 'logf', '__ieee754_logf',
+        'kalmanCoreScaleCovariance']
+inlinable = ('directional_variance_clamped', 'uwb_directional_variance', 'uwb_ci_range_var')  # may be inlined
 out, cur = {}, None
 for line in open(sys.argv[1]):
     m = re.match(r'^[0-9a-f]+ <([^>]+)>:', line)
@@ -60,13 +62,13 @@ def cycles(ins):
     return c
 C = {k: cycles(v) for k, v in out.items()}
 print('M4 cycles (each function once, whole, -Os): ' + ', '.join('%s %d' % (k, C[k]) for k in want if k in C))
-missing = [k for k in want if k not in C and k != 'directional_variance_clamped']
+missing = [k for k in want if k not in C and k not in inlinable]
 if missing:
     sys.exit('ci_cost: not in the image: ' + ', '.join(missing))
 log = C['logf'] + C['__ieee754_logf']
 ratio = C['ci_log_det_ratio'] + 3 * log
 omega = 51 * ratio + 48 * C['uwb_ci_omega']
-step = C['uwb_range_step_ci'] + C['uwb_range_step'] + C['uwb_scheme_range_meas'] + C.get('directional_variance_clamped', 0)
+step = C['uwb_range_step_ci'] + C['uwb_range_step'] + C['uwb_scheme_range_meas'] + sum(C.get(k, 0) for k in inlinable)
 scale = 45 * C['kalmanCoreScaleCovariance']
 total = step + omega + scale
 print('one ci fusion: step %d + omega %d (51 x (log-det ratio %d with 3 logf of %d) + 48 x uwb_ci_omega) + P scale %d (45 x)'

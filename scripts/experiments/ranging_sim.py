@@ -48,6 +48,16 @@ def run(binary, sets):
     return keep
 
 
+def read_runs(path):
+    """A --json file's runs, keyed as the grid's jobs are."""
+    with open(path) as f:
+        out = {}
+        for k, v in json.load(f).items():
+            t, n, name, sch, s = k.split("|")
+            out[(t, int(n), name, sch, int(s))] = v
+        return out
+
+
 def chi2_band(m):
     return st.chi2.ppf(0.025, 2 * m) / m, st.chi2.ppf(0.975, 2 * m) / m
 
@@ -92,10 +102,7 @@ def main():
                                                                            f"seed={s}"]
     res = {}
     for path in a.load:
-        with open(path) as f:
-            for k, v in json.load(f).items():
-                t, n, name, sch, s = k.split("|")
-                res[(t, int(n), name, sch, int(s))] = v
+        res.update(read_runs(path))
     todo = {k: v for k, v in jobs.items() if k not in res}
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
         futs = {ex.submit(run, a.binary, v): k for k, v in todo.items()}
@@ -154,11 +161,7 @@ def main():
 
 def versus(path, res, jobs, a, ns, schemes, protos, seeds):
     """This build's runs against another build's of the same grid, paired by seed."""
-    with open(path) as f:
-        other = {}
-        for k, v in json.load(f).items():
-            t, n, name, sch, s = k.split("|")
-            other[(t, int(n), name, sch, int(s))] = v
+    other = read_runs(path)
     missing = [k for k in jobs if k not in other]
     if missing:
         sys.exit(f"{path}: {len(missing)} runs of this grid are not in it (e.g. {'|'.join(map(str, missing[0]))})")

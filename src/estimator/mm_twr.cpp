@@ -25,11 +25,8 @@ std::optional<double> mm_twr_ci(const Ekf& ekf, ScalarMeasurement& m, double var
   const Ekf::Mat& P = ekf.P();
   const double hx = m.H(0), hy = m.H(1);
   const double s_m2 = hx * (P(0, 0) * hx + P(0, 1) * hy) + hy * (P(1, 0) * hx + P(1, 1) * hy);  // h^T P h
-  const double var_peer_m2 = std::max(0.0, m.r - var_fresh_m2);
-  const double omega = uwb_ci_omega(Ekf::kN, s_m2, var_fresh_m2, var_peer_m2);
+  const double omega = uwb_ci_range_var(Ekf::kN, s_m2, var_fresh_m2, &m.r);  // m.r: CU's in, split CI's out
   if (!(omega > 0.0)) return std::nullopt;
-  // P+^-1 = omega P^-1 + h h^T / (var_fresh + var_peer / (1 - omega)), in Kalman form (omega = 1: var_peer = 0)
-  m.r = omega * (var_fresh_m2 + (omega < 1.0 ? var_peer_m2 / (1.0 - omega) : 0.0));
   return omega;
 }
 

@@ -151,6 +151,15 @@ uwb_real uwb_ci_omega(int n_states, uwb_real s_m2, uwb_real var_fresh_m2, uwb_re
   return (isfinite(f) && f < UWB_ZERO) ? w : UWB_ZERO;
 }
 
+uwb_real uwb_ci_range_var(int n_states, uwb_real s_m2, uwb_real var_fresh_m2, uwb_real *r_m2) {
+  const uwb_real vp = *r_m2 > var_fresh_m2 ? *r_m2 - var_fresh_m2 : UWB_ZERO;
+  const uwb_real w = uwb_ci_omega(n_states, s_m2, var_fresh_m2, vp);
+  if (!(w > UWB_ZERO)) return UWB_ZERO;
+  /* omega = 1 only when vp = 0: the Kalman update */
+  *r_m2 = w * (var_fresh_m2 + (w < UWB_ONE ? vp / (UWB_ONE - w) : UWB_ZERO));
+  return w;
+}
+
 static const char *const k_scheme_names[UWB_SCHEME_COUNT] = {"off", "simple", "cu", "cicu"};
 
 const char *uwb_scheme_name(uwb_scheme_t s) {

@@ -55,17 +55,12 @@ uwb_step_result_t uwb_range_step_ci(float range_m, float sigma_twr_m, const uwb_
   const uwb_step_result_t r =
       uwb_range_step(UWB_SCHEME_CU, range_m, sigma_twr_m, self, self_z_m, peer, out, &meas, NULL);
   if (r != UWB_STEP_FUSED) return r;
-  /* u as CU took it (uwb_scheme.c: not coincident, so d > 0) */
+  /* s = S(P_self) along u as CU took it (uwb_scheme.c: not coincident, so d > 0) */
   const uwb_real dx = self->x_m - (uwb_real)peer->x_m, dy = self->y_m - (uwb_real)peer->y_m;
-  const uwb_real d2 = dx * dx + dy * dy;
-  const uwb_real s_m2 = (dx * (self->pxx_m2 * dx + self->pxy_m2 * dy) + dy * (self->pxy_m2 * dx + self->pyy_m2 * dy)) / d2;
-  const uwb_real vf = (uwb_real)sigma_twr_m * (uwb_real)sigma_twr_m;
-  const uwb_real vp = meas.r_m2 > vf ? meas.r_m2 - vf : (uwb_real)0;
-  const uwb_real w = uwb_ci_omega(UWB_CI_N_STATES, s_m2, vf, vp);
+  const uwb_real s_m2 = uwb_directional_variance(self->pxx_m2, self->pxy_m2, self->pyy_m2, dx, dy) / (dx * dx + dy * dy);
+  /* omega in [1e-6, 1], so 1 / omega is finite */
+  const uwb_real w = uwb_ci_range_var(UWB_CI_N_STATES, s_m2, (uwb_real)sigma_twr_m * (uwb_real)sigma_twr_m, &meas.r_m2);
   if (!(w > (uwb_real)0)) return UWB_STEP_CI_NO_OMEGA;
-  /* omega in [1e-6, 1] (1: vp = 0, the Kalman update), so 1 / omega is finite.
-   * P+^-1 = omega P^-1 + h h^T / (vf + vp / (1 - omega)), in Kalman form: */
-  meas.r_m2 = w * (vf + (w < (uwb_real)1 ? vp / ((uwb_real)1 - w) : (uwb_real)0));
   const float std_dev_m = sqrtf((float)meas.r_m2);
   if (!(std_dev_m > 0.0f) || isinf(std_dev_m)) return UWB_STEP_NOT_FINITE; /* NaN fails the first */
   out->stdDev = std_dev_m;

@@ -127,11 +127,8 @@ void cf_agent_state_scalar(cf_agent_t *a, const float h[9], float error, float s
 
 void cf_agent_distance_scaled(cf_agent_t *a, const distanceMeasurement_t *m, float cov_scale) {
   /* The patched updateQueuedMeasurements: the plain distance update, then P <- cov_scale P. */
-  distanceScaledMeasurement_t d;
-  d.distance = *m;
-  d.covScale = cov_scale;
-  kalmanCoreUpdateWithDistance(&a->core, &d.distance);
-  kalmanCoreScaleCovariance(&a->core, d.covScale);
+  cf_agent_distance(a, m);
+  kalmanCoreScaleCovariance(&a->core, cov_scale);
 }
 
 void cf_agent_tof(cf_agent_t *a, const tofMeasurement_t *m) {
